@@ -1,0 +1,8 @@
+//! Placeholder until its issue lands: the command reports that it is not built yet.
+
+#[derive(clap::Args)]
+pub struct BenchRenderArgs {}
+
+pub fn run(_args: BenchRenderArgs) -> anyhow::Result<()> {
+    anyhow::bail!("this command is not implemented yet")
+}

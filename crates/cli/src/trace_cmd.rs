@@ -1,0 +1,8 @@
+//! Placeholder until its issue lands: the command reports that it is not built yet.
+
+#[derive(clap::Args)]
+pub struct TraceArgs {}
+
+pub fn run(_args: TraceArgs) -> anyhow::Result<()> {
+    anyhow::bail!("this command is not implemented yet")
+}

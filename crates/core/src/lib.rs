@@ -1,0 +1,17 @@
+//! ficl-core: the environment-agnostic heart of FICL.
+//!
+//! It knows task ids, iteration indices, mean returns and sampling costs — never a drone, an
+//! image format or a tensor library. Modules, in the order a run uses them:
+//!
+//! - [`curriculum`]: difficulty × fidelity names → tasks (fidelity-major ids) and the target.
+//! - [`teacher`]: the TSCL family (Window, Online, Naive, Sampling), uniform and fixed teachers,
+//!   cost-aware meta-rewards (FICL), Boltzmann / ε-greedy policies.
+//! - [`cost`]: per-task sampling-cost tracking (measured moving average or a fixed table).
+//! - [`env`]: the allocation-free `Env` contract.
+//! - [`vec_env`]: N environments stepped in parallel with auto-reset and episode statistics.
+
+pub mod cost;
+pub mod curriculum;
+pub mod env;
+pub mod teacher;
+pub mod vec_env;
