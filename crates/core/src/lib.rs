@@ -3,6 +3,7 @@
 //! It knows task ids, iteration indices, mean returns and sampling costs — never a drone, an
 //! image format or a tensor library. Modules, in the order a run uses them:
 //!
+//! - [`task`]: `TaskId` and `Task`, the names every other part uses.
 //! - [`curriculum`]: difficulty × fidelity names → tasks (fidelity-major ids) and the target.
 //! - [`teacher`]: the TSCL family (Window, Online, Naive, Sampling), uniform and fixed teachers,
 //!   cost-aware meta-rewards (FICL), Boltzmann / ε-greedy policies.
@@ -13,5 +14,8 @@
 pub mod cost;
 pub mod curriculum;
 pub mod env;
+pub mod task;
 pub mod teacher;
 pub mod vec_env;
+
+pub use task::{Task, TaskId};
