@@ -1,0 +1,37 @@
+//! ficl-render: a small deterministic CPU ray caster for wide, flat outdoor scenes.
+//!
+//! It draws a [`Scene`] (sky, ground plane, sun and primitives — spheres, vertical cylinders and
+//! cones, boxes) seen by a pinhole [`Camera`] at a [`FidelityProfile`] into a caller-owned RGB u8
+//! buffer. It knows nothing about drones or what the scene means, does no IO, and is pure: the
+//! same scene, camera and profile give byte-identical images.
+//!
+//! ```
+//! use ficl_render::{Camera, Environment, FidelityProfile, Material, Primitive, Renderer, Scene, Shape};
+//!
+//! let mut scene = Scene::new(Environment::default(), 8.0);
+//! scene.push(Primitive::always(
+//!     Shape::Cone { base: [20.0, 0.0, 0.0], radius: 2.0, height: 6.0 },
+//!     Material::plain([0.1, 0.4, 0.1]),
+//! ));
+//! scene.build();
+//! let camera = Camera { position: [0.0, 0.0, 1.5], yaw: 0.0, pitch: 0.0, fov_x_deg: 60.0 };
+//! let mut image = vec![0u8; 32 * 32 * 3];
+//! Renderer::new().render(&scene, &camera, &FidelityProfile::hf(), 32, 32, &mut image);
+//! ```
+//!
+//! Performance comes from a uniform 2D grid over the ground plane traversed per ray (DDA), the
+//! ray's clipping to the primitives' height range, draw distance, and reduced internal
+//! resolution at low fidelity. Rendering allocates nothing after the first frame.
+
+pub mod camera;
+pub mod math;
+pub mod primitive;
+pub mod profile;
+pub mod render;
+pub mod scene;
+
+pub use camera::Camera;
+pub use primitive::{Material, Pattern, Primitive, Shape};
+pub use profile::{FidelityProfile, ProfileError, Shading, Upsample};
+pub use render::Renderer;
+pub use scene::{Environment, Scene};

@@ -1,0 +1,452 @@
+//! The `Renderer`: casts one or more rays per internal pixel into a `Scene`, shades them as the
+//! `FidelityProfile` says, and writes the caller's RGB u8 buffer, resizing if the profile renders
+//! at a lower internal resolution.
+//!
+//! It owns only scratch buffers, reused between frames: after the first frame of a given size,
+//! rendering allocates nothing. It is single-threaded; parallelism comes from rendering several
+//! environments at once, each with its own `Renderer`.
+
+use crate::camera::{Basis, Camera};
+use crate::math::{mix, value_noise, V3};
+use crate::primitive::{normal, Part, Pattern, Shape};
+use crate::profile::{FidelityProfile, Shading, Upsample};
+use crate::scene::Scene;
+
+/// Ambient light fraction for lit shading.
+const AMBIENT: f32 = 0.50;
+/// Sun (diffuse) light fraction for lit shading.
+const DIFFUSE: f32 = 0.62;
+/// Offset along the normal where shadow rays start.
+const SHADOW_BIAS: f32 = 0.02;
+
+/// Scratch state for rendering frames; cheap to create, reusable across scenes and sizes.
+#[derive(Clone, Debug, Default)]
+pub struct Renderer {
+    internal: Vec<[f32; 3]>,
+}
+
+impl Renderer {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Renders `scene` seen by `camera` at `profile` into `out`, an RGB u8 image of
+    /// `height × width` in row-major order (row 0 at the top).
+    ///
+    /// # Panics
+    /// If `out.len() != height * width * 3`.
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        camera: &Camera,
+        profile: &FidelityProfile,
+        height: usize,
+        width: usize,
+        out: &mut [u8],
+    ) {
+        assert_eq!(
+            out.len(),
+            height * width * 3,
+            "output buffer must hold height * width * 3 bytes"
+        );
+        if height == 0 || width == 0 {
+            return;
+        }
+        let (ih, iw) = profile.internal_size(height, width);
+        let basis = camera.basis(ih, iw);
+        let ss = profile.supersample.clamp(1, 4) as usize;
+        if (ih, iw) == (height, width) {
+            for i in 0..ih {
+                for j in 0..iw {
+                    let c = pixel(scene, profile, &basis, i, j, ih, iw, ss);
+                    let k = (i * iw + j) * 3;
+                    out[k..k + 3].copy_from_slice(&quantize(c));
+                }
+            }
+            return;
+        }
+        self.internal.clear();
+        self.internal.reserve(ih * iw);
+        for i in 0..ih {
+            for j in 0..iw {
+                let c = pixel(scene, profile, &basis, i, j, ih, iw, ss);
+                self.internal.push(c);
+            }
+        }
+        let src = &self.internal;
+        match profile.upsample {
+            Upsample::Nearest => {
+                for i in 0..height {
+                    let si = (i * ih / height).min(ih - 1);
+                    for j in 0..width {
+                        let sj = (j * iw / width).min(iw - 1);
+                        let k = (i * width + j) * 3;
+                        out[k..k + 3].copy_from_slice(&quantize(src[si * iw + sj]));
+                    }
+                }
+            }
+            Upsample::Bilinear => {
+                let fy = ih as f32 / height as f32;
+                let fx = iw as f32 / width as f32;
+                for i in 0..height {
+                    let y = ((i as f32 + 0.5) * fy - 0.5).clamp(0.0, (ih - 1) as f32);
+                    let y0 = y as usize;
+                    let y1 = (y0 + 1).min(ih - 1);
+                    let ty = y - y0 as f32;
+                    for j in 0..width {
+                        let x = ((j as f32 + 0.5) * fx - 0.5).clamp(0.0, (iw - 1) as f32);
+                        let x0 = x as usize;
+                        let x1 = (x0 + 1).min(iw - 1);
+                        let tx = x - x0 as f32;
+                        let top = mix(src[y0 * iw + x0], src[y0 * iw + x1], tx);
+                        let bottom = mix(src[y1 * iw + x0], src[y1 * iw + x1], tx);
+                        let k = (i * width + j) * 3;
+                        out[k..k + 3].copy_from_slice(&quantize(mix(top, bottom, ty)));
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Linear [0, 1] colour to u8; non-finite channels (which shading never produces) become 0.
+#[inline]
+fn quantize(c: [f32; 3]) -> [u8; 3] {
+    let q = |v: f32| {
+        if v.is_finite() {
+            (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+        } else {
+            0
+        }
+    };
+    [q(c[0]), q(c[1]), q(c[2])]
+}
+
+/// Colour of internal pixel (i, j), averaging `ss × ss` sub-pixel rays.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn pixel(
+    scene: &Scene,
+    profile: &FidelityProfile,
+    b: &Basis,
+    i: usize,
+    j: usize,
+    h: usize,
+    w: usize,
+    ss: usize,
+) -> [f32; 3] {
+    if ss == 1 {
+        let v = 1.0 - 2.0 * (i as f32 + 0.5) / h as f32;
+        let u = 2.0 * (j as f32 + 0.5) / w as f32 - 1.0;
+        let d = (b.forward + b.right * u + b.up * v).normalized();
+        return shade(scene, profile, b.origin, d);
+    }
+    let mut acc = [0.0f32; 3];
+    let inv = 1.0 / ss as f32;
+    for a in 0..ss {
+        let v = 1.0 - 2.0 * (i as f32 + (a as f32 + 0.5) * inv) / h as f32;
+        for c in 0..ss {
+            let u = 2.0 * (j as f32 + (c as f32 + 0.5) * inv) / w as f32 - 1.0;
+            let d = (b.forward + b.right * u + b.up * v).normalized();
+            let s = shade(scene, profile, b.origin, d);
+            acc = [acc[0] + s[0], acc[1] + s[1], acc[2] + s[2]];
+        }
+    }
+    let n = inv * inv;
+    [acc[0] * n, acc[1] * n, acc[2] * n]
+}
+
+/// Sky colour for a ray direction.
+#[inline]
+fn sky(scene: &Scene, profile: &FidelityProfile, d: V3) -> [f32; 3] {
+    let env = &scene.environment;
+    if profile.sky_gradient {
+        mix(env.sky_horizon, env.sky_zenith, d.z.clamp(0.0, 1.0).sqrt())
+    } else {
+        mix(env.sky_horizon, env.sky_zenith, 0.5)
+    }
+}
+
+/// Colour seen along one ray (d unit length).
+#[inline]
+pub(crate) fn shade(scene: &Scene, profile: &FidelityProfile, o: V3, d: V3) -> [f32; 3] {
+    let env = &scene.environment;
+    let above = o.z - env.ground_z;
+    // Ground plane hit: the ray must move towards the plane from the side it starts on.
+    let t_ground = if (above > 0.0 && d.z < -1e-9) || (above < 0.0 && d.z > 1e-9) {
+        -above / d.z
+    } else {
+        f32::INFINITY
+    };
+    let draw = profile.draw_distance.max(1e-3);
+    let t_max = t_ground.min(draw);
+    let hit = scene.trace(o, d, t_max, profile.max_detail, false);
+    let (t, albedo, n) = if let Some(h) = hit {
+        let p = o + d * h.t;
+        let prim = &scene.primitives()[h.primitive as usize];
+        let mut n = normal(&prim.shape, h.part, p);
+        if n.dot(d) > 0.0 {
+            n = -n; // seen from inside: light the face towards the viewer
+        }
+        let mut albedo = prim.material.color;
+        if profile.surface_patterns {
+            albedo = pattern(&prim.shape, prim.material.pattern, h.part, p, albedo);
+        }
+        if profile.surface_noise && prim.material.pattern == Pattern::Plain {
+            let k = 0.82 + 0.36 * value_noise(p.x * 2.3 + p.z * 1.7, p.y * 2.3 - p.z * 1.1, 77);
+            albedo = [albedo[0] * k, albedo[1] * k, albedo[2] * k];
+        }
+        (h.t, albedo, n)
+    } else if t_ground < draw {
+        let p = o + d * t_ground;
+        let albedo = if profile.ground_texture {
+            let s = 1.0 / env.ground_texture_scale.max(1e-3);
+            let m = 0.65 * value_noise(p.x * s, p.y * s, env.texture_seed)
+                + 0.35 * value_noise(p.x * s * 5.0, p.y * s * 5.0, env.texture_seed ^ 0x5bd1);
+            mix(env.ground_a, env.ground_b, m)
+        } else {
+            mix(env.ground_a, env.ground_b, 0.5)
+        };
+        let n = if above >= 0.0 {
+            V3::new(0.0, 0.0, 1.0)
+        } else {
+            V3::new(0.0, 0.0, -1.0)
+        };
+        (t_ground, albedo, n)
+    } else if t_ground.is_finite() {
+        // The ground beyond the draw distance: the horizon haze.
+        return env.sky_horizon;
+    } else {
+        return sky(scene, profile, d);
+    };
+    let lit = match profile.shading {
+        Shading::Flat => albedo,
+        Shading::Lit => {
+            let sun = V3::from_array(env.sun_direction).normalized();
+            let mut diffuse = n.dot(sun).max(0.0);
+            if profile.shadows && diffuse > 0.0 {
+                let p = o + d * t + n * SHADOW_BIAS;
+                if scene
+                    .trace(p, sun, f32::INFINITY, profile.max_detail, true)
+                    .is_some()
+                {
+                    diffuse = 0.0;
+                }
+            }
+            let k = AMBIENT + DIFFUSE * diffuse;
+            [albedo[0] * k, albedo[1] * k, albedo[2] * k]
+        }
+    };
+    if profile.fog_density > 0.0 {
+        let f = (-profile.fog_density * t).exp();
+        mix(env.sky_horizon, lit, f)
+    } else {
+        lit
+    }
+}
+
+/// Applies a material pattern at hit point `p`.
+#[inline]
+fn pattern(shape: &Shape, pattern: Pattern, part: Part, p: V3, base: [f32; 3]) -> [f32; 3] {
+    let (Pattern::CrossPatch { patch, cross }, Shape::Box { min, max }, Part::Face { axis, .. }) =
+        (pattern, *shape, part)
+    else {
+        return base;
+    };
+    if axis == 2 {
+        return base;
+    }
+    // Horizontal coordinate across the face: y on x-faces, x on y-faces.
+    let h = axis as usize ^ 1;
+    let ph = if h == 0 { p.x } else { p.y };
+    let du = ph - 0.5 * (min[h] + max[h]);
+    let dv = p.z - 0.5 * (min[2] + max[2]);
+    let half = 0.4 * (max[h] - min[h]).min(max[2] - min[2]);
+    let (au, av) = (du.abs(), dv.abs());
+    if au > half || av > half {
+        return base;
+    }
+    let arm = 0.28 * half;
+    let reach = 0.8 * half;
+    if (au < arm || av < arm) && au < reach && av < reach {
+        cross
+    } else {
+        patch
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitive::{Material, Primitive};
+    use crate::scene::Environment;
+
+    fn env() -> Environment {
+        Environment {
+            ground_z: -1.0,
+            ..Environment::default()
+        }
+    }
+
+    fn cam(pitch: f32) -> Camera {
+        Camera {
+            position: [0.0, 0.0, 0.0],
+            yaw: 0.0,
+            pitch,
+            fov_x_deg: 60.0,
+        }
+    }
+
+    #[test]
+    fn empty_scene_shows_sky_above_and_ground_below() {
+        let mut scene = Scene::new(env(), 4.0);
+        scene.build();
+        let p = FidelityProfile::lf1();
+        let mut out = vec![0u8; 16 * 16 * 3];
+        Renderer::new().render(&scene, &cam(0.0), &p, 16, 16, &mut out);
+        let e = env();
+        let sky = quantize(mix(e.sky_horizon, e.sky_zenith, 0.5));
+        let ground = quantize(mix(e.ground_a, e.ground_b, 0.5));
+        assert_eq!(&out[0..3], &sky);
+        let last = out.len() - 3;
+        assert_eq!(&out[last..], &ground);
+    }
+
+    #[test]
+    fn flat_shading_shows_the_albedo_and_lit_shading_darkens_faces_away_from_the_sun() {
+        let mut scene = Scene::new(
+            Environment {
+                sun_direction: [0.0, 0.0, 1.0],
+                ..env()
+            },
+            4.0,
+        );
+        let red = [0.8, 0.1, 0.1];
+        scene.push(Primitive::always(
+            Shape::Box {
+                min: [5.0, -2.0, -1.0],
+                max: [6.0, 2.0, 1.0],
+            },
+            Material::plain(red),
+        ));
+        scene.build();
+        let d = V3::new(1.0, 0.0, 0.0);
+        let flat = shade(&scene, &FidelityProfile::lf1(), V3::default(), d);
+        assert_eq!(flat, red);
+        // The face looks along −x, the sun is straight up: ambient only.
+        let lit = FidelityProfile {
+            fog_density: 0.0,
+            surface_noise: false,
+            ..FidelityProfile::hf()
+        };
+        let c = shade(&scene, &lit, V3::default(), d);
+        for k in 0..3 {
+            assert!((c[k] - red[k] * AMBIENT).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn shadow_rays_darken_the_ground_under_an_object() {
+        let mut scene = Scene::new(
+            Environment {
+                sun_direction: [0.0, 0.0, 1.0],
+                ..env()
+            },
+            4.0,
+        );
+        scene.push(Primitive::always(
+            Shape::Box {
+                min: [8.0, -2.0, 3.0],
+                max: [12.0, 2.0, 4.0],
+            },
+            Material::plain([0.5; 3]),
+        ));
+        scene.build();
+        let p = FidelityProfile {
+            fog_density: 0.0,
+            ground_texture: false,
+            ..FidelityProfile::hf()
+        };
+        let no_shadow = FidelityProfile {
+            shadows: false,
+            ..p
+        };
+        // Looking down at (10, 0, −1) from the origin: under the box.
+        let d = V3::new(10.0, 0.0, -1.0).normalized();
+        let g = mix(env().ground_a, env().ground_b, 0.5);
+        let s = shade(&scene, &p, V3::default(), d);
+        let n = shade(&scene, &no_shadow, V3::default(), d);
+        assert!((s[1] - g[1] * AMBIENT).abs() < 1e-5);
+        assert!((n[1] - g[1] * (AMBIENT + DIFFUSE)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn cross_patch_is_drawn_on_vertical_faces_only_when_enabled() {
+        let shape = Shape::Box {
+            min: [0.0, -0.5, 0.0],
+            max: [0.2, 0.5, 1.0],
+        };
+        let pat = Pattern::CrossPatch {
+            patch: [1.0; 3],
+            cross: [1.0, 0.0, 0.0],
+        };
+        let face = Part::Face {
+            axis: 0,
+            max_side: false,
+        };
+        let base = [0.5; 3];
+        // Centre of the face: the cross.
+        assert_eq!(
+            pattern(&shape, pat, face, V3::new(0.0, 0.0, 0.5), base),
+            [1.0, 0.0, 0.0]
+        );
+        // Inside the patch, off the arms: the patch colour.
+        assert_eq!(
+            pattern(&shape, pat, face, V3::new(0.0, 0.3, 0.8), base),
+            [1.0; 3]
+        );
+        // Near the edge: the base colour.
+        assert_eq!(
+            pattern(&shape, pat, face, V3::new(0.0, 0.48, 0.5), base),
+            base
+        );
+        // Top face: base.
+        let top = Part::Face {
+            axis: 2,
+            max_side: true,
+        };
+        assert_eq!(
+            pattern(&shape, pat, top, V3::new(0.1, 0.0, 1.0), base),
+            base
+        );
+    }
+
+    #[test]
+    fn all_upsampling_paths_fill_the_whole_buffer_with_the_same_uniform_colour() {
+        let mut scene = Scene::new(env(), 4.0);
+        scene.build();
+        let mut r = Renderer::new();
+        // Looking straight up: every pixel is sky near the zenith; with a flat sky all are equal.
+        for p in [
+            FidelityProfile {
+                sky_gradient: false,
+                ..FidelityProfile::lf1()
+            },
+            FidelityProfile {
+                sky_gradient: false,
+                ..FidelityProfile::lf2()
+            },
+            FidelityProfile {
+                sky_gradient: false,
+                supersample: 2,
+                ..FidelityProfile::hf()
+            },
+        ] {
+            let mut out = vec![7u8; 10 * 13 * 3];
+            r.render(&scene, &cam(1.5), &p, 10, 13, &mut out);
+            let first = [out[0], out[1], out[2]];
+            assert!(out.chunks(3).all(|c| c == first), "{p:?}");
+            assert_ne!(first, [7, 7, 7]);
+        }
+    }
+}
