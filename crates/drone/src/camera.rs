@@ -1,0 +1,61 @@
+//! The camera seam: how the drone environment gets its image, without knowing how it is drawn.
+//!
+//! [`DroneEnv`](crate::DroneEnv) owns one [`Camera`] per environment (or none, for physics-only
+//! runs with a vector-only observation). It calls [`Camera::reset`] once per episode and
+//! [`Camera::render`] after every reset and step. The renderer crate implements this trait; until
+//! it plugs in, [`BlackCamera`] produces all-zero images of the right shape. Nothing here renders.
+
+/// Produces the drone's camera image. The drone env owns one per environment.
+pub trait Camera: Send {
+    /// Image (height, width); the image is RGB u8, row-major, h*w*3 bytes.
+    fn size(&self) -> (usize, usize);
+    /// A new episode: build/refresh the world for this episode seed, goal position and fidelity index.
+    fn reset(&mut self, episode_seed: u64, goal: [f32; 3], fidelity: usize);
+    /// Draw the view from the drone pose (world axes: x toward the goal area, y lateral, z up; pitch > 0 looks up; yaw about +z from +x) into `out`.
+    fn render(&mut self, position: [f32; 3], pitch: f32, yaw: f32, out: &mut [u8]);
+}
+
+/// Builds the camera of environment `index` (so each environment can own its own scene).
+pub type CameraFactory<'a> = dyn Fn(usize) -> Box<dyn Camera> + 'a;
+
+/// A camera that sees nothing: every image is all zeros. The stand-in until the renderer lands,
+/// and a cheap way to exercise image-shaped pipelines in tests.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BlackCamera {
+    height: usize,
+    width: usize,
+}
+
+impl BlackCamera {
+    pub fn new(height: usize, width: usize) -> Self {
+        Self { height, width }
+    }
+}
+
+impl Camera for BlackCamera {
+    fn size(&self) -> (usize, usize) {
+        (self.height, self.width)
+    }
+
+    fn reset(&mut self, _episode_seed: u64, _goal: [f32; 3], _fidelity: usize) {}
+
+    fn render(&mut self, _position: [f32; 3], _pitch: f32, _yaw: f32, out: &mut [u8]) {
+        debug_assert_eq!(out.len(), self.height * self.width * 3);
+        out.fill(0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn black_camera_clears_the_whole_image() {
+        let mut cam = BlackCamera::new(2, 3);
+        assert_eq!(cam.size(), (2, 3));
+        let mut out = vec![7u8; 18];
+        cam.reset(1, [45.0, 0.0, 0.0], 0);
+        cam.render([0.0; 3], 0.0, 0.0, &mut out);
+        assert!(out.iter().all(|&b| b == 0));
+    }
+}
