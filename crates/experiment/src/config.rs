@@ -1,0 +1,287 @@
+//! The experiment configuration: one TOML document per run, `[run]` plus the other crates' tables.
+//!
+//! `ExperimentConfig` is what a run directory's `config.toml` holds, fully resolved. The `[run]`
+//! table is defined here (method label, seed, budget, evaluation schedule, rollout size, optional
+//! fixed cost table); `[curriculum]` and `[teacher]` are ficl-core's, `[env]` ficl-drone's,
+//! `[render]` ficl-render's profile table, `[network]` and `[ppo]` ficl-agent's. Every struct
+//! denies unknown fields, so a typo is an error naming the field. `CompareConfig` is the other
+//! document kind: a list of method configs, seeds and an override table applied to each.
+//!
+//! Loading files, `base = "…"` inheritance and `--set` overrides live in `load`; this file only
+//! says what a valid document is.
+
+use std::collections::BTreeMap;
+
+use anyhow::{bail, Result};
+use serde::{Deserialize, Serialize};
+
+/// One training run, fully described.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// The outer loop: method label, seed, budget, evaluation, rollouts.
+    pub run: RunConfig,
+    /// Difficulty × fidelity names and the target task (ficl-core).
+    #[serde(default)]
+    pub curriculum: toml::Table,
+    /// The curriculum teacher (ficl-core).
+    #[serde(default)]
+    pub teacher: toml::Table,
+    /// The drone scenario (ficl-drone).
+    #[serde(default)]
+    pub env: toml::Table,
+    /// Camera and fidelity profiles (ficl-render / ficl-drone).
+    #[serde(default)]
+    pub render: toml::Table,
+    /// Actor-critic network sizes (ficl-agent).
+    #[serde(default)]
+    pub network: toml::Table,
+    /// PPO hyperparameters (ficl-agent).
+    #[serde(default)]
+    pub ppo: toml::Table,
+}
+
+/// `[run]`: everything the outer loop itself needs.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Method label used in run-directory names and reports, e.g. `"ficl"`, `"hf-tscl"`,
+    /// `"hf-noncl"`. Letters, digits, `-` and `_` only.
+    pub method: String,
+    /// Master seed: teacher sampling, policy sampling and environment seeds derive from it.
+    /// Default 1.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// When the run stops: the first limit reached. At least one must be set.
+    #[serde(default)]
+    pub budget: Budget,
+    /// Evaluate on the target task every this many outer iterations (SPEC §5 `E`), plus once
+    /// before training (iteration 0) and once at the end. Default 5.
+    #[serde(default = "default_eval_every")]
+    pub eval_every: i64,
+    /// Deterministic evaluation episodes on the target task (SPEC §5 `W`). Default 10.
+    #[serde(default = "default_eval_episodes")]
+    pub eval_episodes: i64,
+    /// Parallel environments of the VecEnv (also used for evaluation). Default 8.
+    #[serde(default = "default_num_envs")]
+    pub num_envs: i64,
+    /// An iteration ends at the first step where at least this many environment steps were
+    /// collected *and* every environment has finished at least one whole episode. Default 2048.
+    #[serde(default = "default_min_steps")]
+    pub min_steps_per_iteration: i64,
+    /// Worker threads for stepping/rendering environments; 0 = one per core. Default 0.
+    #[serde(default)]
+    pub threads: i64,
+    /// Replace measured costs by a fixed table (deterministic runs and tests). Default: measure.
+    #[serde(default)]
+    pub fixed_cost: Option<FixedCost>,
+    /// Draw progress bars on a terminal. Default true.
+    #[serde(default = "default_true")]
+    pub progress: bool,
+}
+
+/// `[run.budget]`: the limits of a run; it stops when the first one is reached.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Budget {
+    /// Outer iterations.
+    pub iterations: Option<i64>,
+    /// Environment steps used for training (evaluation steps not counted).
+    pub env_steps: Option<i64>,
+    /// Training seconds: sampling (simulation + rendering + inference) plus PPO updates,
+    /// evaluation excluded. The natural budget for comparing methods on cost.
+    pub train_seconds: Option<f64>,
+}
+
+/// `[run.fixed_cost]`: a modelled clock instead of the wall clock. With it, every logged time
+/// (`cost_per_step`, `cum_sample_s`, `cum_train_s`, `steps_per_s`) and the time budget are
+/// computed from step counts, so a run is bit-for-bit reproducible.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FixedCost {
+    /// Seconds per environment step, by fidelity name (e.g. `{ LF1 = 0.007, HF = 0.035 }`).
+    /// Every fidelity of the curriculum must be listed; extra names are allowed so that one
+    /// table serves all methods.
+    pub sample_s_per_step: BTreeMap<String, f64>,
+    /// Modelled PPO update seconds per training sample. Default 0.
+    #[serde(default)]
+    pub update_s_per_step: f64,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_eval_every() -> i64 {
+    5
+}
+fn default_eval_episodes() -> i64 {
+    10
+}
+fn default_num_envs() -> i64 {
+    8
+}
+fn default_min_steps() -> i64 {
+    2048
+}
+fn default_true() -> bool {
+    true
+}
+
+impl RunConfig {
+    /// Checks ranges; errors name the field with its table path and the allowed range.
+    pub fn validate(&self) -> Result<()> {
+        if self.method.is_empty()
+            || !self.method.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            bail!(
+                "run.method must be non-empty and use only letters, digits, '-' and '_' (got {:?})",
+                self.method
+            );
+        }
+        let b = &self.budget;
+        if b.iterations.is_none() && b.env_steps.is_none() && b.train_seconds.is_none() {
+            bail!(
+                "run.budget needs at least one of iterations, env_steps, train_seconds \
+                 (e.g. --set run.budget.iterations=100)"
+            );
+        }
+        if let Some(v) = b.iterations {
+            positive_int("run.budget.iterations", v)?;
+        }
+        if let Some(v) = b.env_steps {
+            positive_int("run.budget.env_steps", v)?;
+        }
+        if let Some(v) = b.train_seconds {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("run.budget.train_seconds must be finite and > 0 (got {v})");
+            }
+        }
+        positive_int("run.eval_every", self.eval_every)?;
+        positive_int("run.eval_episodes", self.eval_episodes)?;
+        positive_int("run.num_envs", self.num_envs)?;
+        positive_int("run.min_steps_per_iteration", self.min_steps_per_iteration)?;
+        if self.threads < 0 {
+            bail!("run.threads must be >= 0 (0 = one per core) (got {})", self.threads);
+        }
+        if let Some(fc) = &self.fixed_cost {
+            for (name, &c) in &fc.sample_s_per_step {
+                if !(c.is_finite() && c > 0.0) {
+                    bail!("run.fixed_cost.sample_s_per_step.{name} must be finite and > 0 (got {c})");
+                }
+            }
+            let u = fc.update_s_per_step;
+            if !(u.is_finite() && u >= 0.0) {
+                bail!("run.fixed_cost.update_s_per_step must be finite and >= 0 (got {u})");
+            }
+        }
+        Ok(())
+    }
+}
+
+fn positive_int(field: &str, v: i64) -> Result<()> {
+    if v <= 0 {
+        bail!("{field} must be >= 1 (got {v})");
+    }
+    Ok(())
+}
+
+/// A compare document: which method configs to run, with which seeds, and what to override in
+/// each (so that one file sizes the whole comparison).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompareConfig {
+    pub compare: CompareSection,
+    /// Merged over every method's config (after its `base` chain, before `--set`): any table of
+    /// an `ExperimentConfig`, e.g. `[override.run.budget]`.
+    #[serde(default, rename = "override")]
+    pub overrides: toml::Table,
+}
+
+/// `[compare]`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompareSection {
+    /// Name of the comparison: the output folder and the `<config-name>` of its run directories.
+    pub name: String,
+    /// Method configs, paths relative to the compare file. Their `run.method` labels must differ.
+    pub methods: Vec<String>,
+    /// Seeds every method runs with. Default `[1, 2, 3]`.
+    #[serde(default = "default_seeds")]
+    pub seeds: Vec<u64>,
+    /// After training, evaluate each run's `best_return` checkpoint on every task of the full
+    /// curriculum with this many episodes per task (the generalisation matrix); 0 skips it.
+    /// Default 0.
+    #[serde(default)]
+    pub generalisation_episodes: i64,
+}
+
+fn default_seeds() -> Vec<u64> {
+    vec![1, 2, 3]
+}
+
+impl CompareSection {
+    pub fn validate(&self) -> Result<()> {
+        if self.name.is_empty()
+            || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            bail!(
+                "compare.name must be non-empty and use only letters, digits, '-' and '_' (got {:?})",
+                self.name
+            );
+        }
+        if self.methods.is_empty() {
+            bail!("compare.methods must list at least one method config");
+        }
+        if self.seeds.is_empty() {
+            bail!("compare.seeds must list at least one seed");
+        }
+        if self.generalisation_episodes < 0 {
+            bail!(
+                "compare.generalisation_episodes must be >= 0 (got {})",
+                self.generalisation_episodes
+            );
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(budget: Budget) -> RunConfig {
+        RunConfig {
+            method: "ficl".into(),
+            seed: 1,
+            budget,
+            eval_every: 5,
+            eval_episodes: 10,
+            num_envs: 8,
+            min_steps_per_iteration: 2048,
+            threads: 0,
+            fixed_cost: None,
+            progress: true,
+        }
+    }
+
+    #[test]
+    fn budget_is_required_and_positive() {
+        let err = run(Budget::default()).validate().unwrap_err().to_string();
+        assert!(err.contains("run.budget needs at least one"), "{err}");
+        let b = Budget { iterations: Some(-3), ..Budget::default() };
+        let err = run(b).validate().unwrap_err().to_string();
+        assert_eq!(err, "run.budget.iterations must be >= 1 (got -3)");
+        let b = Budget { train_seconds: Some(-1.0), ..Budget::default() };
+        let err = run(b).validate().unwrap_err().to_string();
+        assert_eq!(err, "run.budget.train_seconds must be finite and > 0 (got -1)");
+        let b = Budget { env_steps: Some(10), ..Budget::default() };
+        run(b).validate().unwrap();
+    }
+
+    #[test]
+    fn method_label_is_checked() {
+        let mut r = run(Budget { iterations: Some(1), ..Budget::default() });
+        r.method = "a b".into();
+        assert!(r.validate().unwrap_err().to_string().starts_with("run.method"));
+    }
+}

@@ -1,0 +1,437 @@
+//! The run's metrics files: `iterations.csv` and `eval.csv` — their columns, writing, reading.
+//!
+//! Column names follow CleanRL's where one exists (`policy_loss`, `value_loss`, `entropy`,
+//! `approx_kl`, `clipfrac`, `explained_variance`, `learning_rate`, `steps_per_s` ≈ SPS).
+//! Times are seconds. `cum_train_s = cum_sample_s + cum_update_s`: the training cost of SPEC §5;
+//! evaluation time is never part of it.
+//!
+//! `iterations.csv`, one row per outer iteration (iterations count from 1):
+//!
+//! | column | meaning |
+//! | --- | --- |
+//! | iteration | outer iteration index `i` |
+//! | task, difficulty, fidelity | the task the teacher picked: id and level names |
+//! | steps, episodes | env steps collected and whole episodes finished this iteration |
+//! | mean_return, mean_length, success_rate | over this iteration's finished episodes |
+//! | cost_per_step | measured sampling seconds per step (rollout incl. inference and rendering / steps); sent to the teacher |
+//! | sample_s, update_s | this iteration's rollout and PPO-update seconds |
+//! | cum_sample_s, cum_update_s, cum_train_s, cum_steps | running totals after this iteration |
+//! | steps_per_s | `steps / (sample_s + update_s)` |
+//! | policy_loss … learning_rate | the PPO update's metrics |
+//! | q_0 … q_{n−1}, p_0 … p_{n−1} | teacher Q-values and sampling probabilities per task id *after* observing this iteration |
+//!
+//! `eval.csv`, one row per evaluation (iteration 0 = before training):
+//! `iteration, cum_train_s, cum_sample_s, cum_steps, episodes, mean_return, std_return,
+//! mean_frac_tmax, success_rate, mean_length, eval_s`, where `mean_frac_tmax` is SPEC §5's
+//! `Σ (T_w / Tmax_w) / W` (lower is better).
+
+use std::fs::{File, OpenOptions};
+use std::path::Path;
+
+use anyhow::{anyhow, bail, Context, Result};
+
+use crate::run_dir::write_atomic;
+
+/// PPO update metrics as logged (CleanRL names).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UpdateMetrics {
+    pub policy_loss: f64,
+    pub value_loss: f64,
+    pub entropy: f64,
+    pub approx_kl: f64,
+    pub clipfrac: f64,
+    pub explained_variance: f64,
+    pub learning_rate: f64,
+}
+
+/// One row of `iterations.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IterationRow {
+    pub iteration: u64,
+    pub task: usize,
+    pub difficulty: String,
+    pub fidelity: String,
+    pub steps: u64,
+    pub episodes: u64,
+    pub mean_return: f64,
+    pub mean_length: f64,
+    pub success_rate: f64,
+    pub cost_per_step: f64,
+    pub sample_s: f64,
+    pub update_s: f64,
+    pub cum_sample_s: f64,
+    pub cum_update_s: f64,
+    pub cum_train_s: f64,
+    pub cum_steps: u64,
+    pub steps_per_s: f64,
+    pub update: UpdateMetrics,
+    pub q: Vec<f64>,
+    pub p: Vec<f64>,
+}
+
+/// One row of `eval.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalRow {
+    pub iteration: u64,
+    pub cum_train_s: f64,
+    pub cum_sample_s: f64,
+    pub cum_steps: u64,
+    pub episodes: u64,
+    pub mean_return: f64,
+    pub std_return: f64,
+    pub mean_frac_tmax: f64,
+    pub success_rate: f64,
+    pub mean_length: f64,
+    pub eval_s: f64,
+}
+
+const ITER_FIXED: [&str; 24] = [
+    "iteration",
+    "task",
+    "difficulty",
+    "fidelity",
+    "steps",
+    "episodes",
+    "mean_return",
+    "mean_length",
+    "success_rate",
+    "cost_per_step",
+    "sample_s",
+    "update_s",
+    "cum_sample_s",
+    "cum_update_s",
+    "cum_train_s",
+    "cum_steps",
+    "steps_per_s",
+    "policy_loss",
+    "value_loss",
+    "entropy",
+    "approx_kl",
+    "clipfrac",
+    "explained_variance",
+    "learning_rate",
+];
+
+/// The documented columns of `eval.csv`, in order.
+pub const EVAL_COLUMNS: [&str; 11] = [
+    "iteration",
+    "cum_train_s",
+    "cum_sample_s",
+    "cum_steps",
+    "episodes",
+    "mean_return",
+    "std_return",
+    "mean_frac_tmax",
+    "success_rate",
+    "mean_length",
+    "eval_s",
+];
+
+/// The documented columns of `iterations.csv` for a curriculum of `n_tasks` tasks, in order.
+pub fn iteration_columns(n_tasks: usize) -> Vec<String> {
+    let mut cols: Vec<String> = ITER_FIXED.iter().map(|s| s.to_string()).collect();
+    cols.extend((0..n_tasks).map(|i| format!("q_{i}")));
+    cols.extend((0..n_tasks).map(|i| format!("p_{i}")));
+    cols
+}
+
+fn f(x: f64) -> String {
+    format!("{x}")
+}
+
+impl IterationRow {
+    fn record(&self) -> Vec<String> {
+        let u = &self.update;
+        let mut r = vec![
+            self.iteration.to_string(),
+            self.task.to_string(),
+            self.difficulty.clone(),
+            self.fidelity.clone(),
+            self.steps.to_string(),
+            self.episodes.to_string(),
+            f(self.mean_return),
+            f(self.mean_length),
+            f(self.success_rate),
+            f(self.cost_per_step),
+            f(self.sample_s),
+            f(self.update_s),
+            f(self.cum_sample_s),
+            f(self.cum_update_s),
+            f(self.cum_train_s),
+            self.cum_steps.to_string(),
+            f(self.steps_per_s),
+            f(u.policy_loss),
+            f(u.value_loss),
+            f(u.entropy),
+            f(u.approx_kl),
+            f(u.clipfrac),
+            f(u.explained_variance),
+            f(u.learning_rate),
+        ];
+        r.extend(self.q.iter().map(|&x| f(x)));
+        r.extend(self.p.iter().map(|&x| f(x)));
+        r
+    }
+
+    fn parse(rec: &Record) -> Result<Self> {
+        let n = rec.header.iter().filter(|h| h.starts_with("q_")).count();
+        let q = (0..n).map(|i| rec.f64(&format!("q_{i}"))).collect::<Result<_>>()?;
+        let p = (0..n).map(|i| rec.f64(&format!("p_{i}"))).collect::<Result<_>>()?;
+        Ok(IterationRow {
+            iteration: rec.u64("iteration")?,
+            task: rec.u64("task")? as usize,
+            difficulty: rec.str("difficulty")?.to_string(),
+            fidelity: rec.str("fidelity")?.to_string(),
+            steps: rec.u64("steps")?,
+            episodes: rec.u64("episodes")?,
+            mean_return: rec.f64("mean_return")?,
+            mean_length: rec.f64("mean_length")?,
+            success_rate: rec.f64("success_rate")?,
+            cost_per_step: rec.f64("cost_per_step")?,
+            sample_s: rec.f64("sample_s")?,
+            update_s: rec.f64("update_s")?,
+            cum_sample_s: rec.f64("cum_sample_s")?,
+            cum_update_s: rec.f64("cum_update_s")?,
+            cum_train_s: rec.f64("cum_train_s")?,
+            cum_steps: rec.u64("cum_steps")?,
+            steps_per_s: rec.f64("steps_per_s")?,
+            update: UpdateMetrics {
+                policy_loss: rec.f64("policy_loss")?,
+                value_loss: rec.f64("value_loss")?,
+                entropy: rec.f64("entropy")?,
+                approx_kl: rec.f64("approx_kl")?,
+                clipfrac: rec.f64("clipfrac")?,
+                explained_variance: rec.f64("explained_variance")?,
+                learning_rate: rec.f64("learning_rate")?,
+            },
+            q,
+            p,
+        })
+    }
+}
+
+impl EvalRow {
+    fn record(&self) -> Vec<String> {
+        vec![
+            self.iteration.to_string(),
+            f(self.cum_train_s),
+            f(self.cum_sample_s),
+            self.cum_steps.to_string(),
+            self.episodes.to_string(),
+            f(self.mean_return),
+            f(self.std_return),
+            f(self.mean_frac_tmax),
+            f(self.success_rate),
+            f(self.mean_length),
+            f(self.eval_s),
+        ]
+    }
+
+    fn parse(rec: &Record) -> Result<Self> {
+        Ok(EvalRow {
+            iteration: rec.u64("iteration")?,
+            cum_train_s: rec.f64("cum_train_s")?,
+            cum_sample_s: rec.f64("cum_sample_s")?,
+            cum_steps: rec.u64("cum_steps")?,
+            episodes: rec.u64("episodes")?,
+            mean_return: rec.f64("mean_return")?,
+            std_return: rec.f64("std_return")?,
+            mean_frac_tmax: rec.f64("mean_frac_tmax")?,
+            success_rate: rec.f64("success_rate")?,
+            mean_length: rec.f64("mean_length")?,
+            eval_s: rec.f64("eval_s")?,
+        })
+    }
+}
+
+/// One parsed CSV line with its header, for typed access by column name.
+struct Record<'a> {
+    header: &'a [String],
+    fields: &'a csv::StringRecord,
+    line: u64,
+}
+
+impl Record<'_> {
+    fn str(&self, col: &str) -> Result<&str> {
+        let i = self
+            .header
+            .iter()
+            .position(|h| h == col)
+            .ok_or_else(|| anyhow!("missing column {col}"))?;
+        self.fields.get(i).ok_or_else(|| anyhow!("line {}: missing field {col}", self.line))
+    }
+    fn f64(&self, col: &str) -> Result<f64> {
+        let s = self.str(col)?;
+        s.parse().map_err(|_| anyhow!("line {}: column {col} is not a number ({s:?})", self.line))
+    }
+    fn u64(&self, col: &str) -> Result<u64> {
+        let s = self.str(col)?;
+        s.parse()
+            .map_err(|_| anyhow!("line {}: column {col} is not a whole number ({s:?})", self.line))
+    }
+}
+
+fn read_rows<T>(path: &Path, parse: impl Fn(&Record) -> Result<T>) -> Result<(Vec<String>, Vec<T>)> {
+    let mut reader = csv::Reader::from_path(path)
+        .with_context(|| format!("while opening {}", path.display()))?;
+    let header: Vec<String> = reader.headers()?.iter().map(str::to_string).collect();
+    let mut rows = Vec::new();
+    for (k, rec) in reader.records().enumerate() {
+        let rec = rec.with_context(|| format!("while reading {}", path.display()))?;
+        let r = Record { header: &header, fields: &rec, line: k as u64 + 2 };
+        rows.push(parse(&r).with_context(|| format!("in {}", path.display()))?);
+    }
+    Ok((header, rows))
+}
+
+/// Reads `iterations.csv`.
+pub fn read_iterations(path: &Path) -> Result<Vec<IterationRow>> {
+    Ok(read_rows(path, IterationRow::parse)?.1)
+}
+
+/// Reads `eval.csv`.
+pub fn read_evals(path: &Path) -> Result<Vec<EvalRow>> {
+    Ok(read_rows(path, EvalRow::parse)?.1)
+}
+
+/// An append-only CSV file, flushed after every row so a killed run keeps what it logged.
+pub struct CsvSink {
+    writer: csv::Writer<File>,
+    columns: usize,
+}
+
+impl CsvSink {
+    /// Creates the file with its header (replacing any old one).
+    pub fn create(path: &Path, header: &[String]) -> Result<Self> {
+        let file = File::create(path).with_context(|| format!("while creating {}", path.display()))?;
+        let mut writer = csv::Writer::from_writer(file);
+        writer.write_record(header)?;
+        writer.flush()?;
+        Ok(CsvSink { writer, columns: header.len() })
+    }
+
+    /// Reopens an existing file for a resumed run: rows whose `iteration` is greater than
+    /// `keep_through` are dropped first (atomically), so no row is ever duplicated.
+    pub fn resume(path: &Path, header: &[String], keep_through: u64) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("while reading {} to resume", path.display()))?;
+        let mut lines = text.lines();
+        let first = lines.next().unwrap_or_default();
+        if first != header.join(",") {
+            bail!("{} has an unexpected header; cannot resume into it", path.display());
+        }
+        let mut kept = String::from(first);
+        kept.push('\n');
+        for line in lines {
+            let iter: u64 = line
+                .split(',')
+                .next()
+                .and_then(|s| s.parse().ok())
+                .ok_or_else(|| anyhow!("{}: bad row {line:?}", path.display()))?;
+            if iter <= keep_through {
+                kept.push_str(line);
+                kept.push('\n');
+            }
+        }
+        write_atomic(path, kept.as_bytes())?;
+        let file = OpenOptions::new().append(true).open(path)?;
+        Ok(CsvSink { writer: csv::Writer::from_writer(file), columns: header.len() })
+    }
+
+    fn write(&mut self, record: Vec<String>) -> Result<()> {
+        debug_assert_eq!(record.len(), self.columns);
+        self.writer.write_record(&record)?;
+        self.writer.flush()?;
+        Ok(())
+    }
+
+    pub fn write_iteration(&mut self, row: &IterationRow) -> Result<()> {
+        self.write(row.record())
+    }
+
+    pub fn write_eval(&mut self, row: &EvalRow) -> Result<()> {
+        self.write(row.record())
+    }
+}
+
+/// `eval.csv`'s header as owned strings.
+pub fn eval_columns() -> Vec<String> {
+    EVAL_COLUMNS.iter().map(|s| s.to_string()).collect()
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    pub(crate) fn iter_row(i: u64, task: usize, n: usize) -> IterationRow {
+        IterationRow {
+            iteration: i,
+            task,
+            difficulty: "near".into(),
+            fidelity: "LF1".into(),
+            steps: 100,
+            episodes: 2,
+            mean_return: 0.5 * i as f64,
+            mean_length: 50.0,
+            success_rate: 0.5,
+            cost_per_step: 0.001,
+            sample_s: 0.1,
+            update_s: 0.05,
+            cum_sample_s: 0.1 * i as f64,
+            cum_update_s: 0.05 * i as f64,
+            cum_train_s: 0.15 * i as f64,
+            cum_steps: 100 * i,
+            steps_per_s: 666.5,
+            update: UpdateMetrics { policy_loss: -0.01, ..UpdateMetrics::default() },
+            q: vec![0.25; n],
+            p: vec![1.0 / n as f64; n],
+        }
+    }
+
+    #[test]
+    fn iteration_rows_round_trip_with_documented_columns() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("iterations.csv");
+        let mut sink = CsvSink::create(&p, &iteration_columns(3)).unwrap();
+        let rows: Vec<_> = (1..=3).map(|i| iter_row(i, 1, 3)).collect();
+        for r in &rows {
+            sink.write_iteration(r).unwrap();
+        }
+        drop(sink);
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.starts_with("iteration,task,difficulty,fidelity,steps,episodes,mean_return,"));
+        assert!(text.lines().next().unwrap().ends_with(",q_0,q_1,q_2,p_0,p_1,p_2"));
+        assert_eq!(read_iterations(&p).unwrap(), rows);
+    }
+
+    #[test]
+    fn resume_truncates_rows_past_the_checkpoint() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("eval.csv");
+        let mut sink = CsvSink::create(&p, &eval_columns()).unwrap();
+        let row = |i: u64| EvalRow {
+            iteration: i,
+            cum_train_s: i as f64,
+            cum_sample_s: 0.5 * i as f64,
+            cum_steps: 10 * i,
+            episodes: 4,
+            mean_return: 0.1 * i as f64,
+            std_return: 0.0,
+            mean_frac_tmax: 1.0,
+            success_rate: 0.0,
+            mean_length: 10.0,
+            eval_s: 0.01,
+        };
+        for i in [0, 5, 10, 15] {
+            sink.write_eval(&row(i)).unwrap();
+        }
+        drop(sink);
+        let mut sink = CsvSink::resume(&p, &eval_columns(), 10).unwrap();
+        sink.write_eval(&row(20)).unwrap();
+        drop(sink);
+        let its: Vec<u64> = read_evals(&p).unwrap().iter().map(|r| r.iteration).collect();
+        assert_eq!(its, vec![0, 5, 10, 20]);
+        let err = CsvSink::resume(&p, &iteration_columns(2), 10).err().unwrap();
+        assert!(err.to_string().contains("unexpected header"));
+    }
+}

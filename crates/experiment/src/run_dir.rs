@@ -1,0 +1,166 @@
+//! The run directory: its layout, its name, and atomic writes.
+//!
+//! ```text
+//! runs/<method>__<config-name>__seed<k>__<timestamp>/
+//!   config.toml        fully resolved config, written before training starts
+//!   iterations.csv     one row per outer iteration (see `metrics`)
+//!   eval.csv           one row per evaluation on the target task
+//!   checkpoints/       best_return.ckpt, best_frac_tmax.ckpt, last.ckpt (atomic)
+//!   summary.json       convergence points and totals (see `summary`)
+//!   generalisation.csv written by `ficl eval`: a checkpoint on every task
+//! ```
+//! The timestamp is UTC, `YYYYMMDDTHHMMSSZ`; a name already taken gets `-2`, `-3`, … appended.
+//! Only this crate and the CLI touch the filesystem (DESIGN.md).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use anyhow::{bail, Context, Result};
+
+/// Names of the files of a run directory.
+pub const CONFIG_FILE: &str = "config.toml";
+pub const ITERATIONS_FILE: &str = "iterations.csv";
+pub const EVAL_FILE: &str = "eval.csv";
+pub const SUMMARY_FILE: &str = "summary.json";
+pub const GENERALISATION_FILE: &str = "generalisation.csv";
+pub const CHECKPOINT_DIR: &str = "checkpoints";
+/// The three checkpoints a run keeps.
+pub const CHECKPOINTS: [&str; 3] = ["best_return", "best_frac_tmax", "last"];
+
+/// A run directory on disk.
+#[derive(Clone, Debug)]
+pub struct RunDir {
+    root: PathBuf,
+}
+
+impl RunDir {
+    /// Creates `out/<method>__<config>__seed<k>__<timestamp>/` and its `checkpoints/`.
+    pub fn create(out: &Path, method: &str, config_name: &str, seed: u64) -> Result<RunDir> {
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("while creating output folder {}", out.display()))?;
+        let base = format!("{method}__{config_name}__seed{seed}__{}", utc_timestamp(SystemTime::now()));
+        let mut root = out.join(&base);
+        let mut k = 2;
+        while root.exists() {
+            root = out.join(format!("{base}-{k}"));
+            k += 1;
+        }
+        std::fs::create_dir(&root).with_context(|| format!("while creating {}", root.display()))?;
+        std::fs::create_dir(root.join(CHECKPOINT_DIR))?;
+        Ok(RunDir { root })
+    }
+
+    /// Opens an existing run directory (one with a `config.toml`).
+    pub fn open(path: &Path) -> Result<RunDir> {
+        if !path.join(CONFIG_FILE).is_file() {
+            bail!("{} is not a run directory (no {CONFIG_FILE})", path.display());
+        }
+        std::fs::create_dir_all(path.join(CHECKPOINT_DIR))?;
+        Ok(RunDir { root: path.to_path_buf() })
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+    pub fn config(&self) -> PathBuf {
+        self.root.join(CONFIG_FILE)
+    }
+    pub fn iterations(&self) -> PathBuf {
+        self.root.join(ITERATIONS_FILE)
+    }
+    pub fn eval(&self) -> PathBuf {
+        self.root.join(EVAL_FILE)
+    }
+    pub fn summary(&self) -> PathBuf {
+        self.root.join(SUMMARY_FILE)
+    }
+    pub fn generalisation(&self) -> PathBuf {
+        self.root.join(GENERALISATION_FILE)
+    }
+    /// `checkpoints/<name>.ckpt`.
+    pub fn checkpoint(&self, name: &str) -> PathBuf {
+        self.root.join(CHECKPOINT_DIR).join(format!("{name}.ckpt"))
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temp file in the same folder, fsync, rename. A reader
+/// (or a crash) sees the old file or the new one, never half of one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("while writing {}", path.display()))
+}
+
+/// `YYYYMMDDTHHMMSSZ` for a system time (UTC, proleptic Gregorian).
+pub fn utc_timestamp(t: SystemTime) -> String {
+    let secs = t.duration_since(UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    let (y, m, d) = civil_from_days(days as i64);
+    format!("{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+/// Days since 1970-01-01 → (year, month, day); Howard Hinnant's `civil_from_days`.
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let y = yoe + era * 400;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    (if m <= 2 { y + 1 } else { y }, m, d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn timestamps_are_utc_calendar_dates() {
+        assert_eq!(utc_timestamp(UNIX_EPOCH), "19700101T000000Z");
+        // 2000-02-29 12:34:56 UTC = 951827696
+        let t = UNIX_EPOCH + Duration::from_secs(951_827_696);
+        assert_eq!(utc_timestamp(t), "20000229T123456Z");
+        // 2026-12-13 00:00:00 UTC = 1797120000
+        let t = UNIX_EPOCH + Duration::from_secs(1_797_120_000);
+        assert_eq!(utc_timestamp(t), "20261213T000000Z");
+    }
+
+    #[test]
+    fn run_dirs_are_unique_and_laid_out() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = RunDir::create(dir.path(), "ficl", "smoke", 3).unwrap();
+        let b = RunDir::create(dir.path(), "ficl", "smoke", 3).unwrap();
+        assert_ne!(a.root(), b.root());
+        let name = a.root().file_name().unwrap().to_string_lossy().into_owned();
+        assert!(name.starts_with("ficl__smoke__seed3__"), "{name}");
+        assert!(a.root().join("checkpoints").is_dir());
+        assert!(a.checkpoint("last").ends_with("checkpoints/last.ckpt"));
+        assert!(RunDir::open(a.root()).is_err(), "no config.toml yet");
+    }
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temp() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.bin");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(names.len(), 1);
+    }
+}
