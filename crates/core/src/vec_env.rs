@@ -1,1 +1,796 @@
-//! (being written: see lib.rs)
+//! `VecEnv`: N environments stepped in parallel on a rayon pool, with auto-reset and statistics
+//! for every finished episode.
+//!
+//! Observations live in flat caller-visible buffers (`n · vector_len` f32s, `n · h · w · 3` bytes)
+//! so an agent can batch them without copying. Each environment owns a ChaCha8 RNG seeded from
+//! `(seed, env index)` (stream = index), and every cross-environment step (collecting finished
+//! episodes, checking actions) runs sequentially in index order, so results are identical whatever
+//! the thread count. The runner's loop, one outer iteration:
+//!
+//! ```text
+//! vec.reset_all(task)?;                      // every env starts a fresh episode of `task`
+//! while !vec.all_finished_once() {           // or any other stopping rule
+//!     policy(vec.vectors(), vec.images(), &mut actions);
+//!     vec.step(&actions)?;                   // rewards(), terminated(), truncated(), active()
+//! }
+//! let episodes = vec.take_episodes();        // complete episodes only
+//! ```
+//!
+//! With [`AutoReset::On`] (default) a finished environment starts a new episode of the current
+//! task in the same `step` call (its final observation is kept in `final_vectors`/`final_images`
+//! for bootstrapping); with [`AutoReset::Off`] it idles (inactive) until `reset_all`, so each
+//! environment contributes exactly one episode per iteration. It knows nothing about what the
+//! environments simulate.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::env::{check_action, Env, EnvError, ObsSpec};
+use crate::task::TaskId;
+
+/// Statistics of one finished episode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeStats {
+    /// Which environment ran it.
+    pub env: usize,
+    pub task: TaskId,
+    /// Undiscounted sum of rewards (summed in f64).
+    pub episode_return: f64,
+    /// Steps taken, `T`.
+    pub length: u32,
+    /// The episode's time limit `Tmax`, steps.
+    pub time_limit: u32,
+    pub goal_reached: bool,
+    /// Ended by a terminal state (else by truncation).
+    pub terminated: bool,
+}
+
+impl EpisodeStats {
+    /// `T / Tmax`, the thesis' "fraction of Tmax" (lower is better).
+    pub fn frac_time_limit(&self) -> f64 {
+        self.length as f64 / self.time_limit as f64
+    }
+}
+
+/// What a finished environment does on the next step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AutoReset {
+    /// Start a new episode of the current task immediately (in the same `step` call).
+    #[default]
+    On,
+    /// Stay finished (inactive: its actions are ignored, reward 0) until `reset_all`.
+    Off,
+}
+
+/// Errors of a vectorised call, naming the environment.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum VecEnvError {
+    #[error("environment {env}: {source}")]
+    Env { env: usize, source: EnvError },
+    #[error("actions buffer has {got} values, expected {expected} (n_envs × action_len)")]
+    ActionsLen { expected: usize, got: usize },
+    #[error(
+        "all environments must share one observation spec and action length (env {env} differs)"
+    )]
+    MixedSpecs { env: usize },
+    #[error("a VecEnv needs at least one environment")]
+    Empty,
+    #[error("the observation vector must have at least one value")]
+    EmptyVector,
+    #[error("could not build the thread pool: {0}")]
+    ThreadPool(&'static str),
+    #[error("step called before reset_all")]
+    NotReset,
+}
+
+/// Per-environment bookkeeping, stepped on a worker thread.
+struct Slot<E> {
+    env: E,
+    rng: ChaCha8Rng,
+    active: bool,
+    /// Task of the episode in progress.
+    task: TaskId,
+    episode_return: f64,
+    length: u32,
+    finished_since_reset: u32,
+    /// Set by a step that ended an episode; collected in index order afterwards.
+    just_finished: Option<EpisodeStats>,
+    reward: f32,
+    terminated: bool,
+    truncated: bool,
+}
+
+/// N environments of one type, stepped together.
+pub struct VecEnv<E: Env> {
+    slots: Vec<Slot<E>>,
+    pool: rayon::ThreadPool,
+    spec: ObsSpec,
+    action_len: usize,
+    task: TaskId,
+    auto_reset: AutoReset,
+    started: bool,
+    vectors: Vec<f32>,
+    images: Vec<u8>,
+    final_vectors: Vec<f32>,
+    final_images: Vec<u8>,
+    rewards: Vec<f32>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    active: Vec<bool>,
+    episodes: Vec<EpisodeStats>,
+    steps: u64,
+}
+
+impl<E: Env> VecEnv<E> {
+    /// Wrap `envs`, stepping them on a pool of `threads` threads (0: rayon's default, one per
+    /// core). Environment `i`'s RNG is ChaCha8 seeded with `seed`, stream `i`. Call
+    /// [`VecEnv::reset_all`] before the first step.
+    pub fn new(envs: Vec<E>, threads: usize, seed: u64) -> Result<Self, VecEnvError> {
+        let first = envs.first().ok_or(VecEnvError::Empty)?;
+        let spec = first.obs_spec();
+        let action_len = first.action_len();
+        if spec.vector_len == 0 {
+            return Err(VecEnvError::EmptyVector);
+        }
+        if let Some(env) = envs
+            .iter()
+            .position(|e| e.obs_spec() != spec || e.action_len() != action_len)
+        {
+            return Err(VecEnvError::MixedSpecs { env });
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("ficl-env-{i}"))
+            .build()
+            .map_err(|_| VecEnvError::ThreadPool("rayon refused the pool"))?;
+        let n = envs.len();
+        let slots = envs
+            .into_iter()
+            .enumerate()
+            .map(|(i, env)| {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(i as u64);
+                Slot {
+                    env,
+                    rng,
+                    active: false,
+                    task: TaskId(0),
+                    episode_return: 0.0,
+                    length: 0,
+                    finished_since_reset: 0,
+                    just_finished: None,
+                    reward: 0.0,
+                    terminated: false,
+                    truncated: false,
+                }
+            })
+            .collect();
+        let il = spec.image_len();
+        Ok(Self {
+            slots,
+            pool,
+            spec,
+            action_len,
+            task: TaskId(0),
+            auto_reset: AutoReset::On,
+            started: false,
+            vectors: vec![0.0; n * spec.vector_len],
+            images: vec![0; n * il],
+            final_vectors: vec![0.0; n * spec.vector_len],
+            final_images: vec![0; n * il],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            active: vec![false; n],
+            episodes: Vec::new(),
+            steps: 0,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+
+    pub fn obs_spec(&self) -> ObsSpec {
+        self.spec
+    }
+
+    pub fn action_len(&self) -> usize {
+        self.action_len
+    }
+
+    /// Threads in the pool.
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+
+    /// Task of future (auto-)resets.
+    pub fn task(&self) -> TaskId {
+        self.task
+    }
+
+    /// Future auto-resets start episodes of `task`; episodes in progress continue.
+    pub fn set_task(&mut self, task: TaskId) {
+        self.task = task;
+    }
+
+    pub fn set_auto_reset(&mut self, mode: AutoReset) {
+        self.auto_reset = mode;
+    }
+
+    /// Set the task and start a fresh episode of it in every environment (in parallel). Episodes
+    /// in progress are abandoned (no statistics); finished ones already recorded are kept until
+    /// [`VecEnv::take_episodes`]. Step flags and rewards are cleared.
+    pub fn reset_all(&mut self, task: TaskId) -> Result<(), VecEnvError> {
+        self.task = task;
+        let (vl, il) = (self.spec.vector_len, self.spec.image_len());
+        let result: Result<(), VecEnvError> = self.pool.install(|| {
+            let reset =
+                |(i, (slot, vector, image)): (usize, (&mut Slot<E>, &mut [f32], &mut [u8]))| {
+                    slot.active = true;
+                    slot.task = task;
+                    slot.episode_return = 0.0;
+                    slot.length = 0;
+                    slot.finished_since_reset = 0;
+                    slot.just_finished = None;
+                    slot.reward = 0.0;
+                    slot.terminated = false;
+                    slot.truncated = false;
+                    slot.env
+                        .reset(task, &mut slot.rng, vector, image)
+                        .map_err(|source| VecEnvError::Env { env: i, source })
+                };
+            let results: Vec<Result<(), VecEnvError>> = if il == 0 {
+                self.slots
+                    .par_iter_mut()
+                    .zip(self.vectors.par_chunks_mut(vl))
+                    .enumerate()
+                    .map(|(i, (s, v))| reset((i, (s, v, &mut []))))
+                    .collect()
+            } else {
+                self.slots
+                    .par_iter_mut()
+                    .zip(self.vectors.par_chunks_mut(vl))
+                    .zip(self.images.par_chunks_mut(il))
+                    .enumerate()
+                    .map(|(i, ((s, v), im))| reset((i, (s, v, im))))
+                    .collect()
+            };
+            // The lowest failing index, whatever the thread count.
+            results.into_iter().collect()
+        });
+        self.rewards.fill(0.0);
+        self.terminated.fill(false);
+        self.truncated.fill(false);
+        self.active.fill(true);
+        self.started = result.is_ok();
+        result
+    }
+
+    /// Step every active environment with its slice of `actions` (`n · action_len`, row-major).
+    /// Actions are checked first, in index order: on error nothing has been stepped. After the
+    /// call, `rewards()`/`terminated()`/`truncated()` describe this step, `vectors()`/`images()`
+    /// hold the next observation (the first of a new episode where one auto-reset), and every
+    /// episode that ended is appended to `episodes()` in environment-index order.
+    pub fn step(&mut self, actions: &[f32]) -> Result<(), VecEnvError> {
+        if !self.started {
+            return Err(VecEnvError::NotReset);
+        }
+        let al = self.action_len;
+        if actions.len() != self.slots.len() * al {
+            return Err(VecEnvError::ActionsLen {
+                expected: self.slots.len() * al,
+                got: actions.len(),
+            });
+        }
+        for (i, (slot, a)) in self.slots.iter().zip(actions.chunks(al)).enumerate() {
+            if slot.active {
+                check_action(a, al).map_err(|source| VecEnvError::Env { env: i, source })?;
+            }
+        }
+        let (vl, il) = (self.spec.vector_len, self.spec.image_len());
+        let task = self.task;
+        let auto = self.auto_reset == AutoReset::On;
+        let min_len = (self.slots.len() / (4 * self.pool.current_num_threads())).max(1);
+        let results: Result<(), VecEnvError> = self.pool.install(|| {
+            let step = |i: usize,
+                        slot: &mut Slot<E>,
+                        a: &[f32],
+                        v: &mut [f32],
+                        im: &mut [u8],
+                        fv: &mut [f32],
+                        fim: &mut [u8]| {
+                step_slot(i, slot, a, v, im, fv, fim, task, auto)
+            };
+            if il == 0 {
+                self.slots
+                    .par_iter_mut()
+                    .zip(actions.par_chunks(al))
+                    .zip(self.vectors.par_chunks_mut(vl))
+                    .zip(self.final_vectors.par_chunks_mut(vl))
+                    .enumerate()
+                    .with_min_len(min_len)
+                    .try_for_each(|(i, (((s, a), v), fv))| step(i, s, a, v, &mut [], fv, &mut []))
+            } else {
+                self.slots
+                    .par_iter_mut()
+                    .zip(actions.par_chunks(al))
+                    .zip(self.vectors.par_chunks_mut(vl))
+                    .zip(self.final_vectors.par_chunks_mut(vl))
+                    .zip(self.images.par_chunks_mut(il))
+                    .zip(self.final_images.par_chunks_mut(il))
+                    .enumerate()
+                    .with_min_len(min_len)
+                    .try_for_each(|(i, (((((s, a), v), fv), im), fim))| {
+                        step(i, s, a, v, im, fv, fim)
+                    })
+            }
+        });
+        // Sequential, in index order: deterministic whatever the thread count.
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            self.rewards[i] = slot.reward;
+            self.terminated[i] = slot.terminated;
+            self.truncated[i] = slot.truncated;
+            self.active[i] = slot.active;
+            if let Some(ep) = slot.just_finished.take() {
+                self.episodes.push(ep);
+            }
+        }
+        self.steps += 1;
+        if results.is_err() {
+            // Only reachable through an Env that fails where check_action passed.
+            self.started = false;
+        }
+        results
+    }
+
+    /// Observation vectors, `n · vector_len`, row-major.
+    pub fn vectors(&self) -> &[f32] {
+        &self.vectors
+    }
+
+    /// Images, `n · h · w · 3` bytes (empty without images).
+    pub fn images(&self) -> &[u8] {
+        &self.images
+    }
+
+    /// Last observation of the episode that env `i` finished in the last step (valid where
+    /// `terminated()[i] || truncated()[i]`), for bootstrapping truncated episodes.
+    pub fn final_vector(&self, i: usize) -> &[f32] {
+        let vl = self.spec.vector_len;
+        &self.final_vectors[i * vl..(i + 1) * vl]
+    }
+
+    /// Final image of env `i`'s finished episode (see [`VecEnv::final_vector`]); empty without images.
+    pub fn final_image(&self, i: usize) -> &[u8] {
+        let il = self.spec.image_len();
+        &self.final_images[i * il..(i + 1) * il]
+    }
+
+    /// Rewards of the last step (0 for inactive environments).
+    pub fn rewards(&self) -> &[f32] {
+        &self.rewards
+    }
+
+    /// Which environments' episodes terminated in the last step.
+    pub fn terminated(&self) -> &[bool] {
+        &self.terminated
+    }
+
+    /// Which environments' episodes were truncated in the last step.
+    pub fn truncated(&self) -> &[bool] {
+        &self.truncated
+    }
+
+    /// Which environments are running an episode (all, with auto-reset on).
+    pub fn active(&self) -> &[bool] {
+        &self.active
+    }
+
+    /// Episodes env `i` has finished since the last `reset_all`.
+    pub fn finished_since_reset(&self, i: usize) -> u32 {
+        self.slots[i].finished_since_reset
+    }
+
+    /// Every environment has finished at least one episode since the last `reset_all`.
+    pub fn all_finished_once(&self) -> bool {
+        self.slots.iter().all(|s| s.finished_since_reset > 0)
+    }
+
+    /// Finished episodes not yet taken, in the order they ended (step, then env index).
+    pub fn episodes(&self) -> &[EpisodeStats] {
+        &self.episodes
+    }
+
+    /// Take the finished episodes, leaving the list empty.
+    pub fn take_episodes(&mut self) -> Vec<EpisodeStats> {
+        std::mem::take(&mut self.episodes)
+    }
+
+    /// `step` calls since construction.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The environments, e.g. to read scenario-specific state.
+    pub fn envs(&self) -> impl Iterator<Item = &E> {
+        self.slots.iter().map(|s| &s.env)
+    }
+
+    /// Run `policy` and `step` until every environment has finished an episode since the last
+    /// `reset_all`, or `max_steps` steps. `policy(self, actions)` sees the current observations
+    /// (and the previous step's rewards and flags) and writes `n · action_len` actions. Returns
+    /// the steps taken. With [`AutoReset::Off`] this collects exactly one episode per environment.
+    pub fn run_until_all_finished(
+        &mut self,
+        max_steps: u64,
+        actions: &mut [f32],
+        mut policy: impl FnMut(&Self, &mut [f32]),
+    ) -> Result<u64, VecEnvError> {
+        let mut taken = 0;
+        while taken < max_steps && !self.all_finished_once() {
+            policy(self, actions);
+            self.step(actions)?;
+            taken += 1;
+        }
+        Ok(taken)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn step_slot<E: Env>(
+    i: usize,
+    slot: &mut Slot<E>,
+    action: &[f32],
+    vector: &mut [f32],
+    image: &mut [u8],
+    final_vector: &mut [f32],
+    final_image: &mut [u8],
+    task: TaskId,
+    auto_reset: bool,
+) -> Result<(), VecEnvError> {
+    if !slot.active {
+        slot.reward = 0.0;
+        slot.terminated = false;
+        slot.truncated = false;
+        return Ok(());
+    }
+    let err = |source| VecEnvError::Env { env: i, source };
+    let s = slot.env.step(action, vector, image).map_err(err)?;
+    slot.reward = s.reward;
+    slot.terminated = s.terminated;
+    slot.truncated = s.truncated;
+    slot.episode_return += s.reward as f64;
+    slot.length += 1;
+    if s.done() {
+        slot.just_finished = Some(EpisodeStats {
+            env: i,
+            task: slot.task,
+            episode_return: slot.episode_return,
+            length: slot.length,
+            time_limit: slot.env.time_limit(),
+            goal_reached: slot.env.goal_reached(),
+            terminated: s.terminated,
+        });
+        slot.finished_since_reset += 1;
+        slot.episode_return = 0.0;
+        slot.length = 0;
+        final_vector.copy_from_slice(vector);
+        final_image.copy_from_slice(image);
+        if auto_reset {
+            slot.task = task;
+            slot.env
+                .reset(task, &mut slot.rng, vector, image)
+                .map_err(err)?;
+        } else {
+            slot.active = false;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::Step;
+    use rand::{Rng, RngCore};
+
+    /// A walk toward a random goal: x += a[0]; terminates at x ≥ goal; time limit 3 + task.
+    struct Walk {
+        image: bool,
+        x: f32,
+        goal: f32,
+        t: u32,
+        limit: u32,
+        reached: bool,
+    }
+
+    fn walk(image: bool) -> Walk {
+        Walk {
+            image,
+            x: 0.0,
+            goal: 0.0,
+            t: 0,
+            limit: 0,
+            reached: false,
+        }
+    }
+
+    impl Walk {
+        fn obs(&self, vector: &mut [f32], image: &mut [u8]) {
+            vector.copy_from_slice(&[self.x, self.goal]);
+            image.fill(self.t as u8);
+        }
+    }
+
+    impl Env for Walk {
+        fn obs_spec(&self) -> ObsSpec {
+            ObsSpec {
+                vector_len: 2,
+                image: self.image.then_some((2, 1)),
+            }
+        }
+        fn action_len(&self) -> usize {
+            1
+        }
+        fn reset(
+            &mut self,
+            task: TaskId,
+            rng: &mut dyn RngCore,
+            vector: &mut [f32],
+            image: &mut [u8],
+        ) -> Result<(), EnvError> {
+            if task.0 > 9 {
+                return Err(EnvError::UnknownTask(task));
+            }
+            self.x = 0.0;
+            self.goal = rng.random_range(1..=4) as f32;
+            self.t = 0;
+            self.limit = 3 + task.0 as u32;
+            self.reached = false;
+            self.obs(vector, image);
+            Ok(())
+        }
+        fn step(
+            &mut self,
+            action: &[f32],
+            vector: &mut [f32],
+            image: &mut [u8],
+        ) -> Result<Step, EnvError> {
+            check_action(action, 1)?;
+            self.x += action[0];
+            self.t += 1;
+            self.reached = self.x >= self.goal;
+            let step = Step {
+                reward: action[0],
+                terminated: self.reached,
+                truncated: !self.reached && self.t >= self.limit,
+            };
+            self.obs(vector, image);
+            Ok(step)
+        }
+        fn time_limit(&self) -> u32 {
+            self.limit
+        }
+        fn goal_reached(&self) -> bool {
+            self.reached
+        }
+    }
+
+    fn vec_env(n: usize, threads: usize, image: bool) -> VecEnv<Walk> {
+        VecEnv::new((0..n).map(|_| walk(image)).collect(), threads, 42).unwrap()
+    }
+
+    /// Everything observable after a scripted run with a task switch.
+    type Trace = (
+        Vec<f32>,
+        Vec<u8>,
+        Vec<f32>,
+        Vec<bool>,
+        Vec<bool>,
+        Vec<EpisodeStats>,
+    );
+
+    fn scripted_run(threads: usize) -> Trace {
+        let mut v = vec_env(13, threads, true);
+        v.reset_all(TaskId(1)).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut trace: Trace = Default::default();
+        for step in 0..300 {
+            if step == 100 {
+                v.set_task(TaskId(4));
+            }
+            if step == 200 {
+                v.reset_all(TaskId(0)).unwrap();
+            }
+            let actions: Vec<f32> = (0..13).map(|_| rng.random_range(0.0..1.5)).collect();
+            v.step(&actions).unwrap();
+            trace.0.extend_from_slice(v.vectors());
+            trace.1.extend_from_slice(v.images());
+            trace.2.extend_from_slice(v.rewards());
+            trace.3.extend_from_slice(v.terminated());
+            trace.4.extend_from_slice(v.truncated());
+        }
+        trace.5 = v.take_episodes();
+        trace
+    }
+
+    #[test]
+    fn same_results_whatever_the_thread_count() {
+        let one = scripted_run(1);
+        assert!(one.5.len() > 100, "{} episodes", one.5.len());
+        assert_eq!(one, scripted_run(2));
+        assert_eq!(one, scripted_run(3));
+    }
+
+    #[test]
+    fn auto_reset_statistics_are_right() {
+        // Env 0 always steps 1.0, env 1 always 0.0 (never reaches its goal ≥ 1).
+        let mut v = vec_env(2, 2, false);
+        v.reset_all(TaskId(2)).unwrap();
+        let goal0 = v.vectors()[1];
+        assert_eq!(v.vectors()[0], 0.0);
+        // Env 0 terminates after `goal0` steps with return goal0; env 1 truncates at 3 + 2 = 5.
+        for t in 1..=5u32 {
+            v.step(&[1.0, 0.0]).unwrap();
+            assert_eq!(v.rewards(), &[1.0, 0.0]);
+            if t <= goal0 as u32 {
+                assert_eq!(v.terminated()[0], t == goal0 as u32, "t = {t}");
+            }
+            assert_eq!(v.truncated()[1], t == 5, "t = {t}");
+        }
+        let first = v.episodes()[0];
+        assert_eq!(
+            first,
+            EpisodeStats {
+                env: 0,
+                task: TaskId(2),
+                episode_return: goal0 as f64,
+                length: goal0 as u32,
+                time_limit: 5,
+                goal_reached: true,
+                terminated: true,
+            }
+        );
+        let trunc = *v.episodes().iter().find(|e| e.env == 1).unwrap();
+        assert_eq!(
+            trunc,
+            EpisodeStats {
+                env: 1,
+                task: TaskId(2),
+                episode_return: 0.0,
+                length: 5,
+                time_limit: 5,
+                goal_reached: false,
+                terminated: false,
+            }
+        );
+        assert_eq!(trunc.frac_time_limit(), 1.0);
+        // Env 1 auto-reset: fresh episode at x = 0, final observation kept.
+        assert_eq!(v.vectors()[2], 0.0);
+        assert_eq!(v.final_vector(1)[0], 0.0);
+        // Env 0's episodes all have length = its goal, and they tile the 5 steps.
+        let lens: u32 = v
+            .episodes()
+            .iter()
+            .filter(|e| e.env == 0)
+            .map(|e| e.length)
+            .sum();
+        assert!(lens <= 5 && 5 - lens < 4);
+        // A task set now applies to the next auto-reset only.
+        v.set_task(TaskId(0));
+        let _ = v.take_episodes();
+        for _ in 0..3 {
+            v.step(&[0.0, 0.0]).unwrap();
+        }
+        let eps = v.take_episodes();
+        let e1: Vec<_> = eps.iter().filter(|e| e.env == 1).collect();
+        assert_eq!(e1.len(), 0, "env 1's episode has limit 5");
+        assert!(v.episodes().is_empty());
+    }
+
+    #[test]
+    fn set_task_reaches_the_next_auto_reset() {
+        let mut v = vec_env(1, 1, false);
+        v.reset_all(TaskId(0)).unwrap();
+        v.set_task(TaskId(5));
+        for _ in 0..3 {
+            v.step(&[0.0]).unwrap();
+        }
+        // The first episode (task 0, limit 3) ended; the next one is task 5 (limit 8).
+        assert_eq!(v.episodes()[0].task, TaskId(0));
+        for _ in 0..8 {
+            v.step(&[0.0]).unwrap();
+        }
+        assert_eq!(v.episodes()[1].task, TaskId(5));
+        assert_eq!(v.episodes()[1].time_limit, 8);
+        assert_eq!(v.episodes()[1].length, 8);
+    }
+
+    #[test]
+    fn without_auto_reset_each_env_runs_one_episode() {
+        let mut v = vec_env(5, 2, true);
+        v.set_auto_reset(AutoReset::Off);
+        v.reset_all(TaskId(3)).unwrap();
+        let mut actions = vec![0.0; 5];
+        let steps = v
+            .run_until_all_finished(100, &mut actions, |vec, a| {
+                for (i, a) in a.iter_mut().enumerate() {
+                    // Env i steps 0.5 per step while active.
+                    assert_eq!(vec.active()[i], vec.finished_since_reset(i) == 0);
+                    *a = 0.5;
+                }
+            })
+            .unwrap();
+        assert!(!v.active().iter().any(|&a| a));
+        let eps = v.take_episodes();
+        assert_eq!(eps.len(), 5);
+        let mut envs: Vec<_> = eps.iter().map(|e| e.env).collect();
+        envs.sort();
+        assert_eq!(envs, [0, 1, 2, 3, 4]);
+        assert_eq!(steps as u32, eps.iter().map(|e| e.length).max().unwrap());
+        // Inactive envs report nothing on further steps.
+        v.step(&[0.5; 5]).unwrap();
+        assert_eq!(v.rewards(), &[0.0; 5]);
+        assert!(v.episodes().is_empty());
+        // reset_all starts them all again.
+        v.reset_all(TaskId(3)).unwrap();
+        assert!(v.active().iter().all(|&a| a));
+    }
+
+    #[test]
+    fn non_finite_action_names_env_and_component_and_steps_nothing() {
+        let mut v = vec_env(3, 2, false);
+        v.reset_all(TaskId(0)).unwrap();
+        let before = v.vectors().to_vec();
+        let err = v.step(&[0.5, 0.5, f32::NAN]).unwrap_err();
+        assert!(matches!(
+            err,
+            VecEnvError::Env {
+                env: 2,
+                source: EnvError::NonFiniteAction { component: 0, value }
+            } if value.is_nan()
+        ));
+        assert_eq!(
+            err.to_string(),
+            "environment 2: action component 0 is not finite (got NaN)"
+        );
+        assert_eq!(v.vectors(), &before[..]);
+        assert_eq!(v.steps(), 0);
+        assert!(matches!(
+            v.step(&[0.5]),
+            Err(VecEnvError::ActionsLen {
+                expected: 3,
+                got: 1
+            })
+        ));
+    }
+
+    #[test]
+    fn construction_and_reset_errors() {
+        assert!(matches!(
+            VecEnv::<Walk>::new(vec![], 1, 0),
+            Err(VecEnvError::Empty)
+        ));
+        assert!(matches!(
+            VecEnv::new(vec![walk(false), walk(true)], 1, 0),
+            Err(VecEnvError::MixedSpecs { env: 1 })
+        ));
+        let mut v = vec_env(3, 2, false);
+        assert_eq!(v.step(&[0.0; 3]), Err(VecEnvError::NotReset));
+        assert_eq!(
+            v.reset_all(TaskId(10)),
+            Err(VecEnvError::Env {
+                env: 0,
+                source: EnvError::UnknownTask(TaskId(10))
+            })
+        );
+        assert_eq!(v.threads(), 2);
+    }
+}
