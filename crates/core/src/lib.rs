@@ -18,4 +18,6 @@ pub mod task;
 pub mod teacher;
 pub mod vec_env;
 
+pub use curriculum::{ConfigError, Curriculum, CurriculumConfig};
 pub use task::{Task, TaskId};
+pub use teacher::{build_teacher, Outcome, Teacher, TeacherConfig};

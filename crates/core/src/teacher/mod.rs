@@ -1,1 +1,446 @@
-//! (being written: see lib.rs)
+//! The curriculum teachers: which task the student trains on next.
+//!
+//! Every teacher sits behind the object-safe [`Teacher`] trait and is chosen by the `[teacher]`
+//! config table ([`TeacherConfig`], built by [`build_teacher`]):
+//!
+//! | `kind` | learning-progress signal | source |
+//! | --- | --- | --- |
+//! | `window` | least-squares slope over the task's last `window` (iteration, return) pairs, then `Q ← αr + (1−α)Q` | SPEC §3, thesis eq. 2.15–2.17 / 3.1–3.2 |
+//! | `online` | change of return since the task was last trained, `Q ← αr + (1−α)Q` | Matiisen et al. "Online" |
+//! | `naive` | keeps a task for `window` iterations, slope over that batch, `Q ← αr + (1−α)Q` | Matiisen et al. "Naive" |
+//! | `sampling` | draws one of each task's last `window` rewards, picks the largest (Thompson-like) | Matiisen et al. "Sampling" |
+//! | `uniform` | none: every task equally likely | baseline |
+//! | `fixed` | none: always `task` (default the target) | the non-CL baseline |
+//!
+//! The meta-reward is `r = β·|progress|`, or `β·|progress| / s(a)` with `cost_aware = true` (FICL,
+//! thesis eq. 3.2), where `s(a)` comes from the teacher's [`CostTracker`]; `signed = true` drops
+//! the absolute value (then forgetting is *not* attractive). The Q-value teachers sample with a
+//! Boltzmann (`policy = "boltzmann"`, temperature τ) or ε-greedy policy. Teachers see task ids,
+//! iterations, returns and costs — never the environment — and do no IO.
+
+mod baseline;
+mod naive;
+mod online;
+mod policy;
+mod reward;
+mod sampling;
+pub mod synthetic;
+mod window;
+
+pub use baseline::{FixedTeacher, UniformTeacher};
+pub use naive::NaiveTeacher;
+pub use online::OnlineTeacher;
+pub use policy::{sample_index, softmax, Policy};
+pub use reward::{least_squares_slope, MetaReward};
+pub use sampling::SamplingTeacher;
+pub use window::WindowTeacher;
+
+use rand::RngCore;
+use serde::{Deserialize, Serialize};
+
+pub use crate::cost::{CostConfig, CostTracker};
+pub use crate::curriculum::{ConfigError, Curriculum};
+use crate::task::TaskId;
+
+/// What the runner reports after one outer iteration on one task.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// The task trained on.
+    pub task: TaskId,
+    /// Outer-iteration index (the x-axis of the learning-curve slope).
+    pub iteration: u64,
+    /// Mean episodic return over the iteration's complete episodes.
+    pub mean_return: f64,
+    /// Measured sampling cost in this iteration: seconds per environment step.
+    pub cost: f64,
+}
+
+/// Why an [`Outcome`] is not fit to feed a teacher.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OutcomeError {
+    #[error("task {task} is out of range (the curriculum has {n_tasks} tasks, ids 0..={})", n_tasks.saturating_sub(1))]
+    TaskOutOfRange { task: usize, n_tasks: usize },
+    #[error("mean_return must be finite (got {0})")]
+    Return(f64),
+    #[error("cost must be finite and > 0 seconds per step (got {0})")]
+    Cost(f64),
+}
+
+impl Outcome {
+    /// Checks the task id against a curriculum of `n_tasks` and the numbers for finiteness.
+    /// Teachers skip invalid outcomes silently, so callers should check here first.
+    pub fn validate(&self, n_tasks: usize) -> Result<(), OutcomeError> {
+        if self.task.0 >= n_tasks {
+            return Err(OutcomeError::TaskOutOfRange {
+                task: self.task.0,
+                n_tasks,
+            });
+        }
+        if !self.mean_return.is_finite() {
+            return Err(OutcomeError::Return(self.mean_return));
+        }
+        if !(self.cost.is_finite() && self.cost > 0.0) {
+            return Err(OutcomeError::Cost(self.cost));
+        }
+        Ok(())
+    }
+}
+
+/// A curriculum teacher. Object-safe: the runner holds a `Box<dyn Teacher + Send>`.
+pub trait Teacher {
+    /// Short name of the kind, as in the config (`window`, `online`, …).
+    fn name(&self) -> &'static str;
+    /// Number of tasks it chooses among.
+    fn n_tasks(&self) -> usize;
+    /// Picks the task of the next iteration, drawn from [`Teacher::probabilities`].
+    fn sample(&mut self, rng: &mut dyn RngCore) -> TaskId;
+    /// Folds in an iteration's result (its cost goes to the cost tracker first). Outcomes that
+    /// fail [`Outcome::validate`] are ignored.
+    fn observe(&mut self, outcome: &Outcome);
+    /// The distribution the next [`Teacher::sample`] draws from, over all task ids.
+    fn probabilities(&self) -> Vec<f64>;
+    /// The teacher's value per task (Q for the Q-value teachers; see each teacher's docs).
+    fn q_values(&self) -> Vec<f64>;
+    /// The current sampling cost per task (seconds per step), see [`CostTracker::cost`].
+    fn costs(&self) -> Vec<f64>;
+}
+
+/// The values of `teacher.kind`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TeacherKind {
+    /// TSCL Window with the moving average (SPEC §3); FICL with `cost_aware = true`.
+    #[default]
+    Window,
+    Online,
+    Naive,
+    Sampling,
+    Uniform,
+    Fixed,
+}
+
+impl TeacherKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Window => "window",
+            Self::Online => "online",
+            Self::Naive => "naive",
+            Self::Sampling => "sampling",
+            Self::Uniform => "uniform",
+            Self::Fixed => "fixed",
+        }
+    }
+}
+
+/// The values of `teacher.policy` (Q-value teachers: window, online, naive).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PolicyKind {
+    /// `P(a) ∝ exp(Q(a)/τ)` (eq. 2.17), τ = `temperature`.
+    #[default]
+    Boltzmann,
+    /// With probability ε a uniform task, else the best Q (ties split evenly).
+    EpsilonGreedy,
+}
+
+/// The `[teacher]` table. Every field has a default (a plain TSCL-window FICL teacher).
+///
+/// ```toml
+/// [teacher]
+/// kind = "window"        # window | online | naive | sampling | uniform | fixed
+/// cost_aware = true      # FICL; false = plain TSCL
+/// alpha = 0.1
+/// beta = 1.0
+/// window = 10
+/// temperature = 0.01
+/// policy = "boltzmann"   # or "epsilon_greedy" with epsilon = 0.1
+/// cost = { fixed = [1, 1, 1, 2, 2, 2, 5, 5, 5] }   # default: measured, smoothing 0.1
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TeacherConfig {
+    /// Which teacher (default `window`).
+    pub kind: TeacherKind,
+    /// Divide the meta-reward by the task's sampling cost (FICL, eq. 3.2; default true).
+    pub cost_aware: bool,
+    /// Q-value learning rate α in (0, 1] (eq. 2.15; default 0.1).
+    pub alpha: f64,
+    /// Meta-reward scale β > 0 (eq. 2.16; default 1.0).
+    pub beta: f64,
+    /// Buffer length k ≥ 2: the window of the slope (window), the batch length (naive), the
+    /// reward buffer (sampling). Default 10.
+    pub window: usize,
+    /// Boltzmann temperature τ > 0 (eq. 2.17; default 0.01).
+    pub temperature: f64,
+    /// Sampling policy of the Q-value teachers (default boltzmann).
+    pub policy: PolicyKind,
+    /// ε in [0, 1] of the ε-greedy policy (default 0.1).
+    pub epsilon: f64,
+    /// Use the signed progress instead of its absolute value (default false: forgetting, a
+    /// negative slope, is attractive too).
+    pub signed: bool,
+    /// Task id of the `fixed` teacher (default: the curriculum's target). Only for `fixed`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub task: Option<usize>,
+    /// Sampling costs: measured moving average (default) or a fixed table.
+    pub cost: CostConfig,
+}
+
+impl Default for TeacherConfig {
+    fn default() -> Self {
+        Self {
+            kind: TeacherKind::Window,
+            cost_aware: true,
+            alpha: 0.1,
+            beta: 1.0,
+            window: 10,
+            temperature: 0.01,
+            policy: PolicyKind::Boltzmann,
+            epsilon: 0.1,
+            signed: false,
+            task: None,
+            cost: CostConfig::default(),
+        }
+    }
+}
+
+impl TeacherConfig {
+    /// Checks every range for a curriculum of `n_tasks` tasks.
+    pub fn validate(&self, n_tasks: usize) -> Result<(), ConfigError> {
+        let bad = |field: &str, problem: String| Err(ConfigError::new(field, problem));
+        if !(self.alpha > 0.0 && self.alpha <= 1.0) {
+            return bad(
+                "teacher.alpha",
+                format!("must be in (0, 1] (got {})", self.alpha),
+            );
+        }
+        if !(self.beta.is_finite() && self.beta > 0.0) {
+            return bad(
+                "teacher.beta",
+                format!("must be finite and > 0 (got {})", self.beta),
+            );
+        }
+        if self.window < 2 {
+            return bad(
+                "teacher.window",
+                format!("must be >= 2 (got {})", self.window),
+            );
+        }
+        if !(self.temperature.is_finite() && self.temperature > 0.0) {
+            return bad(
+                "teacher.temperature",
+                format!("must be finite and > 0 (got {})", self.temperature),
+            );
+        }
+        if !(0.0..=1.0).contains(&self.epsilon) {
+            return bad(
+                "teacher.epsilon",
+                format!("must be in [0, 1] (got {})", self.epsilon),
+            );
+        }
+        if let Some(t) = self.task {
+            if self.kind != TeacherKind::Fixed {
+                return bad(
+                    "teacher.task",
+                    format!(
+                        "is only used by kind = \"fixed\" (kind is \"{}\")",
+                        self.kind.as_str()
+                    ),
+                );
+            }
+            if t >= n_tasks {
+                return bad(
+                    "teacher.task",
+                    format!(
+                        "must be a task id in 0..={} (got {t})",
+                        n_tasks.saturating_sub(1)
+                    ),
+                );
+            }
+        }
+        self.cost.validate("teacher.cost", n_tasks)
+    }
+
+    fn policy(&self) -> Policy {
+        match self.policy {
+            PolicyKind::Boltzmann => Policy::Boltzmann {
+                temperature: self.temperature,
+            },
+            PolicyKind::EpsilonGreedy => Policy::EpsilonGreedy {
+                epsilon: self.epsilon,
+            },
+        }
+    }
+
+    fn meta_reward(&self) -> MetaReward {
+        MetaReward {
+            beta: self.beta,
+            cost_aware: self.cost_aware,
+            signed: self.signed,
+        }
+    }
+}
+
+/// Validates `config` against `curriculum` and builds the teacher it names.
+pub fn build_teacher(
+    config: &TeacherConfig,
+    curriculum: &Curriculum,
+) -> Result<Box<dyn Teacher + Send>, ConfigError> {
+    let n = curriculum.len();
+    config.validate(n)?;
+    let costs = CostTracker::from_config(&config.cost, "teacher.cost", n)?;
+    let (policy, meta) = (config.policy(), config.meta_reward());
+    Ok(match config.kind {
+        TeacherKind::Window => Box::new(WindowTeacher::new(
+            n,
+            config.window,
+            config.alpha,
+            meta,
+            policy,
+            costs,
+        )),
+        TeacherKind::Online => Box::new(OnlineTeacher::new(n, config.alpha, meta, policy, costs)),
+        TeacherKind::Naive => Box::new(NaiveTeacher::new(
+            n,
+            config.window,
+            config.alpha,
+            meta,
+            policy,
+            costs,
+        )),
+        TeacherKind::Sampling => Box::new(SamplingTeacher::new(n, config.window, meta, costs)),
+        TeacherKind::Uniform => Box::new(UniformTeacher::new(n, costs)),
+        TeacherKind::Fixed => Box::new(FixedTeacher::new(
+            n,
+            config.task.map(TaskId).unwrap_or(curriculum.target()),
+            costs,
+        )),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::curriculum::CurriculumConfig;
+    use rand::SeedableRng;
+
+    fn ficl() -> Curriculum {
+        Curriculum::from_config(&CurriculumConfig::ficl()).unwrap()
+    }
+
+    fn parse(s: &str) -> Result<TeacherConfig, toml::de::Error> {
+        toml::from_str(s)
+    }
+
+    #[test]
+    fn every_kind_builds_and_starts_uniform_or_fixed() {
+        for kind in ["window", "online", "naive", "sampling", "uniform"] {
+            let cfg = parse(&format!("kind = \"{kind}\"")).unwrap();
+            let t = build_teacher(&cfg, &ficl()).unwrap();
+            assert_eq!(t.name(), kind);
+            assert_eq!(t.probabilities(), vec![1.0 / 9.0; 9], "{kind}");
+            assert_eq!(t.q_values(), vec![0.0; 9], "{kind}");
+        }
+        let mut t = build_teacher(&parse("kind = \"fixed\"").unwrap(), &ficl()).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        assert_eq!(
+            t.sample(&mut rng),
+            TaskId(8),
+            "fixed defaults to the target"
+        );
+        let t = build_teacher(&parse("kind = \"fixed\"\ntask = 3").unwrap(), &ficl()).unwrap();
+        assert_eq!(t.probabilities()[3], 1.0);
+    }
+
+    #[test]
+    fn bad_configs_name_field_and_range() {
+        let cases = [
+            (
+                "alpha = 1.5",
+                "config field teacher.alpha must be in (0, 1] (got 1.5)",
+            ),
+            (
+                "alpha = 0.0",
+                "config field teacher.alpha must be in (0, 1] (got 0)",
+            ),
+            (
+                "beta = -1.0",
+                "config field teacher.beta must be finite and > 0 (got -1)",
+            ),
+            (
+                "window = 1",
+                "config field teacher.window must be >= 2 (got 1)",
+            ),
+            (
+                "temperature = 0.0",
+                "config field teacher.temperature must be finite and > 0 (got 0)",
+            ),
+            (
+                "epsilon = 2.0",
+                "config field teacher.epsilon must be in [0, 1] (got 2)",
+            ),
+            (
+                "kind = \"fixed\"\ntask = 9",
+                "config field teacher.task must be a task id in 0..=8 (got 9)",
+            ),
+            (
+                "task = 2",
+                "config field teacher.task is only used by kind = \"fixed\" (kind is \"window\")",
+            ),
+            (
+                "cost = { fixed = [1.0, 2.0] }",
+                "config field teacher.cost.fixed must have 9 entries, one per task id (got 2)",
+            ),
+        ];
+        for (toml, want) in cases {
+            let cfg = parse(toml).unwrap();
+            let err = build_teacher(&cfg, &ficl()).err().expect(toml);
+            assert_eq!(err.to_string(), want);
+        }
+        let e = parse("kind = \"bandit\"").unwrap_err().to_string();
+        assert!(
+            e.contains("window") && e.contains("sampling") && e.contains("fixed"),
+            "allowed values listed: {e}"
+        );
+        let e = parse("temprature = 1.0").unwrap_err().to_string();
+        assert!(e.contains("unknown field `temprature`"), "{e}");
+    }
+
+    #[test]
+    fn outcome_validation() {
+        let ok = Outcome {
+            task: TaskId(8),
+            iteration: 0,
+            mean_return: 0.0,
+            cost: 0.01,
+        };
+        assert!(ok.validate(9).is_ok());
+        let e = Outcome {
+            task: TaskId(9),
+            ..ok
+        }
+        .validate(9)
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "task 9 is out of range (the curriculum has 9 tasks, ids 0..=8)"
+        );
+        assert!(Outcome { cost: 0.0, ..ok }.validate(9).is_err());
+        assert!(Outcome {
+            mean_return: f64::NAN,
+            ..ok
+        }
+        .validate(9)
+        .is_err());
+    }
+
+    #[test]
+    fn config_round_trips_through_toml() {
+        let cfg = parse(
+            "kind = \"naive\"\npolicy = \"epsilon_greedy\"\ncost = { fixed = [1,1,1,2,2,2,5,5,5] }",
+        )
+        .unwrap();
+        let back: TeacherConfig = toml::from_str(&toml::to_string(&cfg).unwrap()).unwrap();
+        assert_eq!(back, cfg);
+    }
+}
