@@ -354,6 +354,72 @@ impl CsvSink {
     }
 }
 
+/// One row of `generalisation.csv` (written by `ficl eval`): a checkpoint on one task.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GenRow {
+    pub checkpoint: String,
+    pub task: usize,
+    pub difficulty: String,
+    pub fidelity: String,
+    pub episodes: u64,
+    pub mean_return: f64,
+    pub std_return: f64,
+    pub mean_frac_tmax: f64,
+    pub success_rate: f64,
+}
+
+/// The columns of `generalisation.csv`, in order.
+pub const GEN_COLUMNS: [&str; 9] = [
+    "checkpoint",
+    "task",
+    "difficulty",
+    "fidelity",
+    "episodes",
+    "mean_return",
+    "std_return",
+    "mean_frac_tmax",
+    "success_rate",
+];
+
+/// Writes `generalisation.csv` whole (atomically).
+pub fn write_generalisation(path: &Path, rows: &[GenRow]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(GEN_COLUMNS)?;
+    for r in rows {
+        w.write_record([
+            r.checkpoint.clone(),
+            r.task.to_string(),
+            r.difficulty.clone(),
+            r.fidelity.clone(),
+            r.episodes.to_string(),
+            f(r.mean_return),
+            f(r.std_return),
+            f(r.mean_frac_tmax),
+            f(r.success_rate),
+        ])?;
+    }
+    let bytes = w.into_inner().map_err(|e| anyhow!("csv: {e}"))?;
+    write_atomic(path, &bytes)
+}
+
+/// Reads `generalisation.csv`.
+pub fn read_generalisation(path: &Path) -> Result<Vec<GenRow>> {
+    Ok(read_rows(path, |r| {
+        Ok(GenRow {
+            checkpoint: r.str("checkpoint")?.to_string(),
+            task: r.u64("task")? as usize,
+            difficulty: r.str("difficulty")?.to_string(),
+            fidelity: r.str("fidelity")?.to_string(),
+            episodes: r.u64("episodes")?,
+            mean_return: r.f64("mean_return")?,
+            std_return: r.f64("std_return")?,
+            mean_frac_tmax: r.f64("mean_frac_tmax")?,
+            success_rate: r.f64("success_rate")?,
+        })
+    })?
+    .1)
+}
+
 /// `eval.csv`'s header as owned strings.
 pub fn eval_columns() -> Vec<String> {
     EVAL_COLUMNS.iter().map(|s| s.to_string()).collect()

@@ -1,0 +1,536 @@
+//! The comparison report: `report.md` plus PNG figures, rebuilt from run directories alone.
+//!
+//! `build_report(dir)` finds every run directory under `dir` (a folder holding `config.toml`
+//! and `eval.csv`, up to three levels deep), groups runs by `run.method`, and writes into `dir`:
+//!
+//! - `report.md`: RQ1 (cost to reach each convergence point: training seconds and env steps)
+//!   and RQ2 (converged mean return and mean fraction of Tmax) per method, as mean ± 95% CI over
+//!   seeds (Student t, `stats`), with the seed count; a per-run table; measured cost per step by
+//!   task; the generalisation matrix when `ficl eval` wrote one.
+//! - `eval_return.png`, `frac_tmax.png`: target-task evaluation vs cumulative training seconds,
+//!   mean and CI band per method. Seeds evaluate at different times, so each run's curve is
+//!   linearly interpolated onto a shared grid from 0 to the shortest run's last evaluation.
+//! - `teacher_probs.png`: the teacher's task probabilities over iterations (stacked, mean over
+//!   seeds per iteration), one panel per method.
+//! - `cost_per_step.png`: measured sampling seconds per step of every iteration, by task.
+//! - `generalisation.png`: mean return of the `best_return` checkpoint per difficulty × fidelity.
+//!
+//! Nothing is retrained and no summary.json is trusted for numbers: convergence points are
+//! recomputed from `eval.csv` (summary.json only supplies the machine description).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+use crate::machine::Machine;
+use crate::metrics::{read_evals, read_generalisation, read_iterations, EvalRow, GenRow, IterationRow};
+use crate::plots::{self, Curve, Heat, Scatter, Stack};
+use crate::run_dir::{CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE};
+use crate::stats::MeanCi;
+use crate::summary::{best_frac_tmax, best_return, Summary};
+
+/// Everything the report needs from one run directory.
+#[derive(Clone, Debug)]
+pub struct RunData {
+    pub dir: PathBuf,
+    pub method: String,
+    pub seed: u64,
+    pub config_name: String,
+    pub difficulties: Vec<String>,
+    pub fidelities: Vec<String>,
+    pub iterations: Vec<IterationRow>,
+    pub evals: Vec<EvalRow>,
+    pub generalisation: Vec<GenRow>,
+    pub machine: Option<Machine>,
+}
+
+impl RunData {
+    /// Task label `difficulty/fidelity` for a task id of this run's curriculum.
+    pub fn task_label(&self, id: usize) -> String {
+        let nd = self.difficulties.len();
+        if nd == 0 || id >= nd * self.fidelities.len() {
+            return format!("task {id}");
+        }
+        format!("{}/{}", self.difficulties[id % nd], self.fidelities[id / nd])
+    }
+
+    /// Reads a run directory.
+    pub fn load(dir: &Path) -> Result<RunData> {
+        let text = std::fs::read_to_string(dir.join(CONFIG_FILE))
+            .with_context(|| format!("while reading {}", dir.join(CONFIG_FILE).display()))?;
+        let cfg: toml::Table = toml::from_str(&text)
+            .with_context(|| format!("while parsing {}", dir.join(CONFIG_FILE).display()))?;
+        let run = cfg.get("run").and_then(|v| v.as_table());
+        let method = run
+            .and_then(|r| r.get("method"))
+            .and_then(|v| v.as_str())
+            .unwrap_or("unknown")
+            .to_string();
+        let seed = run.and_then(|r| r.get("seed")).and_then(|v| v.as_integer()).unwrap_or(0) as u64;
+        let names = |key: &str| -> Vec<String> {
+            cfg.get("curriculum")
+                .and_then(|c| c.get(key))
+                .and_then(|v| v.as_array())
+                .map(|a| a.iter().filter_map(|s| s.as_str().map(str::to_string)).collect())
+                .unwrap_or_default()
+        };
+        let summary = Summary::read(&dir.join(SUMMARY_FILE)).ok();
+        let dir_name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let config_name = summary
+            .as_ref()
+            .map(|s| s.config.clone())
+            .or_else(|| dir_name.split("__").nth(1).map(str::to_string))
+            .unwrap_or_else(|| "unknown".into());
+        let iterations = if dir.join(ITERATIONS_FILE).is_file() {
+            read_iterations(&dir.join(ITERATIONS_FILE))?
+        } else {
+            Vec::new()
+        };
+        let generalisation = if dir.join(GENERALISATION_FILE).is_file() {
+            read_generalisation(&dir.join(GENERALISATION_FILE))?
+        } else {
+            Vec::new()
+        };
+        Ok(RunData {
+            dir: dir.to_path_buf(),
+            method,
+            seed,
+            config_name,
+            difficulties: names("difficulties"),
+            fidelities: names("fidelities"),
+            iterations,
+            evals: read_evals(&dir.join(EVAL_FILE))?,
+            generalisation,
+            machine: summary.map(|s| s.machine),
+        })
+    }
+}
+
+/// Run directories under `dir` (up to three levels deep), sorted by path.
+pub fn find_runs(dir: &Path) -> Result<Vec<PathBuf>> {
+    fn walk(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<()> {
+        if dir.join(CONFIG_FILE).is_file() && dir.join(EVAL_FILE).is_file() {
+            out.push(dir.to_path_buf());
+            return Ok(());
+        }
+        if depth == 0 {
+            return Ok(());
+        }
+        let entries = std::fs::read_dir(dir).with_context(|| format!("while listing {}", dir.display()))?;
+        for e in entries {
+            let p = e?.path();
+            if p.is_dir() {
+                walk(&p, depth - 1, out)?;
+            }
+        }
+        Ok(())
+    }
+    if !dir.is_dir() {
+        bail!("{} is not a folder", dir.display());
+    }
+    let mut out = Vec::new();
+    walk(dir, 3, &mut out)?;
+    out.sort();
+    Ok(out)
+}
+
+/// Runs grouped by method, methods in `order` first (e.g. the compare config's), then by name.
+fn group<'a>(runs: &'a [RunData], order: &[String]) -> Vec<(String, Vec<&'a RunData>)> {
+    let mut map: BTreeMap<String, Vec<&RunData>> = BTreeMap::new();
+    for r in runs {
+        map.entry(r.method.clone()).or_default().push(r);
+    }
+    let mut out = Vec::new();
+    for m in order {
+        if let Some(v) = map.remove(m) {
+            out.push((m.clone(), v));
+        }
+    }
+    out.extend(map);
+    for (_, v) in &mut out {
+        v.sort_by_key(|r| r.seed);
+    }
+    out
+}
+
+/// Linear interpolation of `(x, y)` points (x ascending) at `x`; clamps at the ends.
+pub fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
+    match points {
+        [] => f64::NAN,
+        [(_, y)] => *y,
+        _ => {
+            if x <= points[0].0 {
+                return points[0].1;
+            }
+            for w in points.windows(2) {
+                let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+                if x <= x1 {
+                    if x1 - x0 <= 0.0 {
+                        return y1;
+                    }
+                    return y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+                }
+            }
+            points[points.len() - 1].1
+        }
+    }
+}
+
+/// Mean and 95% band of an eval metric against cumulative training seconds, over seeds.
+pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
+    let series: Vec<Vec<(f64, f64)>> = runs
+        .iter()
+        .map(|r| r.evals.iter().map(|e| (e.cum_train_s, metric(e))).filter(|p| p.1.is_finite()).collect())
+        .filter(|s: &Vec<(f64, f64)>| !s.is_empty())
+        .collect();
+    let mut curve = Curve { label: format!("{label} (n={})", series.len()), ..Curve::default() };
+    if series.is_empty() {
+        return curve;
+    }
+    let end = series.iter().map(|s| s[s.len() - 1].0).fold(f64::INFINITY, f64::min);
+    let steps = if end > 0.0 { 60 } else { 0 };
+    for k in 0..=steps {
+        let x = if steps == 0 { 0.0 } else { end * k as f64 / steps as f64 };
+        let ys: Vec<f64> = series.iter().map(|s| interpolate(s, x)).collect();
+        if let Some(m) = MeanCi::of(&ys) {
+            let (lo, hi) = m.bounds();
+            curve.x.push(x);
+            curve.mean.push(m.mean);
+            curve.lo.push(lo);
+            curve.hi.push(hi);
+        }
+    }
+    curve
+}
+
+fn ci_cell(xs: &[f64], digits: usize) -> String {
+    MeanCi::of(xs).map_or("n/a".into(), |m| m.display(digits))
+}
+
+/// Writes `report.md` and the figures into `dir`; `order` lists methods to put first.
+/// Returns the report's path.
+pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
+    let paths = find_runs(dir)?;
+    if paths.is_empty() {
+        bail!("no run directories (with {CONFIG_FILE} and {EVAL_FILE}) under {}", dir.display());
+    }
+    let runs: Vec<RunData> = paths.iter().map(|p| RunData::load(p)).collect::<Result<_>>()?;
+    let groups = group(&runs, order);
+    let machine = runs.iter().find_map(|r| r.machine.clone());
+    let machine_line = match &machine {
+        Some(m) => format!("machine: {}", m.describe()),
+        None => format!("machine: {} (of the report; runs did not record theirs)", Machine::current().describe()),
+    };
+    let mut config_names: Vec<String> = runs.iter().map(|r| r.config_name.clone()).collect();
+    config_names.sort();
+    config_names.dedup();
+    let seeds_line = groups
+        .iter()
+        .map(|(m, v)| format!("{m}: {} seed(s)", v.len()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let footer = vec![machine_line.clone(), format!("config: {} — {seeds_line}", config_names.join(", "))];
+
+    let mut md = String::new();
+    let title = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    writeln!(md, "# FICL comparison: {title}\n")?;
+    writeln!(md, "- {machine_line}")?;
+    writeln!(md, "- config: {} (each run's resolved config is its `config.toml`)", config_names.join(", "))?;
+    writeln!(md, "- runs: {} ({seeds_line})", runs.len())?;
+    writeln!(
+        md,
+        "- rebuilt from the runs' CSV files by `ficl report {}`; numbers are mean ± 95% CI over \
+         seeds (Student t), a value alone where there is one seed\n",
+        dir.display()
+    )?;
+
+    writeln!(md, "## RQ1: cost to reach convergence\n")?;
+    writeln!(md, "Convergence points (SPEC §5): the evaluation with the highest mean return and the one with the lowest mean fraction of Tmax, on the target task. Cost = cumulative training seconds (sampling + updates, evaluation excluded) and environment steps until then.\n")?;
+    writeln!(md, "| method | seeds | train s to best return | env steps to best return | train s to min frac Tmax | env steps to min frac Tmax | total train s |")?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- |")?;
+    for (m, rs) in &groups {
+        let br: Vec<_> = rs.iter().filter_map(|r| best_return(&r.evals)).collect();
+        let bf: Vec<_> = rs.iter().filter_map(|r| best_frac_tmax(&r.evals)).collect();
+        let total: Vec<f64> = rs.iter().filter_map(|r| r.iterations.last().map(|l| l.cum_train_s)).collect();
+        writeln!(
+            md,
+            "| {m} | {} | {} | {} | {} | {} | {} |",
+            rs.len(),
+            ci_cell(&br.iter().map(|p| p.train_s).collect::<Vec<_>>(), 1),
+            ci_cell(&br.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(), 0),
+            ci_cell(&bf.iter().map(|p| p.train_s).collect::<Vec<_>>(), 1),
+            ci_cell(&bf.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(), 0),
+            ci_cell(&total, 1),
+        )?;
+    }
+    writeln!(md, "\n## RQ2: converged quality on the target task\n")?;
+    writeln!(md, "| method | seeds | best mean return | frac Tmax at best return | min mean frac Tmax | final mean return | final frac Tmax | final success rate |")?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |")?;
+    for (m, rs) in &groups {
+        let br: Vec<_> = rs.iter().filter_map(|r| best_return(&r.evals)).collect();
+        let bf: Vec<_> = rs.iter().filter_map(|r| best_frac_tmax(&r.evals)).collect();
+        let last: Vec<&EvalRow> = rs.iter().filter_map(|r| r.evals.last()).collect();
+        writeln!(
+            md,
+            "| {m} | {} | {} | {} | {} | {} | {} | {} |",
+            rs.len(),
+            ci_cell(&br.iter().map(|p| p.value).collect::<Vec<_>>(), 4),
+            ci_cell(&br.iter().map(|p| p.other).collect::<Vec<_>>(), 3),
+            ci_cell(&bf.iter().map(|p| p.value).collect::<Vec<_>>(), 3),
+            ci_cell(&last.iter().map(|e| e.mean_return).collect::<Vec<_>>(), 4),
+            ci_cell(&last.iter().map(|e| e.mean_frac_tmax).collect::<Vec<_>>(), 3),
+            ci_cell(&last.iter().map(|e| e.success_rate).collect::<Vec<_>>(), 2),
+        )?;
+    }
+
+    writeln!(md, "\n## Runs\n")?;
+    writeln!(md, "| run | method | seed | iterations | env steps | train s | eval s | best return (iteration) | min frac Tmax (iteration) |")?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- | --- |")?;
+    for (m, rs) in &groups {
+        for r in rs {
+            let name = r.dir.strip_prefix(dir).unwrap_or(&r.dir).display().to_string();
+            let last = r.iterations.last();
+            let br = best_return(&r.evals);
+            let bf = best_frac_tmax(&r.evals);
+            writeln!(
+                md,
+                "| {name} | {m} | {} | {} | {} | {:.1} | {:.1} | {} | {} |",
+                r.seed,
+                last.map_or(0, |l| l.iteration),
+                last.map_or(0, |l| l.cum_steps),
+                last.map_or(0.0, |l| l.cum_train_s),
+                r.evals.iter().map(|e| e.eval_s).sum::<f64>(),
+                br.map_or("n/a".into(), |p| format!("{:.4} ({})", p.value, p.iteration)),
+                bf.map_or("n/a".into(), |p| format!("{:.3} ({})", p.value, p.iteration)),
+            )?;
+        }
+    }
+
+    writeln!(md, "\n## Measured sampling cost per step\n")?;
+    writeln!(md, "Rollout seconds (simulation, rendering, policy inference) per environment step, mean over the iterations that trained on the task, all seeds.\n")?;
+    writeln!(md, "| method | task | iterations | ms per step |")?;
+    writeln!(md, "| --- | --- | --- | --- |")?;
+    for (m, rs) in &groups {
+        let mut per: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+        for r in rs {
+            for it in &r.iterations {
+                per.entry(it.task).or_default().push(it.cost_per_step * 1e3);
+            }
+        }
+        for (task, v) in per {
+            let label = rs[0].task_label(task);
+            writeln!(md, "| {m} | {label} | {} | {} |", v.len(), ci_cell(&v, 4))?;
+        }
+    }
+
+    // Figures.
+    let curves: Vec<Curve> = groups.iter().map(|(m, rs)| band(m, rs, |e| e.mean_return)).collect();
+    plots::line_with_bands(
+        &dir.join("eval_return.png"),
+        "Target task: evaluation mean return vs training seconds (mean, 95% CI)",
+        "cumulative training seconds (sampling + updates)",
+        "mean episodic return",
+        &footer,
+        &curves,
+    )?;
+    let curves: Vec<Curve> = groups.iter().map(|(m, rs)| band(m, rs, |e| e.mean_frac_tmax)).collect();
+    plots::line_with_bands(
+        &dir.join("frac_tmax.png"),
+        "Target task: mean fraction of Tmax vs training seconds (lower is better)",
+        "cumulative training seconds (sampling + updates)",
+        "mean fraction of Tmax",
+        &footer,
+        &curves,
+    )?;
+    let stacks: Vec<Stack> = groups.iter().map(|(m, rs)| teacher_stack(m, rs)).collect();
+    plots::stacked_areas(&dir.join("teacher_probs.png"), "Teacher task probabilities per iteration", &footer, &stacks)?;
+    let scatters: Vec<Scatter> = groups.iter().map(|(m, rs)| cost_scatter(m, rs)).collect();
+    plots::scatter_panels(
+        &dir.join("cost_per_step.png"),
+        "Measured sampling cost per step by task",
+        "outer iteration",
+        "seconds per env step",
+        &footer,
+        &scatters,
+    )?;
+    writeln!(md, "\n## Figures\n")?;
+    writeln!(md, "![evaluation return](eval_return.png)\n")?;
+    writeln!(md, "![fraction of Tmax](frac_tmax.png)\n")?;
+    writeln!(md, "![teacher probabilities](teacher_probs.png)\n")?;
+    writeln!(md, "![cost per step](cost_per_step.png)\n")?;
+
+    let heats: Vec<Heat> = groups.iter().filter_map(|(m, rs)| generalisation_heat(m, rs, &mut md)).collect();
+    if !heats.is_empty() {
+        plots::heatmaps(
+            &dir.join("generalisation.png"),
+            "Generalisation: best_return checkpoint, mean return per task",
+            &footer,
+            &heats,
+        )?;
+        writeln!(md, "![generalisation](generalisation.png)\n")?;
+    }
+    let path = dir.join("report.md");
+    crate::run_dir::write_atomic(&path, md.as_bytes())?;
+    Ok(path)
+}
+
+/// Mean teacher probabilities per iteration index over a method's seeds.
+fn teacher_stack(method: &str, runs: &[&RunData]) -> Stack {
+    let n_iter = runs.iter().map(|r| r.iterations.len()).min().unwrap_or(0);
+    let n_tasks = runs.first().and_then(|r| r.iterations.first()).map_or(0, |it| it.p.len());
+    let mut stack = Stack { label: method.to_string(), ..Stack::default() };
+    for k in 0..n_tasks {
+        let label = runs[0].task_label(k);
+        let heights = (0..n_iter)
+            .map(|j| runs.iter().map(|r| r.iterations[j].p.get(k).copied().unwrap_or(0.0)).sum::<f64>() / runs.len() as f64)
+            .collect();
+        stack.layers.push((label, heights));
+    }
+    stack.x = (0..n_iter).map(|j| runs[0].iterations[j].iteration as f64).collect();
+    stack
+}
+
+fn cost_scatter(method: &str, runs: &[&RunData]) -> Scatter {
+    let mut per: BTreeMap<usize, Vec<(f64, f64)>> = BTreeMap::new();
+    for r in runs {
+        for it in &r.iterations {
+            per.entry(it.task).or_default().push((it.iteration as f64, it.cost_per_step));
+        }
+    }
+    Scatter {
+        label: method.to_string(),
+        series: per.into_iter().map(|(t, pts)| (runs[0].task_label(t), pts)).collect(),
+    }
+}
+
+/// The generalisation matrix of a method (mean over seeds), also as a markdown table.
+fn generalisation_heat(method: &str, runs: &[&RunData], md: &mut String) -> Option<Heat> {
+    let rows: Vec<&GenRow> = runs.iter().flat_map(|r| r.generalisation.iter()).collect();
+    if rows.is_empty() {
+        return None;
+    }
+    let mut diffs: Vec<String> = Vec::new();
+    let mut fids: Vec<String> = Vec::new();
+    for r in &rows {
+        if !diffs.contains(&r.difficulty) {
+            diffs.push(r.difficulty.clone());
+        }
+        if !fids.contains(&r.fidelity) {
+            fids.push(r.fidelity.clone());
+        }
+    }
+    let cell = |d: &str, f: &str, get: fn(&GenRow) -> f64| -> Vec<f64> {
+        rows.iter().filter(|r| r.difficulty == d && r.fidelity == f).map(|r| get(r)).collect()
+    };
+    let _ = writeln!(md, "\n### Generalisation matrix: {method} (checkpoint {}, n={})\n", rows[0].checkpoint, runs.len());
+    let _ = writeln!(md, "Mean return (mean fraction of Tmax) of the checkpoint per difficulty × fidelity.\n");
+    let _ = writeln!(md, "| difficulty | {} |", fids.join(" | "));
+    let _ = writeln!(md, "| --- |{}", " --- |".repeat(fids.len()));
+    let mut values = Vec::new();
+    for d in &diffs {
+        let mut line = format!("| {d} |");
+        let mut vrow = Vec::new();
+        for f in &fids {
+            let ret = MeanCi::of(&cell(d, f, |r| r.mean_return));
+            let frac = MeanCi::of(&cell(d, f, |r| r.mean_frac_tmax));
+            vrow.push(ret.map(|m| m.mean));
+            let _ = write!(
+                line,
+                " {} ({}) |",
+                ret.map_or("n/a".into(), |m| m.display(4)),
+                frac.map_or("n/a".into(), |m| format!("{:.3}", m.mean))
+            );
+        }
+        let _ = writeln!(md, "{line}");
+        values.push(vrow);
+    }
+    Some(Heat { label: method.to_string(), rows: diffs, cols: fids, values })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::{eval_columns, iteration_columns, CsvSink};
+
+    /// A synthetic run directory: `final_ret` reached linearly over 4 evaluations.
+    fn fake_run(root: &Path, method: &str, seed: u64, final_ret: f64, secs_per_iter: f64) -> PathBuf {
+        let dir = root.join(format!("{method}__smoke__seed{seed}__20260101T000000Z"));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join(CONFIG_FILE),
+            format!("[run]\nmethod = \"{method}\"\nseed = {seed}\n[curriculum]\ndifficulties = [\"near\", \"far\"]\nfidelities = [\"LF\", \"HF\"]\n"),
+        )
+        .unwrap();
+        let mut it = CsvSink::create(&dir.join(ITERATIONS_FILE), &iteration_columns(4)).unwrap();
+        let mut ev = CsvSink::create(&dir.join(EVAL_FILE), &eval_columns()).unwrap();
+        for i in 0..=6u64 {
+            let t = secs_per_iter * i as f64;
+            if i > 0 {
+                let mut row = crate::metrics::tests::iter_row(i, (i % 4) as usize, 4);
+                row.cum_train_s = t;
+                row.cost_per_step = 0.001 * (1 + i % 4) as f64;
+                it.write_iteration(&row).unwrap();
+            }
+            if i % 2 == 0 {
+                let mut e = crate::summary::tests::eval(i, final_ret * i as f64 / 6.0, 1.0 - 0.1 * i as f64);
+                e.cum_train_s = t;
+                ev.write_eval(&e).unwrap();
+            }
+        }
+        dir
+    }
+
+    #[test]
+    fn interpolation_by_hand() {
+        let pts = [(0.0, 0.0), (2.0, 1.0), (4.0, 5.0)];
+        assert_eq!(interpolate(&pts, 1.0), 0.5);
+        assert_eq!(interpolate(&pts, 3.0), 3.0);
+        assert_eq!(interpolate(&pts, 9.0), 5.0);
+        assert_eq!(interpolate(&pts, -1.0), 0.0);
+        assert!(interpolate(&[], 1.0).is_nan());
+    }
+
+    #[test]
+    fn report_from_synthetic_runs_has_tables_and_figures() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("cmp");
+        // ficl: best returns 0.6 and 0.8 at iteration 6 (train s 6 and 12): mean 0.7,
+        // CI half width t(1) * s / √2 = 12.7062 * 0.141421 / 1.414214 = 1.27062.
+        fake_run(&root.join("runs"), "ficl", 1, 0.6, 1.0);
+        fake_run(&root.join("runs"), "ficl", 2, 0.8, 2.0);
+        fake_run(&root.join("runs"), "hf-noncl", 1, 0.2, 3.0);
+        let report = build_report(&root, &["hf-noncl".to_string()]).unwrap();
+        let md = std::fs::read_to_string(report).unwrap();
+        assert!(md.contains("| ficl | 2 | 9.0 ± 38.1 |"), "{md}");
+        assert!(md.contains("| ficl | 2 | 0.7000 ± 1.2706 |"), "{md}");
+        assert!(md.contains("| hf-noncl | 1 | 0.2000 |"), "{md}");
+        let noncl = md.find("| hf-noncl | 1").unwrap();
+        assert!(noncl < md.find("| ficl | 2").unwrap(), "order given first");
+        assert!(md.contains("| ficl | far/LF | "), "cost table names tasks: {md}");
+        for f in ["eval_return.png", "frac_tmax.png", "teacher_probs.png", "cost_per_step.png"] {
+            assert!(root.join(f).is_file(), "{f}");
+        }
+        assert!(!root.join("generalisation.png").exists());
+    }
+
+    #[test]
+    fn band_averages_interpolated_seeds() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = RunData::load(&fake_run(dir.path(), "ficl", 1, 0.6, 1.0)).unwrap();
+        let b = RunData::load(&fake_run(dir.path(), "ficl", 2, 0.8, 2.0)).unwrap();
+        let c = band("ficl", &[&a, &b], |e| e.mean_return);
+        // Grid ends at the shorter run's last eval (6 s); there a = 0.6, b(6 s) = 0.4.
+        assert_eq!(*c.x.last().unwrap(), 6.0);
+        assert!((c.mean.last().unwrap() - 0.5).abs() < 1e-12);
+        assert_eq!(c.label, "ficl (n=2)");
+    }
+
+    #[test]
+    fn empty_folder_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let err = build_report(dir.path(), &[]).unwrap_err().to_string();
+        assert!(err.contains("no run directories"), "{err}");
+    }
+}
