@@ -230,27 +230,26 @@ impl<E: Env> VecEnv<E> {
         self.task = task;
         let (vl, il) = (self.spec.vector_len, self.spec.image_len());
         let result: Result<(), VecEnvError> = self.pool.install(|| {
-            let reset =
-                |(i, (slot, vector, image)): (usize, (&mut Slot<E>, &mut [f32], &mut [u8]))| {
-                    slot.active = true;
-                    slot.task = task;
-                    slot.episode_return = 0.0;
-                    slot.length = 0;
-                    slot.finished_since_reset = 0;
-                    slot.just_finished = None;
-                    slot.reward = 0.0;
-                    slot.terminated = false;
-                    slot.truncated = false;
-                    slot.env
-                        .reset(task, &mut slot.rng, vector, image)
-                        .map_err(|source| VecEnvError::Env { env: i, source })
-                };
+            let reset = |i: usize, slot: &mut Slot<E>, vector: &mut [f32], image: &mut [u8]| {
+                slot.active = true;
+                slot.task = task;
+                slot.episode_return = 0.0;
+                slot.length = 0;
+                slot.finished_since_reset = 0;
+                slot.just_finished = None;
+                slot.reward = 0.0;
+                slot.terminated = false;
+                slot.truncated = false;
+                slot.env
+                    .reset(task, &mut slot.rng, vector, image)
+                    .map_err(|source| VecEnvError::Env { env: i, source })
+            };
             let results: Vec<Result<(), VecEnvError>> = if il == 0 {
                 self.slots
                     .par_iter_mut()
                     .zip(self.vectors.par_chunks_mut(vl))
                     .enumerate()
-                    .map(|(i, (s, v))| reset((i, (s, v, &mut []))))
+                    .map(|(i, (s, v))| reset(i, s, v, &mut []))
                     .collect()
             } else {
                 self.slots
@@ -258,7 +257,7 @@ impl<E: Env> VecEnv<E> {
                     .zip(self.vectors.par_chunks_mut(vl))
                     .zip(self.images.par_chunks_mut(il))
                     .enumerate()
-                    .map(|(i, ((s, v), im))| reset((i, (s, v, im))))
+                    .map(|(i, ((s, v), im))| reset(i, s, v, im))
                     .collect()
             };
             // The lowest failing index, whatever the thread count.

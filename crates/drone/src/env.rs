@@ -337,8 +337,8 @@ mod tests {
         assert_eq!(e.obs_spec().image, None);
         let t = e.episode();
         assert_eq!(t.difficulty, 1);
-        for i in 0..3 {
-            assert_eq!(v[i], (-(t.goal[i] + t.offset[i])) as f32);
+        for (i, vi) in v[..3].iter().enumerate() {
+            assert_eq!(*vi, (-(t.goal[i] + t.offset[i])) as f32);
         }
         assert_eq!(&v[3..], &[0.0; 5]);
         assert_eq!(
