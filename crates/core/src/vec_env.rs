@@ -295,8 +295,53 @@ impl<E: Env> VecEnv<E> {
         let (vl, il) = (self.spec.vector_len, self.spec.image_len());
         let task = self.task;
         let auto = self.auto_reset == AutoReset::On;
+        let results: Result<(), VecEnvError> = if self.pool.current_num_threads() == 1 {
+            // One thread: step on the calling thread, sparing the hand-off to a pool thread and
+            // back on every step (significant next to physics-only steps of ~50 ns).
+            (0..self.slots.len()).try_for_each(|i| {
+                step_slot(
+                    i,
+                    &mut self.slots[i],
+                    &actions[i * al..(i + 1) * al],
+                    &mut self.vectors[i * vl..(i + 1) * vl],
+                    &mut self.images[i * il..(i + 1) * il],
+                    &mut self.final_vectors[i * vl..(i + 1) * vl],
+                    &mut self.final_images[i * il..(i + 1) * il],
+                    task,
+                    auto,
+                )
+            })
+        } else {
+            self.step_parallel(actions, task, auto)
+        };
+        // Sequential, in index order: deterministic whatever the thread count.
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            self.rewards[i] = slot.reward;
+            self.terminated[i] = slot.terminated;
+            self.truncated[i] = slot.truncated;
+            self.active[i] = slot.active;
+            if let Some(ep) = slot.just_finished.take() {
+                self.episodes.push(ep);
+            }
+        }
+        self.steps += 1;
+        if results.is_err() {
+            // Only reachable through an Env that fails where check_action passed.
+            self.started = false;
+        }
+        results
+    }
+
+    /// Step every environment on the pool (see [`VecEnv::step`]).
+    fn step_parallel(
+        &mut self,
+        actions: &[f32],
+        task: TaskId,
+        auto: bool,
+    ) -> Result<(), VecEnvError> {
+        let (al, vl, il) = (self.action_len, self.spec.vector_len, self.spec.image_len());
         let min_len = (self.slots.len() / (4 * self.pool.current_num_threads())).max(1);
-        let results: Result<(), VecEnvError> = self.pool.install(|| {
+        self.pool.install(|| {
             let step = |i: usize,
                         slot: &mut Slot<E>,
                         a: &[f32],
@@ -329,23 +374,7 @@ impl<E: Env> VecEnv<E> {
                         step(i, s, a, v, im, fv, fim)
                     })
             }
-        });
-        // Sequential, in index order: deterministic whatever the thread count.
-        for (i, slot) in self.slots.iter_mut().enumerate() {
-            self.rewards[i] = slot.reward;
-            self.terminated[i] = slot.terminated;
-            self.truncated[i] = slot.truncated;
-            self.active[i] = slot.active;
-            if let Some(ep) = slot.just_finished.take() {
-                self.episodes.push(ep);
-            }
-        }
-        self.steps += 1;
-        if results.is_err() {
-            // Only reachable through an Env that fails where check_action passed.
-            self.started = false;
-        }
-        results
+        })
     }
 
     /// Observation vectors, `n · vector_len`, row-major.
