@@ -29,9 +29,13 @@ pub mod config;
 pub mod dynamics;
 pub mod env;
 pub mod episode;
+pub mod forest_camera;
+pub mod scene;
 
 pub use camera::{BlackCamera, Camera, CameraFactory};
 pub use config::{ConfigError, DifficultyLevel, DroneConfig};
 pub use dynamics::{DroneState, Dynamics};
 pub use env::{DroneEnv, ACTION_LEN, OBS_LEN};
 pub use episode::{time_limit, EpisodeParams};
+pub use forest_camera::{ForestCamera, RenderConfig, FIDELITY_NAMES};
+pub use scene::{build_forest, ForestConfig};

@@ -119,12 +119,44 @@ pub fn hash2(ix: i32, iy: i32, seed: u32) -> f32 {
     (h >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
+/// `min` without NaN handling (Rust's `f32::min` returns the non-NaN operand, which costs extra
+/// instructions in hot loops); with a NaN operand the result is either operand.
+#[inline(always)]
+pub fn fmin(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `max` without NaN handling; see [`fmin`].
+#[inline(always)]
+pub fn fmax(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `floor` as an integer without a libm call (baseline x86-64 has no SSE4.1 `roundss`); values
+/// beyond the i32 range saturate, NaN gives 0.
+#[inline(always)]
+pub fn floor_i32(v: f32) -> i32 {
+    let i = v as i32;
+    if (i as f32) > v {
+        i - 1
+    } else {
+        i
+    }
+}
+
 /// Smooth 2D value noise in [0, 1): bilinear interpolation of lattice hashes with a smoothstep.
 #[inline]
 pub fn value_noise(x: f32, y: f32, seed: u32) -> f32 {
-    let fx = x.floor();
-    let fy = y.floor();
-    let (ix, iy) = (fx as i32, fy as i32);
+    let (ix, iy) = (floor_i32(x), floor_i32(y));
+    let (fx, fy) = (ix as f32, iy as f32);
     let (tx, ty) = (x - fx, y - fy);
     let sx = tx * tx * (3.0 - 2.0 * tx);
     let sy = ty * ty * (3.0 - 2.0 * ty);

@@ -23,6 +23,8 @@ const SHADOW_BIAS: f32 = 0.02;
 #[derive(Clone, Debug, Default)]
 pub struct Renderer {
     internal: Vec<[f32; 3]>,
+    /// Per output column: source columns and weight of the second (nearest: weight 0).
+    columns: Vec<(u32, u32, f32)>,
 }
 
 impl Renderer {
@@ -73,36 +75,36 @@ impl Renderer {
                 self.internal.push(c);
             }
         }
-        let src = &self.internal;
-        match profile.upsample {
-            Upsample::Nearest => {
-                for i in 0..height {
-                    let si = (i * ih / height).min(ih - 1);
-                    for j in 0..width {
-                        let sj = (j * iw / width).min(iw - 1);
-                        let k = (i * width + j) * 3;
-                        out[k..k + 3].copy_from_slice(&quantize(src[si * iw + sj]));
-                    }
-                }
+        // Source columns per output column, computed once per frame (no division per pixel).
+        let bilinear = profile.upsample == Upsample::Bilinear;
+        let map = |o: usize, n_out: usize, n_in: usize| -> (u32, u32, f32) {
+            if bilinear {
+                let x = ((o as f32 + 0.5) * n_in as f32 / n_out as f32 - 0.5)
+                    .clamp(0.0, (n_in - 1) as f32);
+                let x0 = x as usize;
+                (x0 as u32, (x0 + 1).min(n_in - 1) as u32, x - x0 as f32)
+            } else {
+                let x = (o * n_in / n_out).min(n_in - 1) as u32;
+                (x, x, 0.0)
             }
-            Upsample::Bilinear => {
-                let fy = ih as f32 / height as f32;
-                let fx = iw as f32 / width as f32;
-                for i in 0..height {
-                    let y = ((i as f32 + 0.5) * fy - 0.5).clamp(0.0, (ih - 1) as f32);
-                    let y0 = y as usize;
-                    let y1 = (y0 + 1).min(ih - 1);
-                    let ty = y - y0 as f32;
-                    for j in 0..width {
-                        let x = ((j as f32 + 0.5) * fx - 0.5).clamp(0.0, (iw - 1) as f32);
-                        let x0 = x as usize;
-                        let x1 = (x0 + 1).min(iw - 1);
-                        let tx = x - x0 as f32;
-                        let top = mix(src[y0 * iw + x0], src[y0 * iw + x1], tx);
-                        let bottom = mix(src[y1 * iw + x0], src[y1 * iw + x1], tx);
-                        let k = (i * width + j) * 3;
-                        out[k..k + 3].copy_from_slice(&quantize(mix(top, bottom, ty)));
-                    }
+        };
+        self.columns.clear();
+        self.columns.extend((0..width).map(|j| map(j, width, iw)));
+        let src = &self.internal;
+        for i in 0..height {
+            let (y0, y1, ty) = map(i, height, ih);
+            let row0 = &src[y0 as usize * iw..(y0 as usize + 1) * iw];
+            let row1 = &src[y1 as usize * iw..(y1 as usize + 1) * iw];
+            let dst = &mut out[i * width * 3..(i + 1) * width * 3];
+            if bilinear {
+                for (px, &(x0, x1, tx)) in dst.chunks_exact_mut(3).zip(&self.columns) {
+                    let top = mix(row0[x0 as usize], row0[x1 as usize], tx);
+                    let bottom = mix(row1[x0 as usize], row1[x1 as usize], tx);
+                    px.copy_from_slice(&quantize(mix(top, bottom, ty)));
+                }
+            } else {
+                for (px, &(x0, _, _)) in dst.chunks_exact_mut(3).zip(&self.columns) {
+                    px.copy_from_slice(&quantize(row0[x0 as usize]));
                 }
             }
         }

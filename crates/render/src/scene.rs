@@ -5,7 +5,7 @@
 //! its ground projection crosses, and stops at the first cell whose exit lies beyond its nearest
 //! hit. A scene is cleared and refilled between episodes without freeing its buffers.
 
-use crate::math::V3;
+use crate::math::{floor_i32, fmax, fmin, V3};
 use crate::primitive::{intersect, Part, Primitive};
 use serde::{Deserialize, Serialize};
 
@@ -52,6 +52,19 @@ pub struct Hit {
     pub part: Part,
 }
 
+/// A primitive's entry in a grid cell: its vertical bounding cylinder (xy circle and z range) and
+/// detail range, tested before the exact shape so most misses never touch the primitive.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Item {
+    cx: f32,
+    cy: f32,
+    r2: f32,
+    zmin: f32,
+    zmax: f32,
+    index: u32,
+    detail: (u8, u8),
+}
+
 /// A drawable world: environment + primitives + the acceleration grid.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -65,7 +78,12 @@ pub struct Scene {
     origin: [f32; 2],
     cells: [usize; 2],
     cell_start: Vec<u32>,
-    cell_items: Vec<u32>,
+    cell_items: Vec<Item>,
+    /// Per cell: the z range its primitives occupy (empty cells: +inf, -inf).
+    cell_z: Vec<(f32, f32)>,
+    /// Blocks of `BLOCK × BLOCK` cells: counts per axis and z range per block.
+    blocks: [usize; 2],
+    block_z: Vec<(f32, f32)>,
     z_range: (f32, f32),
     built: bool,
 }
@@ -96,6 +114,9 @@ impl Scene {
             cells: [0; 2],
             cell_start: Vec::new(),
             cell_items: Vec::new(),
+            cell_z: Vec::new(),
+            blocks: [0; 2],
+            block_z: Vec::new(),
             z_range: (0.0, 0.0),
             built: false,
         }
@@ -127,6 +148,8 @@ impl Scene {
     pub fn build(&mut self) {
         self.cell_start.clear();
         self.cell_items.clear();
+        self.cell_z.clear();
+        self.block_z.clear();
         if self.primitives.is_empty() {
             self.cells = [0, 0];
             self.built = true;
@@ -164,16 +187,41 @@ impl Scene {
         for i in 0..n {
             self.cell_start[i + 1] += self.cell_start[i];
         }
-        self.cell_items.resize(self.cell_start[n] as usize, 0);
+        self.cell_items
+            .resize(self.cell_start[n] as usize, Item::default());
+        self.cell_z.resize(n, (f32::INFINITY, f32::NEG_INFINITY));
         let mut fill = self.cell_start[..n].to_vec();
         for (index, p) in self.primitives.iter().enumerate() {
             let (a, b) = p.bounds();
+            let (hx, hy) = (0.5 * (b.x - a.x), 0.5 * (b.y - a.y));
+            let item = Item {
+                cx: 0.5 * (a.x + b.x),
+                cy: 0.5 * (a.y + b.y),
+                r2: (hx * hx + hy * hy) * (1.0 + 1e-5),
+                zmin: a.z,
+                zmax: b.z,
+                index: index as u32,
+                detail: p.detail,
+            };
             for iy in range(a.y, lo.y, ny)..=range(b.y, lo.y, ny) {
                 for ix in range(a.x, lo.x, nx)..=range(b.x, lo.x, nx) {
                     let c = iy * nx + ix;
-                    self.cell_items[fill[c] as usize] = index as u32;
+                    self.cell_items[fill[c] as usize] = item;
                     fill[c] += 1;
+                    let z = &mut self.cell_z[c];
+                    *z = (z.0.min(a.z), z.1.max(b.z));
                 }
+            }
+        }
+        let (bx, by) = (nx.div_ceil(BLOCK), ny.div_ceil(BLOCK));
+        self.blocks = [bx, by];
+        self.block_z
+            .resize(bx * by, (f32::INFINITY, f32::NEG_INFINITY));
+        for iy in 0..ny {
+            for ix in 0..nx {
+                let (lo, hi) = self.cell_z[iy * nx + ix];
+                let b = &mut self.block_z[(iy / BLOCK) * bx + ix / BLOCK];
+                *b = (b.0.min(lo), b.1.max(hi));
             }
         }
         self.built = true;
@@ -181,6 +229,10 @@ impl Scene {
 
     /// Nearest primitive hit along `o + t d` (d unit length) with `t < t_max`, among primitives
     /// drawn at `detail`. With `any`, returns the first hit found (for shadow rays).
+    ///
+    /// Two-level traversal: a DDA over blocks of `BLOCK × BLOCK` cells skips blocks the ray
+    /// passes wholly above or below (the sky above the canopy), then a DDA over the block's cells
+    /// tests each cell's primitives, bounding cylinder first.
     #[inline]
     pub fn trace(&self, o: V3, d: V3, t_max: f32, detail: u8, any: bool) -> Option<Hit> {
         debug_assert!(
@@ -210,73 +262,241 @@ impl Scene {
                 let inv = 1.0 / d;
                 let (a, b) = ((lo - o) * inv, (hi - o) * inv);
                 let (a, b) = if a < b { (a, b) } else { (b, a) };
-                t0 = t0.max(a);
-                t1 = t1.min(b);
+                t0 = fmax(t0, a);
+                t1 = fmin(t1, b);
             }
         }
         if t0 > t1 || t1.is_nan() || t0.is_nan() {
             return None;
         }
-        let px = o.x + d.x * t0;
-        let py = o.y + d.y * t0;
-        let mut ix = (((px - gx0) / cell).floor().max(0.0) as usize).min(nx - 1);
-        let mut iy = (((py - gy0) / cell).floor().max(0.0) as usize).min(ny - 1);
-        let step_x: isize = if d.x > 0.0 { 1 } else { -1 };
-        let step_y: isize = if d.y > 0.0 { 1 } else { -1 };
-        let (dt_x, mut next_x) = if d.x.abs() < 1e-12 {
-            (f32::INFINITY, f32::INFINITY)
-        } else {
-            let edge = gx0 + (ix as f32 + if d.x > 0.0 { 1.0 } else { 0.0 }) * cell;
-            (cell / d.x.abs(), (edge - o.x) / d.x)
-        };
-        let (dt_y, mut next_y) = if d.y.abs() < 1e-12 {
-            (f32::INFINITY, f32::INFINITY)
-        } else {
-            let edge = gy0 + (iy as f32 + if d.y > 0.0 { 1.0 } else { 0.0 }) * cell;
-            (cell / d.y.abs(), (edge - o.y) / d.y)
-        };
-        let mut best: Option<Hit> = None;
-        let mut best_t = t1;
+        let ray = RayInfo::new(o, d);
+        let mut best = Best { hit: None, t: t1 };
+        let [bx, by] = self.blocks;
+        let bcell = cell * BLOCK as f32;
+        let mut coarse = Dda::new(&ray, t0, [gx0, gy0], bcell, [0, bx], [0, by]);
         loop {
-            let c = iy * nx + ix;
-            let (s, e) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
-            for &index in &self.cell_items[s..e] {
-                let p = &self.primitives[index as usize];
-                if detail < p.detail.0 || detail > p.detail.1 {
-                    continue;
-                }
-                if let Some((t, part)) = intersect(&p.shape, o, d, best_t) {
-                    best_t = t;
-                    best = Some(Hit {
-                        t,
-                        primitive: index,
-                        part,
-                    });
-                    if any {
-                        return best;
+            let (bix, biy) = (coarse.ix, coarse.iy);
+            let t_exit = fmin(coarse.exit(), best.t);
+            let (za, zb) = (o.z + d.z * coarse.t, o.z + d.z * t_exit);
+            let (zlo, zhi) = self.block_z[biy * bx + bix];
+            if fmax(za, zb) >= zlo && fmin(za, zb) <= zhi {
+                let xr = [bix * BLOCK, ((bix + 1) * BLOCK).min(nx)];
+                let yr = [biy * BLOCK, ((biy + 1) * BLOCK).min(ny)];
+                let mut fine = Dda::new(&ray, coarse.t, [gx0, gy0], cell, xr, yr);
+                loop {
+                    let t_cell_exit = fmin(fmin(fine.exit(), t_exit), best.t);
+                    if self.visit(
+                        fine.iy * nx + fine.ix,
+                        &ray,
+                        fine.t,
+                        t_cell_exit,
+                        detail,
+                        any,
+                        &mut best,
+                    ) {
+                        return best.hit;
+                    }
+                    if t_cell_exit >= fmin(t_exit, best.t) || !fine.step() {
+                        break;
                     }
                 }
             }
-            let exit = next_x.min(next_y);
-            if exit >= best_t {
-                return best;
-            }
-            if next_x < next_y {
-                let n = ix as isize + step_x;
-                if n < 0 || n >= nx as isize {
-                    return best;
-                }
-                ix = n as usize;
-                next_x += dt_x;
-            } else {
-                let n = iy as isize + step_y;
-                if n < 0 || n >= ny as isize {
-                    return best;
-                }
-                iy = n as usize;
-                next_y += dt_y;
+            if t_exit >= best.t || !coarse.step() {
+                return best.hit;
             }
         }
+    }
+
+    /// Tests the primitives of cell `c` for the ray's span `[t_enter, t_exit]`; returns true when
+    /// an any-hit query is answered.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn visit(
+        &self,
+        c: usize,
+        ray: &RayInfo,
+        t_enter: f32,
+        t_exit: f32,
+        detail: u8,
+        any: bool,
+        best: &mut Best,
+    ) -> bool {
+        let (o, d) = (ray.o, ray.d);
+        // Skip cells whose primitives lie wholly above or below the ray's span in the cell.
+        let (za, zb) = (o.z + d.z * t_enter, o.z + d.z * t_exit);
+        let (zlo, zhi) = self.cell_z[c];
+        if fmax(za, zb) < zlo || fmin(za, zb) > zhi {
+            return false;
+        }
+        let (s, e) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
+        for item in &self.cell_items[s..e] {
+            if detail < item.detail.0 || detail > item.detail.1 {
+                continue;
+            }
+            // Bounding cylinder: the ray's t-span inside the xy circle, then z overlap.
+            let (ox, oy) = (o.x - item.cx, o.y - item.cy);
+            let cc = ox * ox + oy * oy - item.r2;
+            if ray.a_xy > 1e-12 {
+                let b = ox * d.x + oy * d.y;
+                let disc = b * b - ray.a_xy * cc;
+                if disc < 0.0 {
+                    continue;
+                }
+                let sq = disc.sqrt();
+                let ta = fmax((-b - sq) * ray.inv_a_xy, 0.0);
+                let tb = (-b + sq) * ray.inv_a_xy;
+                if tb < 0.0 || ta > best.t {
+                    continue;
+                }
+                let (z0, z1) = (o.z + d.z * ta, o.z + d.z * tb);
+                if fmax(z0, z1) < item.zmin || fmin(z0, z1) > item.zmax {
+                    continue;
+                }
+            } else if cc > 0.0 {
+                continue;
+            }
+            let p = &self.primitives[item.index as usize];
+            if let Some((t, part)) = intersect(&p.shape, o, d, best.t) {
+                best.t = t;
+                best.hit = Some(Hit {
+                    t,
+                    primitive: item.index,
+                    part,
+                });
+                if any {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+/// Cells per block side in the coarse level of the grid.
+const BLOCK: usize = 4;
+
+/// Per-ray constants.
+struct RayInfo {
+    o: V3,
+    d: V3,
+    inv_dx: f32,
+    inv_dy: f32,
+    a_xy: f32,
+    inv_a_xy: f32,
+}
+
+impl RayInfo {
+    #[inline]
+    fn new(o: V3, d: V3) -> Self {
+        let inv = |v: f32| {
+            if v.abs() < 1e-12 {
+                f32::INFINITY
+            } else {
+                1.0 / v
+            }
+        };
+        let a_xy = d.x * d.x + d.y * d.y;
+        Self {
+            o,
+            d,
+            inv_dx: inv(d.x),
+            inv_dy: inv(d.y),
+            a_xy,
+            inv_a_xy: if a_xy > 1e-12 { 1.0 / a_xy } else { 0.0 },
+        }
+    }
+}
+
+/// The nearest hit so far and its distance (the traversal's far limit).
+struct Best {
+    hit: Option<Hit>,
+    t: f32,
+}
+
+/// Amanatides–Woo 2D traversal over cells `x_range × y_range` (half-open) of a grid with the
+/// given origin and cell size, starting at ray parameter `t`.
+struct Dda {
+    ix: usize,
+    iy: usize,
+    range: [usize; 4],
+    step_x: isize,
+    step_y: isize,
+    next_x: f32,
+    next_y: f32,
+    dt_x: f32,
+    dt_y: f32,
+    /// Ray parameter where the current cell is entered.
+    t: f32,
+}
+
+impl Dda {
+    #[inline(always)]
+    fn new(
+        ray: &RayInfo,
+        t: f32,
+        origin: [f32; 2],
+        cell: f32,
+        xr: [usize; 2],
+        yr: [usize; 2],
+    ) -> Self {
+        let (o, d) = (ray.o, ray.d);
+        let px = o.x + d.x * t;
+        let py = o.y + d.y * t;
+        let clamp = |v: f32, r: [usize; 2]| (floor_i32(v).max(0) as usize).clamp(r[0], r[1] - 1);
+        let inv_cell = 1.0 / cell;
+        let ix = clamp((px - origin[0]) * inv_cell, xr);
+        let iy = clamp((py - origin[1]) * inv_cell, yr);
+        let axis = |i: usize, dv: f32, inv: f32, ov: f32, g0: f32| -> (f32, f32) {
+            if !inv.is_finite() {
+                (f32::INFINITY, f32::INFINITY)
+            } else {
+                let edge = g0 + (i as f32 + if dv > 0.0 { 1.0 } else { 0.0 }) * cell;
+                (cell * inv.abs(), (edge - ov) * inv)
+            }
+        };
+        let (dt_x, next_x) = axis(ix, d.x, ray.inv_dx, o.x, origin[0]);
+        let (dt_y, next_y) = axis(iy, d.y, ray.inv_dy, o.y, origin[1]);
+        Self {
+            ix,
+            iy,
+            range: [xr[0], xr[1], yr[0], yr[1]],
+            step_x: if d.x > 0.0 { 1 } else { -1 },
+            step_y: if d.y > 0.0 { 1 } else { -1 },
+            next_x,
+            next_y,
+            dt_x,
+            dt_y,
+            t,
+        }
+    }
+
+    /// Ray parameter where the current cell is left.
+    #[inline(always)]
+    fn exit(&self) -> f32 {
+        fmin(self.next_x, self.next_y)
+    }
+
+    /// Moves to the next cell; false when leaving the range.
+    #[inline(always)]
+    fn step(&mut self) -> bool {
+        if self.next_x < self.next_y {
+            let n = self.ix as isize + self.step_x;
+            if n < self.range[0] as isize || n >= self.range[1] as isize {
+                return false;
+            }
+            self.ix = n as usize;
+            self.t = self.next_x;
+            self.next_x += self.dt_x;
+        } else {
+            let n = self.iy as isize + self.step_y;
+            if n < self.range[2] as isize || n >= self.range[3] as isize {
+                return false;
+            }
+            self.iy = n as usize;
+            self.t = self.next_y;
+            self.next_y += self.dt_y;
+        }
+        true
     }
 }
 

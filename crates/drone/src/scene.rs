@@ -1,0 +1,483 @@
+//! The scenario's world: a forested plain built procedurally from the episode seed, with the
+//! crisis worker in a Red Cross vest standing at the goal. Geometry only; drawing is ficl-render's.
+//!
+//! **Ground height (ours).** The ground plane lies at `z = ground_z` (default −1.5) below the
+//! drone's start height `z = 0`, and the worker stands on it, so the goal point `z = 0` lies in
+//! the worker's vest, at chest height: the drone starts hovering at head height and reaching the
+//! goal means reaching the worker. Trees keep a clearing around the worker and the start.
+//!
+//! Levels of detail (the `detail` range of each primitive, chosen by the fidelity profile's
+//! `max_detail`): 0 draws trees as trunk + one crown; 1 adds bushes and rocks; 2 splits crowns into
+//! two tiers and adds saplings. The worker is drawn at every level. The layout uses its own
+//! SplitMix64 stream, so a seed gives the same forest on every platform.
+
+use ficl_render::{Environment, Material, Pattern, Primitive, Scene, Shape};
+use serde::{Deserialize, Serialize};
+
+use crate::config::ConfigError;
+
+/// How the forest is laid out. Embedded as `[render.forest]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ForestConfig {
+    /// Height of the ground plane relative to the start/goal height z = 0, m (default −1.5; ours).
+    pub ground_z: f32,
+    /// Trees are placed on a jittered grid of this spacing, m (default 12).
+    pub tree_spacing: f32,
+    /// Probability that a grid cell holds a tree, in [0, 1] (default 0.85).
+    pub tree_probability: f32,
+    /// Bushes/rocks per tree cell on average, ≥ 0 (default 0.6; detail ≥ 1).
+    pub undergrowth_per_cell: f32,
+    /// No tree trunk closer than this to the worker, m (default 6).
+    pub worker_clearing: f32,
+    /// No tree trunk closer than this to the start (origin), m (default 5).
+    pub start_clearing: f32,
+    /// The forest spans x ∈ [−margin_behind, goal_x + margin_ahead] and |y − goal_y| ≤ half_width, m
+    /// (defaults 80, 120, 160). Beyond it the plain is empty.
+    pub margin_behind: f32,
+    pub margin_ahead: f32,
+    pub half_width: f32,
+}
+
+impl Default for ForestConfig {
+    fn default() -> Self {
+        Self {
+            ground_z: -1.5,
+            tree_spacing: 12.0,
+            tree_probability: 0.85,
+            undergrowth_per_cell: 0.6,
+            worker_clearing: 6.0,
+            start_clearing: 5.0,
+            margin_behind: 80.0,
+            margin_ahead: 120.0,
+            half_width: 160.0,
+        }
+    }
+}
+
+impl ForestConfig {
+    /// Range checks; `path` is the table path (e.g. `render.forest`).
+    pub fn validate(&self, path: &str) -> Result<(), ConfigError> {
+        let bad = |field: &str, allowed: &str, got: f32| {
+            Err(ConfigError(format!(
+                "{path}.{field} must be {allowed} (got {got})"
+            )))
+        };
+        if !self.ground_z.is_finite() || self.ground_z > -0.1 || self.ground_z < -100.0 {
+            return bad("ground_z", "in [-100, -0.1]", self.ground_z);
+        }
+        if !(self.tree_spacing >= 3.0 && self.tree_spacing <= 1000.0) {
+            return bad("tree_spacing", "in [3, 1000]", self.tree_spacing);
+        }
+        if !(0.0..=1.0).contains(&self.tree_probability) {
+            return bad("tree_probability", "in [0, 1]", self.tree_probability);
+        }
+        if !(0.0..=10.0).contains(&self.undergrowth_per_cell) {
+            return bad(
+                "undergrowth_per_cell",
+                "in [0, 10]",
+                self.undergrowth_per_cell,
+            );
+        }
+        for (field, v) in [
+            ("worker_clearing", self.worker_clearing),
+            ("start_clearing", self.start_clearing),
+            ("margin_behind", self.margin_behind),
+            ("margin_ahead", self.margin_ahead),
+            ("half_width", self.half_width),
+        ] {
+            if !(0.0..=10_000.0).contains(&v) {
+                return bad(field, "in [0, 10000]", v);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The worker's vest colour (pure, saturated red: nothing else in the scene is red).
+pub const VEST_RED: [f32; 3] = [0.86, 0.06, 0.06];
+/// The emblem patch on the vest's front and back.
+pub const VEST_WHITE: [f32; 3] = [0.96, 0.96, 0.96];
+/// Height of the worker, m.
+pub const WORKER_HEIGHT: f32 = 1.8;
+
+/// SplitMix64: tiny, fast, platform-independent.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 * (1.0 / 16_777_216.0)
+    }
+
+    /// Uniform in [lo, hi).
+    fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.unit()
+    }
+}
+
+fn jitter(rng: &mut SplitMix, c: [f32; 3], amount: f32) -> [f32; 3] {
+    let k = 1.0 + rng.range(-amount, amount);
+    [
+        (c[0] * k).min(1.0),
+        (c[1] * k).min(1.0),
+        (c[2] * k).min(1.0),
+    ]
+}
+
+/// Fills `scene` (cleared first, buffers kept) with the forest of `seed` and the worker at
+/// `goal`, then builds its grid.
+pub fn build_forest(scene: &mut Scene, config: &ForestConfig, seed: u64, goal: [f32; 3]) {
+    let g = config.ground_z;
+    let mut rng = SplitMix(seed ^ 0x5eed_f0e5_7000_0001);
+    scene.clear();
+    scene.environment = Environment {
+        ground_z: g,
+        texture_seed: rng.next_u64() as u32,
+        ..Environment::default()
+    };
+    let (gx, gy) = (
+        if goal[0].is_finite() { goal[0] } else { 0.0 },
+        if goal[1].is_finite() { goal[1] } else { 0.0 },
+    );
+    push_worker(scene, gx, gy, g);
+
+    let s = config.tree_spacing;
+    let x0 = -config.margin_behind;
+    let x1 = gx.max(0.0) + config.margin_ahead;
+    let (y0, y1) = (gy - config.half_width, gy + config.half_width);
+    let nx = ((x1 - x0) / s).ceil().max(0.0) as usize;
+    let ny = ((y1 - y0) / s).ceil().max(0.0) as usize;
+    let far =
+        |x: f32, y: f32, cx: f32, cy: f32, r: f32| (x - cx).powi(2) + (y - cy).powi(2) >= r * r;
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let cx = x0 + ix as f32 * s;
+            let cy = y0 + iy as f32 * s;
+            // A fixed number of draws per cell keeps the layout of one cell independent of
+            // whether its neighbours hold trees.
+            let mut cell = SplitMix(rng.next_u64());
+            let present = cell.unit() < config.tree_probability;
+            let x = cx + cell.range(0.1, 0.9) * s;
+            let y = cy + cell.range(0.1, 0.9) * s;
+            let clear = far(x, y, gx, gy, config.worker_clearing)
+                && far(x, y, 0.0, 0.0, config.start_clearing);
+            if present && clear {
+                push_tree(scene, &mut cell, x, y, g);
+            }
+            // Undergrowth: bushes and rocks (detail ≥ 1) and saplings (detail 2).
+            let mut n = config.undergrowth_per_cell;
+            while n > 0.0 {
+                let p = n.min(1.0);
+                n -= 1.0;
+                if cell.unit() >= p {
+                    continue;
+                }
+                let ux = cx + cell.unit() * s;
+                let uy = cy + cell.unit() * s;
+                let kind = cell.unit();
+                let near_worker = !far(ux, uy, gx, gy, 2.5);
+                let near_start = !far(ux, uy, 0.0, 0.0, 2.0);
+                if near_worker || near_start {
+                    continue;
+                }
+                push_undergrowth(scene, &mut cell, kind, ux, uy, g);
+            }
+        }
+    }
+    scene.build();
+}
+
+/// The worker: trousers, a red vest with a white patch carrying a red cross on front and back,
+/// sleeves, a head; 1.8 m tall, facing −x (towards the start).
+fn push_worker(scene: &mut Scene, x: f32, y: f32, g: f32) {
+    let all = |shape, material| Primitive::always(shape, material);
+    let trousers = Material::plain([0.16, 0.18, 0.30]);
+    scene.push(all(
+        Shape::Box {
+            min: [x - 0.13, y - 0.2, g],
+            max: [x + 0.13, y + 0.2, g + 0.86],
+        },
+        trousers,
+    ));
+    let vest = Material {
+        color: VEST_RED,
+        pattern: Pattern::CrossPatch {
+            patch: VEST_WHITE,
+            cross: VEST_RED,
+        },
+    };
+    scene.push(all(
+        Shape::Box {
+            min: [x - 0.16, y - 0.27, g + 0.86],
+            max: [x + 0.16, y + 0.27, g + 1.52],
+        },
+        vest,
+    ));
+    let sleeves = Material::plain([0.20, 0.24, 0.36]);
+    for side in [-1.0f32, 1.0] {
+        let (a, b) = (y + side * 0.27, y + side * 0.37);
+        scene.push(all(
+            Shape::Box {
+                min: [x - 0.08, a.min(b), g + 0.80],
+                max: [x + 0.08, a.max(b), g + 1.48],
+            },
+            sleeves,
+        ));
+    }
+    scene.push(all(
+        Shape::Sphere {
+            center: [x, y, g + WORKER_HEIGHT - 0.14],
+            radius: 0.14,
+        },
+        Material::plain([0.80, 0.62, 0.48]),
+    ));
+}
+
+/// A conifer (trunk + cone; two tiers at detail 2) or a broadleaf tree (trunk + sphere crown; a
+/// second lobe at detail 2).
+fn push_tree(scene: &mut Scene, rng: &mut SplitMix, x: f32, y: f32, g: f32) {
+    let bark = Material::plain(jitter(rng, [0.36, 0.25, 0.15], 0.15));
+    let conifer = rng.unit() < 0.6;
+    let foliage_base = if conifer {
+        [0.12, 0.32, 0.14]
+    } else {
+        [0.22, 0.42, 0.14]
+    };
+    let foliage = Material::plain(jitter(rng, foliage_base, 0.2));
+    let low = (0u8, 1u8);
+    let high = (2u8, u8::MAX);
+    if conifer {
+        let height = rng.range(8.0, 13.0);
+        let radius = rng.range(1.8, 2.8);
+        let crown_base = g + rng.range(2.2, 3.2);
+        let trunk_r = rng.range(0.22, 0.34);
+        scene.push(Primitive::always(
+            Shape::Cylinder {
+                base: [x, y, g],
+                radius: trunk_r,
+                height: crown_base - g + 0.5,
+            },
+            bark,
+        ));
+        let crown_h = g + height - crown_base;
+        scene.push(Primitive {
+            shape: Shape::Cone {
+                base: [x, y, crown_base],
+                radius,
+                height: crown_h,
+            },
+            material: foliage,
+            detail: low,
+        });
+        // Two overlapping tiers: a wide lower one and a narrower upper one.
+        scene.push(Primitive {
+            shape: Shape::Cone {
+                base: [x, y, crown_base],
+                radius,
+                height: crown_h * 0.62,
+            },
+            material: foliage,
+            detail: high,
+        });
+        let upper = Material::plain(jitter(rng, foliage.color, 0.1));
+        scene.push(Primitive {
+            shape: Shape::Cone {
+                base: [x, y, crown_base + crown_h * 0.38],
+                radius: radius * 0.72,
+                height: crown_h * 0.62,
+            },
+            material: upper,
+            detail: high,
+        });
+    } else {
+        let radius = rng.range(2.0, 3.0);
+        let centre = g + rng.range(4.5, 6.5);
+        let trunk_r = rng.range(0.2, 0.3);
+        scene.push(Primitive::always(
+            Shape::Cylinder {
+                base: [x, y, g],
+                radius: trunk_r,
+                height: centre - g,
+            },
+            bark,
+        ));
+        scene.push(Primitive::always(
+            Shape::Sphere {
+                center: [x, y, centre],
+                radius,
+            },
+            foliage,
+        ));
+        let (dx, dy) = (rng.range(-0.8, 0.8), rng.range(-0.8, 0.8));
+        scene.push(Primitive {
+            shape: Shape::Sphere {
+                center: [x + dx, y + dy, centre + radius * 0.6],
+                radius: radius * 0.65,
+            },
+            material: Material::plain(jitter(rng, foliage.color, 0.12)),
+            detail: high,
+        });
+    }
+}
+
+/// A bush (half-buried sphere) or rock (low box) at detail ≥ 1, or a sapling at detail 2.
+fn push_undergrowth(scene: &mut Scene, rng: &mut SplitMix, kind: f32, x: f32, y: f32, g: f32) {
+    if kind < 0.55 {
+        let r = rng.range(0.5, 1.0);
+        scene.push(Primitive {
+            shape: Shape::Sphere {
+                center: [x, y, g + r * 0.2],
+                radius: r,
+            },
+            material: Material::plain(jitter(rng, [0.20, 0.38, 0.13], 0.2)),
+            detail: (1, u8::MAX),
+        });
+    } else if kind < 0.8 {
+        let (hx, hy, hz) = (
+            rng.range(0.3, 0.8),
+            rng.range(0.3, 0.8),
+            rng.range(0.2, 0.5),
+        );
+        scene.push(Primitive {
+            shape: Shape::Box {
+                min: [x - hx, y - hy, g - 0.1],
+                max: [x + hx, y + hy, g + hz],
+            },
+            material: Material::plain(jitter(rng, [0.50, 0.49, 0.46], 0.15)),
+            detail: (1, u8::MAX),
+        });
+    } else {
+        let h = rng.range(2.0, 3.5);
+        scene.push(Primitive {
+            shape: Shape::Cylinder {
+                base: [x, y, g],
+                radius: 0.08,
+                height: h * 0.4,
+            },
+            material: Material::plain([0.36, 0.25, 0.15]),
+            detail: (2, u8::MAX),
+        });
+        scene.push(Primitive {
+            shape: Shape::Cone {
+                base: [x, y, g + h * 0.3],
+                radius: h * 0.28,
+                height: h * 0.7,
+            },
+            material: Material::plain(jitter(rng, [0.14, 0.36, 0.15], 0.2)),
+            detail: (2, u8::MAX),
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn forest(seed: u64, goal: [f32; 3]) -> Scene {
+        let mut s = Scene::default();
+        build_forest(&mut s, &ForestConfig::default(), seed, goal);
+        s
+    }
+
+    #[test]
+    fn no_tree_stands_on_the_worker_or_the_start() {
+        let cfg = ForestConfig::default();
+        for seed in 0..20 {
+            let goal = [45.0 + seed as f32 * 0.3, -12.0 + seed as f32, 0.0];
+            let s = forest(seed, goal);
+            for p in s.primitives() {
+                if let Shape::Cylinder { base, radius, .. } = p.shape {
+                    if radius > 0.15 {
+                        let dw = ((base[0] - goal[0]).powi(2) + (base[1] - goal[1]).powi(2)).sqrt();
+                        let ds = (base[0].powi(2) + base[1].powi(2)).sqrt();
+                        assert!(dw >= cfg.worker_clearing && ds >= cfg.start_clearing);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_worker_stands_on_the_ground_with_the_goal_in_the_vest() {
+        let s = forest(1, [45.0, 3.0, 0.0]);
+        let vest = s
+            .primitives()
+            .iter()
+            .find(|p| p.material.color == VEST_RED)
+            .expect("a vest");
+        let (lo, hi) = vest.bounds();
+        assert!(
+            lo.z < 0.0 && hi.z > 0.0,
+            "goal height z = 0 is inside the vest"
+        );
+        assert!(lo.x < 45.0 && hi.x > 45.0 && lo.y < 3.0 && hi.y > 3.0);
+        let top = s.primitives()[..5]
+            .iter()
+            .map(|p| p.bounds().1.z)
+            .fold(f32::MIN, f32::max);
+        assert!(
+            (top - (-1.5 + WORKER_HEIGHT)).abs() < 1e-5,
+            "1.8 m tall on the ground"
+        );
+        assert_eq!(s.environment.ground_z, -1.5);
+    }
+
+    #[test]
+    fn same_seed_same_forest_and_different_seed_different_forest() {
+        let a = forest(3, [45.0, 0.0, 0.0]);
+        let b = forest(3, [45.0, 0.0, 0.0]);
+        let c = forest(4, [45.0, 0.0, 0.0]);
+        assert_eq!(a.primitives(), b.primitives());
+        assert_ne!(a.primitives(), c.primitives());
+        // A few hundred trees over the near-goal forest (245 × 320 m at 12 m spacing ≈ 540 cells).
+        let trunks = a
+            .primitives()
+            .iter()
+            .filter(|p| matches!(p.shape, Shape::Cylinder { radius, .. } if radius > 0.15))
+            .count();
+        assert!((300..600).contains(&trunks), "{trunks} trees");
+    }
+
+    #[test]
+    fn rebuilding_reuses_the_scene() {
+        let mut s = forest(1, [235.0, 40.0, 0.0]);
+        let far_count = s.primitives().len();
+        build_forest(&mut s, &ForestConfig::default(), 1, [45.0, 0.0, 0.0]);
+        assert!(
+            s.primitives().len() < far_count,
+            "the near forest is smaller"
+        );
+        assert_eq!(s.primitives(), forest(1, [45.0, 0.0, 0.0]).primitives());
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let c = ForestConfig {
+            tree_probability: 1.5,
+            ..ForestConfig::default()
+        };
+        assert_eq!(
+            c.validate("render.forest").unwrap_err().to_string(),
+            "render.forest.tree_probability must be in [0, 1] (got 1.5)"
+        );
+        let c = ForestConfig {
+            ground_z: 0.5,
+            ..ForestConfig::default()
+        };
+        assert!(c
+            .validate("render.forest")
+            .unwrap_err()
+            .to_string()
+            .contains("ground_z"));
+        ForestConfig::default().validate("render.forest").unwrap();
+    }
+}
