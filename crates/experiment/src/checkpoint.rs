@@ -1,0 +1,91 @@
+//! Run checkpoints: the runner's own state plus the student's bytes, in one atomically written file.
+//!
+//! Layout: `b"FICLCKPT"`, a little-endian `u32` format version (1), a `u64` byte length of a JSON
+//! document ([`RunnerState`]), that document, then the student's bytes to the end of the file.
+//! One file (not two) so that the runner state and the parameters can never disagree after a
+//! crash. The teacher is not stored: on resume it is rebuilt by replaying `iterations.csv`, which
+//! holds every outcome it ever observed (teachers are deterministic given their outcomes).
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+
+const MAGIC: &[u8; 8] = b"FICLCKPT";
+const VERSION: u32 = 1;
+
+/// Where the outer loop stood after an iteration.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunnerState {
+    /// Outer iterations completed (the next one is `iteration + 1`).
+    pub iteration: u64,
+    pub cum_steps: u64,
+    pub cum_episodes: u64,
+    pub cum_sample_s: f64,
+    pub cum_update_s: f64,
+    /// Word position of the teacher-sampling RNG (ChaCha8, a `u128` as a decimal string).
+    pub rng_word_pos: String,
+    /// Best evaluation so far: (mean return, iteration) and (mean fraction of Tmax, iteration).
+    pub best_return: Option<(f64, u64)>,
+    pub best_frac_tmax: Option<(f64, u64)>,
+    /// Iteration of the last evaluation written to eval.csv.
+    pub last_eval: Option<u64>,
+}
+
+/// Serialises a checkpoint.
+pub fn encode(state: &RunnerState, student: &[u8]) -> Vec<u8> {
+    let json = serde_json::to_vec(state).unwrap_or_default();
+    let mut out = Vec::with_capacity(20 + json.len() + student.len());
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&VERSION.to_le_bytes());
+    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+    out.extend_from_slice(&json);
+    out.extend_from_slice(student);
+    out
+}
+
+/// Parses a checkpoint into the runner state and the student's bytes.
+pub fn decode(bytes: &[u8]) -> Result<(RunnerState, &[u8])> {
+    if bytes.len() < 20 || &bytes[..8] != MAGIC {
+        bail!("not a FICL run checkpoint (bad magic)");
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap_or_default());
+    if version != VERSION {
+        bail!("checkpoint format version {version}, this build reads {VERSION}");
+    }
+    let len = u64::from_le_bytes(bytes[12..20].try_into().unwrap_or_default()) as usize;
+    let end = 20usize.checked_add(len).filter(|&e| e <= bytes.len());
+    let Some(end) = end else { bail!("checkpoint truncated") };
+    let state: RunnerState = serde_json::from_slice(&bytes[20..end]).context("checkpoint state")?;
+    Ok((state, &bytes[end..]))
+}
+
+/// Reads and decodes a checkpoint file; returns the state and the student's bytes.
+pub fn read(path: &std::path::Path) -> Result<(RunnerState, Vec<u8>)> {
+    let bytes = std::fs::read(path).with_context(|| format!("while reading checkpoint {}", path.display()))?;
+    let (state, student) = decode(&bytes).with_context(|| format!("in checkpoint {}", path.display()))?;
+    Ok((state, student.to_vec()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_corruption() {
+        let s = RunnerState {
+            iteration: 7,
+            cum_steps: 1234,
+            rng_word_pos: "99".into(),
+            best_return: Some((0.5, 5)),
+            ..RunnerState::default()
+        };
+        let bytes = encode(&s, b"params");
+        let (back, student) = decode(&bytes).unwrap();
+        assert_eq!(back, s);
+        assert_eq!(student, b"params");
+        assert!(decode(&bytes[..15]).is_err());
+        assert!(decode(b"NOTACKPTxxxxxxxxxxxxxxxx").unwrap_err().to_string().contains("bad magic"));
+        let mut cut = bytes.clone();
+        cut.truncate(25);
+        assert!(decode(&cut).is_err());
+    }
+}

@@ -1,0 +1,62 @@
+//! The `Student` seam: what the outer loop needs from a learner, and nothing more.
+//!
+//! The runner acts in batches, hands every step back as a [`StepRecord`], closes each
+//! environment's segment with [`Student::cut`] and calls [`Student::update`] once per outer
+//! iteration; checkpoints are opaque bytes. `PpoStudent` (in `ppo_student`) adapts ficl-agent's
+//! PPO `Agent` to it; the tests drive the loop with a tiny hand-written student, so the
+//! loop's bookkeeping (budgets, logs, checkpoints, resume) is tested in milliseconds.
+
+use anyhow::Result;
+
+use crate::metrics::UpdateMetrics;
+
+/// Actions for a batch of `n` observations (row-major `n · action_len`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Act {
+    /// What the environments receive, each component in `[-1, 1]`.
+    pub actions: Vec<f32>,
+    /// What the learner wants stored (e.g. the Gaussian sample before squashing).
+    pub samples: Vec<f32>,
+    pub log_probs: Vec<f32>,
+    pub values: Vec<f32>,
+}
+
+/// One environment step as the student must store it.
+#[derive(Clone, Copy, Debug)]
+pub struct StepRecord<'a> {
+    /// The observation the action was chosen from.
+    pub vector: &'a [f32],
+    pub image: &'a [u8],
+    /// This environment's row of `Act::samples`, `log_probs`, `values`.
+    pub sample: &'a [f32],
+    pub log_prob: f32,
+    pub value: f32,
+    pub reward: f32,
+    pub terminated: bool,
+    pub truncated: bool,
+    /// The episode's final observation when `truncated` (for bootstrapping); else may be empty.
+    pub final_vector: &'a [f32],
+    pub final_image: &'a [u8],
+}
+
+/// A learner the outer loop can train, evaluate and checkpoint.
+pub trait Student {
+    /// Act on `n` observations; `deterministic` = the mean action (evaluation).
+    fn act(&mut self, vectors: &[f32], images: &[u8], n: usize, deterministic: bool) -> Result<Act>;
+    /// Store one step of environment `env` for the next update.
+    fn record(&mut self, env: usize, step: &StepRecord) -> Result<()>;
+    /// Close environment `env`'s run of steps; `next_*` is the observation after its last step,
+    /// used to bootstrap when that step did not end the episode.
+    fn cut(&mut self, env: usize, next_vector: &[f32], next_image: &[u8]) -> Result<()>;
+    /// Learn from everything stored since the last update, then forget it. `progress` is the
+    /// fraction of the run's budget already used, in `[0, 1]` (learning-rate annealing).
+    fn update(&mut self, progress: f64) -> Result<UpdateMetrics>;
+    /// Everything needed to continue training: parameters, optimiser, normalisers, RNG.
+    fn to_bytes(&self) -> Result<Vec<u8>>;
+    /// Restores [`Student::to_bytes`] output (same architecture).
+    fn load_bytes(&mut self, bytes: &[u8]) -> Result<()>;
+    /// One line for logs, e.g. parameter count and FLOPs per frame.
+    fn describe(&self) -> String {
+        String::new()
+    }
+}
