@@ -1,0 +1,339 @@
+//! The [`Agent`]: network + optimiser + normalisers + RNG, and acting with it.
+//!
+//! Acting is batched: one forward pass for `n` observations, built from the caller's flat slices
+//! with one tensor per input. Sampling happens on the CPU from the agent's own seeded RNG, so a
+//! seed gives the same actions on any backend. The vector observation is normalised with the
+//! statistics frozen since the last update (they are refreshed at the end of
+//! [`Agent::update`], so acting and learning on one rollout see the same normalisation and PPO's
+//! ratio starts at exactly 1). Learning lives in [`crate::ppo`], checkpoints in
+//! [`crate::checkpoint`].
+
+use burn::optim::{AdamConfig, ModuleOptimizer};
+use burn::prelude::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use ficl_core::env::ObsSpec;
+
+use crate::config::{NetworkConfig, PpoConfig};
+use crate::distribution::gaussian_entropy;
+use crate::error::AgentError;
+use crate::network::{flops_per_frame, images_to_tensor, ActorCritic};
+use crate::normalize::{RewardScaler, RunningMeanStd};
+
+/// Where the tensors live. Only `Cpu` is compiled by default; the GPU kinds need the `cuda` or
+/// `wgpu` cargo feature.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ComputeDevice {
+    /// burn's pure-Rust `flex` CPU backend (default).
+    #[default]
+    Cpu,
+    /// CUDA device 0 (feature `cuda`).
+    Cuda,
+    /// The default wgpu adapter (feature `wgpu`).
+    Wgpu,
+}
+
+impl ComputeDevice {
+    pub(crate) fn device(self) -> Result<Device, AgentError> {
+        match self {
+            #[cfg(feature = "flex")]
+            ComputeDevice::Cpu => Ok(Device::flex()),
+            #[cfg(feature = "cuda")]
+            ComputeDevice::Cuda => Ok(Device::cuda(0)),
+            #[cfg(feature = "wgpu")]
+            ComputeDevice::Wgpu => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+            #[allow(unreachable_patterns)]
+            other => Err(AgentError::Device(format!(
+                "{other:?} is not compiled in (build ficl-agent with its cargo feature)"
+            ))),
+        }
+    }
+}
+
+/// The student's two config tables, for callers that keep them together.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AgentConfig {
+    pub network: NetworkConfig,
+    pub ppo: PpoConfig,
+}
+
+/// What [`Agent::act`] returns for a batch of `n` observations.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ActOutput {
+    /// Actions for the environments, in `[-1, 1]`, `n · action_dim` row-major.
+    pub actions: Vec<f32>,
+    /// The Gaussian samples the actions came from (store these in the rollout), `n · action_dim`.
+    /// Deterministic acting: the means.
+    pub samples: Vec<f32>,
+    /// `log π(action | obs)` per environment (with the tanh correction when squashing).
+    pub log_probs: Vec<f32>,
+    /// `V(obs)` per environment.
+    pub values: Vec<f32>,
+}
+
+/// An actor-critic trained by PPO. See the crate docs for a walk-through.
+pub struct Agent {
+    pub(crate) network: NetworkConfig,
+    pub(crate) ppo: PpoConfig,
+    pub(crate) spec: ObsSpec,
+    pub(crate) action_dim: usize,
+    /// Autodiff device (training) and its plain counterpart (acting).
+    pub(crate) device: Device,
+    pub(crate) infer_device: Device,
+    pub(crate) model: ActorCritic,
+    /// `model.valid()`, refreshed after every update.
+    pub(crate) infer: ActorCritic,
+    pub(crate) optim: ModuleOptimizer,
+    pub(crate) obs_rms: RunningMeanStd,
+    pub(crate) reward_scaler: RewardScaler,
+    pub(crate) rng: ChaCha8Rng,
+    /// Cached `log_std` values for sampling.
+    pub(crate) log_std: Vec<f32>,
+    pub(crate) updates: u64,
+}
+
+impl Agent {
+    /// A fresh agent on the CPU for observations `spec` and `action_dim`-dimensional actions.
+    /// Everything random (initial weights, sampling, minibatch shuffles) derives from `seed`.
+    pub fn new(
+        network: &NetworkConfig,
+        ppo: &PpoConfig,
+        spec: ObsSpec,
+        action_dim: usize,
+        seed: u64,
+    ) -> Result<Self, AgentError> {
+        Self::new_on(network, ppo, spec, action_dim, seed, ComputeDevice::Cpu)
+    }
+
+    /// As [`Agent::new`], on a chosen device.
+    pub fn new_on(
+        network: &NetworkConfig,
+        ppo: &PpoConfig,
+        spec: ObsSpec,
+        action_dim: usize,
+        seed: u64,
+        device: ComputeDevice,
+    ) -> Result<Self, AgentError> {
+        ppo.validate()?;
+        let infer_device = device.device()?;
+        infer_device.seed(seed);
+        let device = infer_device.clone().autodiff();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let model = ActorCritic::new(network, spec, action_dim, &mut rng, &device)?;
+        let optim = AdamConfig::new().with_epsilon(ppo.adam_eps).init();
+        let mut agent = Self {
+            network: network.clone(),
+            ppo: ppo.clone(),
+            spec,
+            action_dim,
+            infer: model.valid(),
+            model,
+            device,
+            infer_device,
+            optim,
+            obs_rms: RunningMeanStd::new(spec.vector_len),
+            reward_scaler: RewardScaler::default(),
+            // A separate stream for sampling, so the init draws do not shift it.
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_a11c_e5ee_d000),
+            log_std: Vec::new(),
+            updates: 0,
+        };
+        agent.refresh_inference();
+        Ok(agent)
+    }
+
+    /// After the training model changed: new inference copy and cached log-std.
+    pub(crate) fn refresh_inference(&mut self) {
+        self.infer = self.model.valid();
+        self.log_std = self
+            .infer
+            .log_std
+            .val()
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default();
+    }
+
+    pub fn network_config(&self) -> &NetworkConfig {
+        &self.network
+    }
+
+    pub fn ppo_config(&self) -> &PpoConfig {
+        &self.ppo
+    }
+
+    pub fn obs_spec(&self) -> ObsSpec {
+        self.spec
+    }
+
+    pub fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+
+    /// Number of PPO updates applied so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// Number of trainable parameters.
+    pub fn num_params(&self) -> usize {
+        self.model.num_params()
+    }
+
+    /// FLOPs of one forward pass for one observation (2 per multiply-add; see
+    /// [`crate::network::flops_per_frame`]).
+    pub fn flops_per_frame(&self) -> u64 {
+        flops_per_frame(&self.network, self.spec, self.action_dim).unwrap_or(0)
+    }
+
+    /// The current state-independent log standard deviations.
+    pub fn log_std(&self) -> &[f32] {
+        &self.log_std
+    }
+
+    /// Entropy of the current Gaussian (the same for every state).
+    pub fn entropy(&self) -> f32 {
+        gaussian_entropy(&self.log_std)
+    }
+
+    pub(crate) fn check_batch(
+        &self,
+        vectors: &[f32],
+        images: &[u8],
+        n: usize,
+    ) -> Result<(), AgentError> {
+        let ve = n * self.spec.vector_len;
+        if vectors.len() != ve {
+            return Err(AgentError::Shape {
+                what: format!("vectors for {n} observations"),
+                expected: ve,
+                got: vectors.len(),
+            });
+        }
+        let ie = n * self.spec.image_len();
+        if images.len() != ie {
+            return Err(AgentError::Shape {
+                what: format!("images for {n} observations"),
+                expected: ie,
+                got: images.len(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Normalised copy of raw vector observations (frozen statistics).
+    pub(crate) fn normalized(&self, vectors: &[f32]) -> Vec<f32> {
+        let mut v = vectors.to_vec();
+        if self.ppo.normalize_obs {
+            self.obs_rms.normalize(&mut v, self.ppo.obs_clip);
+        }
+        v
+    }
+
+    /// Input tensors for `n` observations on `device` (vectors already normalised).
+    pub(crate) fn inputs(
+        &self,
+        norm_vectors: Vec<f32>,
+        images: &[u8],
+        n: usize,
+        device: &Device,
+    ) -> (Option<Tensor<4>>, Option<Tensor<2>>) {
+        let img = self
+            .spec
+            .image
+            .map(|hw| images_to_tensor(images, n, hw, device));
+        let vec = (self.spec.vector_len > 0).then(|| {
+            Tensor::from_data(
+                TensorData::new(norm_vectors, [n, self.spec.vector_len]),
+                device,
+            )
+        });
+        (img, vec)
+    }
+
+    /// Means (`n · action_dim`) and values (`n`) from the inference network, one sync.
+    pub(crate) fn forward_infer(
+        &self,
+        vectors: &[f32],
+        images: &[u8],
+        n: usize,
+    ) -> (Vec<f32>, Vec<f32>) {
+        let a = self.action_dim;
+        let (img, vec) = self.inputs(self.normalized(vectors), images, n, &self.infer_device);
+        let (mean, value) = self.infer.forward(img, vec);
+        let both = Tensor::cat(vec![mean, value], 1)
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default();
+        let mut means = Vec::with_capacity(n * a);
+        let mut values = Vec::with_capacity(n);
+        for row in both.chunks_exact(a + 1) {
+            means.extend_from_slice(&row[..a]);
+            values.push(row[a]);
+        }
+        (means, values)
+    }
+
+    /// Act on `n` observations: `vectors` is `n · vector_len` raw values, `images` is
+    /// `n · h · w · 3` RGB bytes (row-major HWC per image; empty when the observation has none).
+    /// Stochastic unless `deterministic` (then the mean action, as evaluation uses).
+    pub fn act(
+        &mut self,
+        vectors: &[f32],
+        images: &[u8],
+        n: usize,
+        deterministic: bool,
+    ) -> Result<ActOutput, AgentError> {
+        self.check_batch(vectors, images, n)?;
+        if n == 0 {
+            return Ok(ActOutput::default());
+        }
+        let a = self.action_dim;
+        let (means, values) = self.forward_infer(vectors, images, n);
+        let bound = self.network.action_bound;
+        let mut samples = means.clone();
+        if !deterministic {
+            for (i, u) in samples.iter_mut().enumerate() {
+                let eps: f32 = StandardNormal.sample(&mut self.rng);
+                *u += self.log_std[i % a].exp() * eps;
+            }
+        }
+        let actions = samples.iter().map(|&u| bound.squash(u)).collect();
+        let log_probs = samples
+            .chunks_exact(a)
+            .zip(means.chunks_exact(a))
+            .map(|(u, m)| bound.log_prob(u, m, &self.log_std))
+            .collect();
+        Ok(ActOutput {
+            actions,
+            samples,
+            log_probs,
+            values,
+        })
+    }
+
+    /// `V(obs)` for `n` observations, in chunks of at most `chunk` (one forward pass each).
+    pub fn values(&self, vectors: &[f32], images: &[u8], n: usize) -> Result<Vec<f32>, AgentError> {
+        self.check_batch(vectors, images, n)?;
+        const CHUNK: usize = 256;
+        let (vl, il) = (self.spec.vector_len, self.spec.image_len());
+        let mut out = Vec::with_capacity(n);
+        let mut i = 0;
+        while i < n {
+            let m = CHUNK.min(n - i);
+            let (_, v) = self.forward_infer(
+                &vectors[i * vl..(i + m) * vl],
+                &images[i * il..(i + m) * il],
+                m,
+            );
+            out.extend(v);
+            i += m;
+        }
+        Ok(out)
+    }
+}
