@@ -22,11 +22,15 @@ pub struct RenderConfig {
     /// (default 60; ours: ±30° covers the goal spread of every difficulty from the start,
     /// ±18.4° at near, and keeps the worker ~7 px tall at 15 m in a 64 × 64 image).
     pub fov_deg: f32,
-    /// Low fidelity 1 (default: `FidelityProfile::lf1`).
+    /// Low fidelity 1 (default: `FidelityProfile::lf1`; a partial `[render.lf1]` table overrides
+    /// only the fields it names).
+    #[serde(deserialize_with = "lf1_over")]
     pub lf1: FidelityProfile,
-    /// Low fidelity 2 (default: `FidelityProfile::lf2`).
+    /// Low fidelity 2 (default: `FidelityProfile::lf2`; partial tables as for `lf1`).
+    #[serde(deserialize_with = "lf2_over")]
     pub lf2: FidelityProfile,
-    /// High fidelity (default: `FidelityProfile::hf`).
+    /// High fidelity (default: `FidelityProfile::hf`; partial tables as for `lf1`).
+    #[serde(deserialize_with = "hf_over")]
     pub hf: FidelityProfile,
     /// Forest layout and ground height.
     pub forest: ForestConfig,
@@ -42,6 +46,18 @@ impl Default for RenderConfig {
             forest: ForestConfig::default(),
         }
     }
+}
+
+fn lf1_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<FidelityProfile, D::Error> {
+    FidelityProfile::deserialize_over(FidelityProfile::lf1(), d)
+}
+
+fn lf2_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<FidelityProfile, D::Error> {
+    FidelityProfile::deserialize_over(FidelityProfile::lf2(), d)
+}
+
+fn hf_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<FidelityProfile, D::Error> {
+    FidelityProfile::deserialize_over(FidelityProfile::hf(), d)
 }
 
 /// The fidelity level names a `RenderConfig` defines, lowest first.
@@ -187,5 +203,261 @@ impl Camera for ForestCamera {
         let profile = self.profiles[self.fidelity];
         self.renderer
             .render(&self.scene, &view, &profile, self.height, self.width, out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::WORKER_HEIGHT;
+    use ficl_render::Shape;
+    use proptest::prelude::*;
+
+    const N: usize = 64;
+    const GOAL: [f32; 3] = [45.0, 0.0, 0.0];
+
+    fn camera(size: usize) -> ForestCamera {
+        ForestCamera::new(&RenderConfig::default(), size, size, &FIDELITY_NAMES).unwrap()
+    }
+
+    fn view(cam: &mut ForestCamera, position: [f32; 3], pitch: f32, yaw: f32) -> Vec<u8> {
+        let (h, w) = cam.size();
+        let mut out = vec![0u8; h * w * 3];
+        cam.render(position, pitch, yaw, &mut out);
+        out
+    }
+
+    fn is_vest(p: &[u8]) -> bool {
+        let (r, g, b) = (p[0] as u32, p[1] as u32, p[2] as u32);
+        r >= 80 && 2 * r > 5 * g && 2 * r > 5 * b
+    }
+
+    /// Columns of vest-coloured pixels.
+    fn vest_columns(image: &[u8], width: usize) -> Vec<usize> {
+        image
+            .chunks(3)
+            .enumerate()
+            .filter(|(_, p)| is_vest(p))
+            .map(|(i, _)| i % width)
+            .collect()
+    }
+
+    fn is_sky(p: &[u8]) -> bool {
+        p[2] > p[1] && p[2] > p[0]
+    }
+
+    /// Number of rows from the top that are mostly sky: the horizon's row.
+    fn horizon_row(image: &[u8], width: usize) -> usize {
+        image
+            .chunks(width * 3)
+            .take_while(|row| row.chunks(3).filter(|p| is_sky(p)).count() * 2 > width)
+            .count()
+    }
+
+    #[test]
+    fn the_worker_is_visible_from_15_m_at_every_fidelity_and_absent_facing_away() {
+        let mut cam = camera(N);
+        for seed in [1, 2, 3] {
+            for fidelity in 0..3 {
+                cam.reset(seed, GOAL, fidelity);
+                let front = [GOAL[0] - 15.0, GOAL[1], 0.0];
+                let facing = vest_columns(&view(&mut cam, front, 0.0, 0.0), N);
+                assert!(
+                    !facing.is_empty(),
+                    "seed {seed} fidelity {fidelity}: no vest pixels"
+                );
+                let away = vest_columns(&view(&mut cam, front, 0.0, std::f32::consts::PI), N);
+                assert!(
+                    away.is_empty(),
+                    "seed {seed} fidelity {fidelity}: vest seen facing away"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn pitching_up_moves_the_horizon_down() {
+        let mut cam = camera(N);
+        // From behind the forest looking away from it: the open plain, a clean horizon.
+        let behind = [-100.0, 0.0, 0.0];
+        for fidelity in 0..3 {
+            cam.reset(5, GOAL, fidelity);
+            let rows: Vec<usize> = [-0.3, 0.0, 0.3]
+                .iter()
+                .map(|&p| horizon_row(&view(&mut cam, behind, p, std::f32::consts::PI), N))
+                .collect();
+            assert!(
+                (31..=33).contains(&rows[1]),
+                "fidelity {fidelity}: level horizon at row {}",
+                rows[1]
+            );
+            assert!(
+                rows[0] < rows[1] && rows[1] < rows[2],
+                "fidelity {fidelity}: horizon rows {rows:?}"
+            );
+            // 0.3 rad of a 60° (1.047 rad) field over 64 rows is about 15 rows (tan mapping: more).
+            assert!(rows[2] - rows[1] >= 10, "fidelity {fidelity}: {rows:?}");
+        }
+    }
+
+    #[test]
+    fn yawing_moves_the_worker_sideways() {
+        let mut cam = camera(N);
+        cam.reset(1, GOAL, 2);
+        let front = [GOAL[0] - 15.0, GOAL[1], 0.0];
+        let mean = |c: Vec<usize>| c.iter().sum::<usize>() as f32 / c.len().max(1) as f32;
+        let centre = mean(vest_columns(&view(&mut cam, front, 0.0, 0.0), N));
+        // Turning left (yaw > 0) moves what is ahead to the right of the image.
+        let left = mean(vest_columns(&view(&mut cam, front, 0.0, 0.2), N));
+        let right = mean(vest_columns(&view(&mut cam, front, 0.0, -0.2), N));
+        assert!((centre - 31.5).abs() < 3.0, "centred: {centre}");
+        assert!(
+            left > centre + 8.0 && right < centre - 8.0,
+            "{right} < {centre} < {left}"
+        );
+    }
+
+    #[test]
+    fn same_seed_same_image_and_different_seed_different_trees() {
+        let (mut a, mut b) = (camera(N), camera(N));
+        a.reset(11, GOAL, 2);
+        b.reset(11, GOAL, 2);
+        let pose = ([0.0, 0.0, 0.0], 0.05, 0.1);
+        let ia = view(&mut a, pose.0, pose.1, pose.2);
+        assert_eq!(ia, view(&mut b, pose.0, pose.1, pose.2));
+        b.reset(12, GOAL, 2);
+        let ic = view(&mut b, pose.0, pose.1, pose.2);
+        let differing = ia
+            .chunks(3)
+            .zip(ic.chunks(3))
+            .filter(|(x, y)| x != y)
+            .count();
+        assert!(differing > N * N / 10, "only {differing} pixels differ");
+        // Re-rendering after another episode reproduces the first (no state leaks between resets).
+        b.reset(11, GOAL, 2);
+        assert_eq!(ia, view(&mut b, pose.0, pose.1, pose.2));
+    }
+
+    #[test]
+    fn fidelities_have_the_same_shape_and_lf1_differs_visibly_from_hf() {
+        let mut cam = camera(N);
+        let mut images = Vec::new();
+        for fidelity in 0..3 {
+            cam.reset(3, GOAL, fidelity);
+            assert_eq!(cam.size(), (N, N));
+            images.push(view(&mut cam, [0.0, 0.0, 0.0], 0.0, 0.0));
+        }
+        let mad = |a: &[u8], b: &[u8]| {
+            a.iter()
+                .zip(b)
+                .map(|(&x, &y)| (x as i32 - y as i32).unsigned_abs())
+                .sum::<u32>() as f32
+                / a.len() as f32
+        };
+        let lf1_hf = mad(&images[0], &images[2]);
+        let lf2_hf = mad(&images[1], &images[2]);
+        assert!(lf1_hf > 10.0, "LF1 vs HF mean abs difference {lf1_hf}");
+        assert!(
+            lf2_hf > 3.0 && lf2_hf < lf1_hf,
+            "LF2 vs HF {lf2_hf}, LF1 vs HF {lf1_hf}"
+        );
+    }
+
+    #[test]
+    fn profiles_follow_the_curriculum_fidelity_names() {
+        let cfg = RenderConfig::default();
+        let mut cam = ForestCamera::new(&cfg, 8, 8, &["HF"]).unwrap();
+        cam.reset(1, GOAL, 0);
+        assert_eq!(*cam.profile(), cfg.hf);
+        assert!(ForestCamera::new(&cfg, 8, 8, &["LF3"])
+            .unwrap_err()
+            .to_string()
+            .contains("LF3"));
+        assert!(ForestCamera::new(&cfg, 0, 8, &["HF"]).is_err());
+        let factory = ForestCamera::factory(&cfg, 6, 5, &FIDELITY_NAMES).unwrap();
+        assert_eq!(factory(3).size(), (6, 5));
+    }
+
+    #[test]
+    fn render_config_toml_overrides_and_validation() {
+        let cfg: RenderConfig = toml::from_str(
+            "fov_deg = 75.0\n[lf1]\ndraw_distance = 90.0\n[forest]\nground_z = -2.0",
+        )
+        .unwrap();
+        assert_eq!(cfg.fov_deg, 75.0);
+        assert_eq!(
+            cfg.lf1,
+            FidelityProfile {
+                draw_distance: 90.0,
+                ..FidelityProfile::lf1()
+            }
+        );
+        assert_eq!(cfg.lf2, FidelityProfile::lf2());
+        assert_eq!(cfg.forest.ground_z, -2.0);
+        cfg.validate().unwrap();
+        assert!(toml::from_str::<RenderConfig>("fov = 75.0").is_err());
+        let bad: RenderConfig = toml::from_str("[hf]\nresolution_scale = 2.0").unwrap();
+        assert_eq!(
+            bad.validate().unwrap_err().to_string(),
+            "render.hf.resolution_scale must be in (0, 1] (got 2)"
+        );
+        let bad = RenderConfig {
+            fov_deg: 200.0,
+            ..RenderConfig::default()
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("render.fov_deg"));
+    }
+
+    #[test]
+    fn the_worker_is_as_tall_as_documented() {
+        let mut cam = camera(8);
+        cam.reset(1, GOAL, 0);
+        let top = cam.scene().primitives()[..5]
+            .iter()
+            .map(|p| p.bounds().1.z)
+            .fold(f32::MIN, f32::max);
+        assert!((top - cam.scene().environment.ground_z - WORKER_HEIGHT).abs() < 1e-5);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+        /// Any pose — inside trees, under the ground, beyond the pitch limit, far away — renders
+        /// a full image without panicking; no pixel is black, which is what a NaN would quantise
+        /// to (every surface has ambient light and a non-black albedo).
+        #[test]
+        fn random_poses_render_without_garbage(
+            seed in 0u64..1000,
+            fidelity in 0usize..3,
+            x in -150.0f32..350.0, y in -200.0f32..200.0, z in -8.0f32..30.0,
+            pitch in -3.0f32..3.0, yaw in -10.0f32..10.0,
+            inside in proptest::option::of(0usize..400),
+        ) {
+            let mut cam = camera(16);
+            cam.reset(seed, [45.0, 10.0, 0.0], fidelity);
+            // Optionally put the camera inside a primitive (a trunk, a crown, the worker).
+            let position = match inside {
+                Some(k) => {
+                    let prims = cam.scene().primitives();
+                    let p = &prims[k % prims.len()];
+                    let c = match p.shape {
+                        Shape::Sphere { center, .. } => center,
+                        Shape::Cylinder { base, height, .. } | Shape::Cone { base, height, .. } => {
+                            [base[0], base[1], base[2] + 0.3 * height]
+                        }
+                        Shape::Box { min, max } => std::array::from_fn(|i| 0.5 * (min[i] + max[i])),
+                    };
+                    c
+                }
+                None => [x, y, z],
+            };
+            let image = view(&mut cam, position, pitch, yaw);
+            prop_assert_eq!(image.len(), 16 * 16 * 3);
+            prop_assert!(image.chunks(3).all(|p| p != [0, 0, 0]), "black pixel at {:?}", position);
+        }
     }
 }

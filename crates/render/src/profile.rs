@@ -26,7 +26,8 @@ pub enum Shading {
     Lit,
 }
 
-/// Rendering quality knobs. Defaults are the HF preset.
+/// Rendering quality knobs. Fields missing from a deserialized table take the HF preset's values;
+/// [`FidelityProfile::deserialize_over`] fills them from another base instead.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FidelityProfile {
@@ -132,6 +133,30 @@ impl FidelityProfile {
         }
     }
 
+    /// Deserializes a (possibly partial) table over `base`: fields present override, missing ones
+    /// keep `base`'s values, unknown ones are errors. For config structs embedding a preset:
+    /// `#[serde(deserialize_with = "…")]` with a function calling this.
+    pub fn deserialize_over<'de, D: serde::Deserializer<'de>>(
+        base: Self,
+        deserializer: D,
+    ) -> Result<Self, D::Error> {
+        let p = ProfilePatch::deserialize(deserializer)?;
+        Ok(Self {
+            resolution_scale: p.resolution_scale.unwrap_or(base.resolution_scale),
+            supersample: p.supersample.unwrap_or(base.supersample),
+            upsample: p.upsample.unwrap_or(base.upsample),
+            draw_distance: p.draw_distance.unwrap_or(base.draw_distance),
+            max_detail: p.max_detail.unwrap_or(base.max_detail),
+            shading: p.shading.unwrap_or(base.shading),
+            shadows: p.shadows.unwrap_or(base.shadows),
+            ground_texture: p.ground_texture.unwrap_or(base.ground_texture),
+            surface_noise: p.surface_noise.unwrap_or(base.surface_noise),
+            surface_patterns: p.surface_patterns.unwrap_or(base.surface_patterns),
+            sky_gradient: p.sky_gradient.unwrap_or(base.sky_gradient),
+            fog_density: p.fog_density.unwrap_or(base.fog_density),
+        })
+    }
+
     /// Checks every field; `path` prefixes field names in errors (e.g. `"render.lf1"`).
     pub fn validate(&self, path: &str) -> Result<(), ProfileError> {
         let err = |name: &str, allowed: &'static str, got: String| ProfileError {
@@ -178,6 +203,24 @@ impl FidelityProfile {
         let f = |n: usize| ((n as f32 * s).round() as usize).clamp(1, n.max(1));
         (f(height), f(width))
     }
+}
+
+/// Every field of [`FidelityProfile`], optional: the shape of a partial override table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProfilePatch {
+    resolution_scale: Option<f32>,
+    supersample: Option<u32>,
+    upsample: Option<Upsample>,
+    draw_distance: Option<f32>,
+    max_detail: Option<u8>,
+    shading: Option<Shading>,
+    shadows: Option<bool>,
+    ground_texture: Option<bool>,
+    surface_noise: Option<bool>,
+    surface_patterns: Option<bool>,
+    sky_gradient: Option<bool>,
+    fog_density: Option<f32>,
 }
 
 #[cfg(test)]
@@ -243,5 +286,20 @@ mod tests {
         assert_eq!(p.shading, Shading::Flat);
         assert_eq!(p.max_detail, FidelityProfile::hf().max_detail);
         assert!(toml::from_str::<FidelityProfile>("draw_distanse = 5.0").is_err());
+    }
+
+    #[test]
+    fn deserialize_over_keeps_the_base_for_missing_fields() {
+        let de = toml::Deserializer::new("draw_distance = 50.0");
+        let p = FidelityProfile::deserialize_over(FidelityProfile::lf1(), de).unwrap();
+        assert_eq!(
+            p,
+            FidelityProfile {
+                draw_distance: 50.0,
+                ..FidelityProfile::lf1()
+            }
+        );
+        let de = toml::Deserializer::new("shadowz = true");
+        assert!(FidelityProfile::deserialize_over(FidelityProfile::lf1(), de).is_err());
     }
 }

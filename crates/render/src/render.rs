@@ -263,7 +263,7 @@ fn pattern(shape: &Shape, pattern: Pattern, part: Part, p: V3, base: [f32; 3]) -
     let ph = if h == 0 { p.x } else { p.y };
     let du = ph - 0.5 * (min[h] + max[h]);
     let dv = p.z - 0.5 * (min[2] + max[2]);
-    let half = 0.4 * (max[h] - min[h]).min(max[2] - min[2]);
+    let half = 0.3 * (max[h] - min[h]).min(max[2] - min[2]);
     let (au, av) = (du.abs(), dv.abs());
     if au > half || av > half {
         return base;
