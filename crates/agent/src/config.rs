@@ -47,11 +47,12 @@ pub enum Downsample {
 /// The strided stem: one convolution + ReLU that cheaply shrinks the image. `channels = 0`
 /// means no stem (IMPALA).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct StemConfig {
     /// Output channels (default: 16; 0 = no stem).
     pub channels: usize,
-    /// Square kernel size (default: 8, as the Nature-DQN first layer).
+    /// Square kernel size (default: 4 = the stride: a "patchify" stem as ConvNeXt's; measured
+    /// ~2× cheaper to train in burn-flex than the Nature-DQN 8×8/4 at equal output size).
     pub kernel: usize,
     /// Stride (default: 4).
     pub stride: usize,
@@ -69,12 +70,23 @@ impl Default for StemConfig {
 
 /// One residual stage: a 3×3 convolution to `channels` (downsampling as `downsample` says),
 /// then `blocks` residual blocks `x + conv(relu(conv(relu(x))))`.
+/// Defaults: 32 channels, 1 block, stride-2 downsampling.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct StageConfig {
     pub channels: usize,
     pub blocks: usize,
     pub downsample: Downsample,
+}
+
+impl Default for StageConfig {
+    fn default() -> Self {
+        Self {
+            channels: 32,
+            blocks: 1,
+            downsample: Downsample::Stride,
+        }
+    }
 }
 
 /// The residual CNN image encoder. The image (u8 RGB scaled to `[0, 1]`) goes through the stem,
@@ -91,8 +103,9 @@ pub struct EncoderConfig {
 }
 
 impl Default for EncoderConfig {
-    /// The cheap CPU default: stem 8×8/4 to 16 channels, one stage of 32 channels (stride 2)
-    /// with one residual block, 128 features. ≈ 4.8 MFLOP a 64×64 frame (see `flops_per_frame`).
+    /// The cheap CPU default: patchify stem 4×4/4 to 16 channels, one stage of 32 channels
+    /// (stride 2) with one residual block, 128 features: 4.0 MFLOP a 64×64 frame (see
+    /// `flops_per_frame`).
     fn default() -> Self {
         Self {
             stem: StemConfig::default(),
@@ -398,8 +411,10 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("ppo.target_kl"));
-        let mut n = NetworkConfig::default();
-        n.trunk = vec![64, 0];
+        let n = NetworkConfig {
+            trunk: vec![64, 0],
+            ..Default::default()
+        };
         assert_eq!(
             n.validate().unwrap_err().to_string(),
             "network.trunk[1] must be >= 1 (got 0)"

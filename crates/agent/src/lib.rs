@@ -42,8 +42,10 @@
 //! - [`gae`]: advantages with termination ≠ truncation.
 //! - [`ppo`]: the clipped-surrogate update and its metrics.
 //! - [`checkpoint`]: to/from bytes.
+//! - [`bench`]: timings for `ficl bench agent`.
 
 pub mod agent;
+pub mod bench;
 pub mod checkpoint;
 pub mod config;
 pub mod distribution;
