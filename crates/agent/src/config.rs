@@ -62,7 +62,7 @@ impl Default for StemConfig {
     fn default() -> Self {
         Self {
             channels: 16,
-            kernel: 8,
+            kernel: 4,
             stride: 4,
         }
     }
