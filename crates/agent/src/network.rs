@@ -430,7 +430,7 @@ mod tests {
         assert!((55e6..70e6).contains(&(i as f64)), "impala: {i}");
         let tiny = ObsSpec {
             vector_len: 8,
-            image: Some((4, 4)),
+            image: Some((3, 3)),
         };
         let e = flops_per_frame(&NetworkConfig::default(), tiny, 4)
             .unwrap_err()
