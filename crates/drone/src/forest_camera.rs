@@ -444,14 +444,13 @@ mod tests {
                 Some(k) => {
                     let prims = cam.scene().primitives();
                     let p = &prims[k % prims.len()];
-                    let c = match p.shape {
+                    match p.shape {
                         Shape::Sphere { center, .. } => center,
                         Shape::Cylinder { base, height, .. } | Shape::Cone { base, height, .. } => {
                             [base[0], base[1], base[2] + 0.3 * height]
                         }
                         Shape::Box { min, max } => std::array::from_fn(|i| 0.5 * (min[i] + max[i])),
-                    };
-                    c
+                    }
                 }
                 None => [x, y, z],
             };

@@ -37,6 +37,9 @@ pub struct ForestConfig {
     pub margin_behind: f32,
     pub margin_ahead: f32,
     pub half_width: f32,
+    /// Edge of the renderer's acceleration-grid cells, m (default 8; a speed knob, no visual
+    /// effect).
+    pub grid_cell: f32,
 }
 
 impl Default for ForestConfig {
@@ -51,6 +54,7 @@ impl Default for ForestConfig {
             margin_behind: 80.0,
             margin_ahead: 120.0,
             half_width: 160.0,
+            grid_cell: 8.0,
         }
     }
 }
@@ -89,6 +93,9 @@ impl ForestConfig {
             if !(0.0..=10_000.0).contains(&v) {
                 return bad(field, "in [0, 10000]", v);
             }
+        }
+        if !(self.grid_cell >= 1.0 && self.grid_cell <= 100.0) {
+            return bad("grid_cell", "in [1, 100]", self.grid_cell);
         }
         Ok(())
     }
@@ -139,6 +146,7 @@ pub fn build_forest(scene: &mut Scene, config: &ForestConfig, seed: u64, goal: [
     let g = config.ground_z;
     let mut rng = SplitMix(seed ^ 0x5eed_f0e5_7000_0001);
     scene.clear();
+    scene.set_cell_size(config.grid_cell);
     scene.environment = Environment {
         ground_z: g,
         texture_seed: rng.next_u64() as u32,

@@ -2,7 +2,7 @@
 //!
 //! A profile changes how a scene is drawn, never the output size: the caller's buffer always has
 //! the requested shape, so one network can see every fidelity. The presets are tuned so their
-//! costs spread roughly 1 : 2 : 5 (see the crate docs for measurements).
+//! costs spread roughly 1 : 2 : 5 at 64 × 64 (measure with `ficl bench render`).
 
 use serde::{Deserialize, Serialize};
 
@@ -75,12 +75,13 @@ pub struct ProfileError {
 }
 
 impl FidelityProfile {
-    /// Low fidelity 1: a quarter of the pixels (half resolution, nearest up-sampling), flat
+    /// Low fidelity 1: a third of the pixels (9/16 resolution: 36 × 36 for 64 × 64, nearest
+    /// up-sampling, so blocky), flat
     /// colours, trees only (no undergrowth), short draw distance, no fog, no textures. Crude, but
     /// the red vest is still a clear red blob up close.
     pub fn lf1() -> Self {
         Self {
-            resolution_scale: 0.5,
+            resolution_scale: 0.5625,
             supersample: 1,
             upsample: Upsample::Nearest,
             draw_distance: 160.0,
@@ -95,11 +96,11 @@ impl FidelityProfile {
         }
     }
 
-    /// Low fidelity 2: 3/4 resolution with bilinear up-sampling, lit, textured ground, bushes and
+    /// Low fidelity 2: 11/16 resolution (44 × 44 for 64 × 64) with bilinear up-sampling, lit, textured ground, bushes and
     /// rocks, the vest's cross, light fog; no shadows.
     pub fn lf2() -> Self {
         Self {
-            resolution_scale: 0.75,
+            resolution_scale: 0.6875,
             supersample: 1,
             upsample: Upsample::Bilinear,
             draw_distance: 220.0,
@@ -273,8 +274,10 @@ mod tests {
 
     #[test]
     fn internal_size_scales_and_rounds() {
-        assert_eq!(FidelityProfile::lf1().internal_size(64, 64), (32, 32));
-        assert_eq!(FidelityProfile::lf2().internal_size(64, 64), (48, 48));
+        assert_eq!(FidelityProfile::lf1().internal_size(64, 64), (36, 36));
+        assert_eq!(FidelityProfile::lf2().internal_size(64, 64), (44, 44));
+        assert_eq!(FidelityProfile::lf2().internal_size(256, 128), (176, 88));
+        // 3 · 0.5625 = 1.69 rounds to 2; never below 1.
         assert_eq!(FidelityProfile::lf1().internal_size(1, 3), (1, 2));
     }
 

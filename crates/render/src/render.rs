@@ -224,7 +224,7 @@ pub(crate) fn shade(scene: &Scene, profile: &FidelityProfile, o: V3, d: V3) -> [
     let lit = match profile.shading {
         Shading::Flat => albedo,
         Shading::Lit => {
-            let sun = V3::from_array(env.sun_direction).normalized();
+            let sun = scene.sun();
             let mut diffuse = n.dot(sun).max(0.0);
             if profile.shadows && diffuse > 0.0 {
                 let p = o + d * t + n * SHADOW_BIAS;

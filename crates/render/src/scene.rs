@@ -85,6 +85,7 @@ pub struct Scene {
     blocks: [usize; 2],
     block_z: Vec<(f32, f32)>,
     z_range: (f32, f32),
+    sun: V3,
     built: bool,
 }
 
@@ -118,7 +119,17 @@ impl Scene {
             blocks: [0; 2],
             block_z: Vec::new(),
             z_range: (0.0, 0.0),
+            sun: V3::new(0.0, 0.0, 1.0),
             built: false,
+        }
+    }
+
+    /// Sets the requested grid cell size (world units, > 0; others are ignored) for the next
+    /// [`Scene::build`].
+    pub fn set_cell_size(&mut self, cell_size: f32) {
+        if cell_size.is_finite() && cell_size > 0.0 {
+            self.cell_size = cell_size;
+            self.built = false;
         }
     }
 
@@ -140,12 +151,19 @@ impl Scene {
         }
     }
 
+    /// Unit direction towards the sun (normalised `environment.sun_direction`).
+    #[inline]
+    pub fn sun(&self) -> V3 {
+        self.sun
+    }
+
     pub fn primitives(&self) -> &[Primitive] {
         &self.primitives
     }
 
     /// (Re)builds the grid over the current primitives, reusing its buffers.
     pub fn build(&mut self) {
+        self.sun = V3::from_array(self.environment.sun_direction).normalized();
         self.cell_start.clear();
         self.cell_items.clear();
         self.cell_z.clear();
@@ -247,29 +265,28 @@ impl Scene {
         let (gx0, gy0) = (self.origin[0], self.origin[1]);
         let (gx1, gy1) = (gx0 + nx as f32 * cell, gy0 + ny as f32 * cell);
         // Clip the ray to the grid's box (x, y) and the primitives' z range.
+        let ray = RayInfo::new(o, d);
         let mut t0 = 0.0f32;
         let mut t1 = t_max;
-        for (o, d, lo, hi) in [
-            (o.x, d.x, gx0, gx1),
-            (o.y, d.y, gy0, gy1),
-            (o.z, d.z, self.z_range.0, self.z_range.1),
+        for (o, inv, lo, hi) in [
+            (o.x, ray.inv_dx, gx0, gx1),
+            (o.y, ray.inv_dy, gy0, gy1),
+            (o.z, ray.inv_dz, self.z_range.0, self.z_range.1),
         ] {
-            if d.abs() < 1e-12 {
+            if !inv.is_finite() {
                 if o < lo || o > hi {
                     return None;
                 }
             } else {
-                let inv = 1.0 / d;
                 let (a, b) = ((lo - o) * inv, (hi - o) * inv);
                 let (a, b) = if a < b { (a, b) } else { (b, a) };
                 t0 = fmax(t0, a);
                 t1 = fmin(t1, b);
             }
         }
-        if t0 > t1 || t1.is_nan() || t0.is_nan() {
+        if !(t0 <= t1) {
             return None;
         }
-        let ray = RayInfo::new(o, d);
         let mut best = Best { hit: None, t: t1 };
         let [bx, by] = self.blocks;
         let bcell = cell * BLOCK as f32;
@@ -373,7 +390,7 @@ impl Scene {
 }
 
 /// Cells per block side in the coarse level of the grid.
-const BLOCK: usize = 4;
+const BLOCK: usize = 8;
 
 /// Per-ray constants.
 struct RayInfo {
@@ -381,6 +398,7 @@ struct RayInfo {
     d: V3,
     inv_dx: f32,
     inv_dy: f32,
+    inv_dz: f32,
     a_xy: f32,
     inv_a_xy: f32,
 }
@@ -400,6 +418,7 @@ impl RayInfo {
             o,
             d,
             inv_dx: inv(d.x),
+            inv_dz: inv(d.z),
             inv_dy: inv(d.y),
             a_xy,
             inv_a_xy: if a_xy > 1e-12 { 1.0 / a_xy } else { 0.0 },

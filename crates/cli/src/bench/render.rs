@@ -32,6 +32,13 @@ pub struct BenchRenderArgs {
     only: Option<String>,
 }
 
+/// CPU time this thread has run, ns (Linux `/proc/thread-self/schedstat`); `None` elsewhere.
+/// Unlike wall time it does not count time the thread waited for a core on a busy machine.
+fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
 /// Pose `k` of `n`: fly from the origin to 10 m short of the goal, weaving in yaw and pitch.
 fn pose(k: usize, n: usize, goal: [f32; 3]) -> ([f32; 3], f32, f32) {
     let s = k as f32 / n.max(1) as f32;
@@ -69,8 +76,8 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
         args.frames, args.difficulty, args.seed
     );
     println!(
-        "{:<5} {:>10} {:>10} {:>8} {:>12}",
-        "level", "ms/frame", "frames/s", "cost", "reset ms"
+        "{:<5} {:>10} {:>10} {:>12} {:>8} {:>10}",
+        "level", "ms/frame", "frames/s", "cpu ms/frame", "cost", "reset ms"
     );
     let mut base = None;
     if let Some(only) = &args.only {
@@ -99,6 +106,7 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
             camera.render(p, pitch, yaw, &mut image);
         }
         let mut checksum = 0u64;
+        let cpu0 = thread_cpu_ns();
         let t = Instant::now();
         for k in 0..args.frames {
             let (p, pitch, yaw) = pose(k, args.frames, goal);
@@ -106,14 +114,19 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
             checksum = checksum.wrapping_add(image[(k * 7919) % image.len()] as u64);
         }
         let ms = t.elapsed().as_secs_f64() * 1e3 / args.frames as f64;
-        let base_ms = *base.get_or_insert(ms);
+        let cpu_ms = match (cpu0, thread_cpu_ns()) {
+            (Some(a), Some(b)) => (b.saturating_sub(a)) as f64 / 1e6 / args.frames as f64,
+            _ => ms,
+        };
+        // The cost ratio uses CPU time: it is what the level costs, whatever else runs.
+        let base_ms = *base.get_or_insert(cpu_ms);
         println!(
-            "{name:<5} {ms:>10.4} {:>10.0} {:>8.2} {reset_ms:>12.3}",
+            "{name:<5} {ms:>10.4} {:>10.0} {cpu_ms:>12.4} {:>8.2} {reset_ms:>10.3}",
             1e3 / ms,
-            ms / base_ms
+            cpu_ms / base_ms
         );
         std::hint::black_box(checksum);
     }
-    println!("(cost is relative to LF1; timings on a shared machine are noisy)");
+    println!("(cost: CPU time relative to LF1; wall-clock figures on a shared machine are noisy)");
     Ok(())
 }
