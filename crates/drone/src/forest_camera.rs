@@ -423,6 +423,47 @@ mod tests {
         assert!((top - cam.scene().environment.ground_z - WORKER_HEIGHT).abs() < 1e-5);
     }
 
+    #[test]
+    fn drone_envs_see_the_forest_through_their_own_cameras() {
+        use crate::{DroneConfig, DroneEnv, OBS_LEN};
+        use ficl_core::{env::Env, Task, TaskId};
+        use rand::SeedableRng;
+        let tasks: Vec<Task> = (0..3)
+            .map(|f| Task {
+                id: TaskId(f),
+                difficulty: 0,
+                fidelity: f,
+            })
+            .collect();
+        let factory =
+            ForestCamera::factory(&RenderConfig::default(), 24, 24, &FIDELITY_NAMES).unwrap();
+        let mut envs = DroneEnv::many(&DroneConfig::default(), &tasks, 2, Some(&factory)).unwrap();
+        let mut obs = [0.0f32; OBS_LEN];
+        let mut images = Vec::new();
+        for (i, env) in envs.iter_mut().enumerate() {
+            let mut image = vec![0u8; 24 * 24 * 3];
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(i as u64);
+            env.reset(TaskId(2), &mut rng, &mut obs, &mut image)
+                .unwrap();
+            assert!(
+                image.chunks(3).all(|p| p != [0, 0, 0]),
+                "a rendered view, not a black frame"
+            );
+            let before = image.clone();
+            // Yaw hard for a few steps: the view must change.
+            for _ in 0..10 {
+                env.step(&[0.0, 0.0, 0.0, 0.0, 1.0], &mut obs, &mut image)
+                    .unwrap();
+            }
+            assert_ne!(before, image);
+            images.push(before);
+        }
+        assert_ne!(
+            images[0], images[1],
+            "different episode seeds, different forests"
+        );
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 

@@ -284,7 +284,7 @@ impl Scene {
                 t1 = fmin(t1, b);
             }
         }
-        if !(t0 <= t1) {
+        if t0.is_nan() || t1.is_nan() || t0 > t1 {
             return None;
         }
         let mut best = Best { hit: None, t: t1 };
