@@ -19,9 +19,11 @@
 //! Renderer::new().render(&scene, &camera, &FidelityProfile::hf(), 32, 32, &mut image);
 //! ```
 //!
-//! Performance comes from a uniform 2D grid over the ground plane traversed per ray (DDA), the
-//! ray's clipping to the primitives' height range, draw distance, and reduced internal
-//! resolution at low fidelity. Rendering allocates nothing after the first frame.
+//! Performance comes from a two-level uniform 2D grid over the ground plane (cells, and blocks of
+//! 8 × 8 cells with their height ranges) traversed per ray with a DDA, a bounding-cylinder test
+//! before each exact intersection, the ray's clipping to the primitives' height range, draw
+//! distance, and reduced internal resolution at low fidelity. Rendering allocates nothing after
+//! the first frame of a given size. `ficl bench render` measures it.
 
 pub mod camera;
 pub mod math;
