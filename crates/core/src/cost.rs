@@ -131,7 +131,8 @@ impl CostTracker {
         if let Some(slot) = self.costs.get_mut(task.0) {
             *slot = Some(match *slot {
                 None => seconds_per_step,
-                Some(c) => smoothing * seconds_per_step + (1.0 - smoothing) * c,
+                // c + λ(m − c) = λm + (1 − λ)c, written so that a constant cost stays exact.
+                Some(c) => c + smoothing * (seconds_per_step - c),
             });
         }
     }
@@ -182,6 +183,12 @@ mod tests {
         assert_eq!(t.cost(TaskId(1)), 1.0);
         assert_eq!(t.cost(TaskId(2)), 2.0);
         assert!(!t.is_known(TaskId(2)));
+        // A constant measurement stays bit-exact (0.1·0.035 + 0.9·0.035 would not).
+        let mut c = CostTracker::measured(1, 0.1);
+        for _ in 0..50 {
+            c.observe(TaskId(0), 0.035);
+        }
+        assert_eq!(c.cost(TaskId(0)), 0.035);
         // Invalid measurements are ignored.
         t.observe(TaskId(1), f64::NAN);
         t.observe(TaskId(1), -1.0);
