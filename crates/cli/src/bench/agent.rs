@@ -1,8 +1,93 @@
-//! Placeholder until its issue lands: the command reports that it is not built yet.
+//! `ficl bench agent`: the student's cost on the CPU — inference ms at batch 1 and 16 and PPO
+//! train ms per minibatch of 64 for the default and the IMPALA networks (beside their MFLOP per
+//! frame), then end-to-end learner throughput of the default network: batched rollout inference
+//! and PPO updates with the default `[ppo]` table, on random images (no renderer, no physics).
+//!
+//! The last two lines are machine-readable: `learner: <N> samples/s` and
+//! `train_step_b64: <ms> ms`. Figures are printed, never asserted: shared machines are noisy.
+
+use anyhow::{anyhow, Result};
+use ficl_agent::bench::{learner_throughput, time_network};
+use ficl_agent::{NetworkConfig, ObsSpec, PpoConfig};
+use ficl_drone::{ACTION_LEN, OBS_LEN};
 
 #[derive(clap::Args)]
-pub struct BenchAgentArgs {}
+pub struct BenchAgentArgs {
+    /// Image height and width in pixels.
+    #[arg(long, default_value_t = 64)]
+    size: usize,
+    /// Repetitions per timing (medians are reported).
+    #[arg(long, default_value_t = 12)]
+    reps: usize,
+    /// Environments acting in one batch during the learner run.
+    #[arg(long, default_value_t = 16)]
+    envs: usize,
+    /// Steps per environment per learner iteration.
+    #[arg(long, default_value_t = 64)]
+    steps: usize,
+    /// Learner iterations timed (after one warm-up iteration).
+    #[arg(long, default_value_t = 3)]
+    iterations: usize,
+    /// Skip the (slow) IMPALA network timings.
+    #[arg(long)]
+    skip_impala: bool,
+}
 
-pub fn run(_args: BenchAgentArgs) -> anyhow::Result<()> {
-    anyhow::bail!("this command is not implemented yet")
+pub fn run(args: BenchAgentArgs) -> Result<()> {
+    let spec = ObsSpec {
+        vector_len: OBS_LEN,
+        image: Some((args.size, args.size)),
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "ficl-agent at {0}×{0} RGB + {OBS_LEN} state values, {ACTION_LEN} actions; burn flex CPU, \
+         {cores} cores (shared machines are noisy); medians of {1} runs",
+        args.size, args.reps
+    );
+    println!(
+        "{:<8} {:>11} {:>9} {:>12} {:>13} {:>13}",
+        "network", "MFLOP/frame", "params", "infer b1 ms", "infer b16 ms", "train b64 ms"
+    );
+    let mut nets = vec![("default", NetworkConfig::default())];
+    if !args.skip_impala {
+        nets.push(("impala", NetworkConfig::impala()));
+    }
+    let mut default_train = 0.0;
+    for (name, net) in &nets {
+        let t =
+            time_network(net, spec, ACTION_LEN, args.reps).map_err(|e| anyhow!("{name}: {e}"))?;
+        println!(
+            "{:<8} {:>11.2} {:>9} {:>12.2} {:>13.2} {:>13.1}",
+            name, t.mflop_per_frame, t.params, t.infer_b1_ms, t.infer_b16_ms, t.train_b64_ms
+        );
+        if *name == "default" {
+            default_train = t.train_b64_ms;
+        }
+    }
+    let ppo = PpoConfig::default();
+    let l = learner_throughput(
+        &NetworkConfig::default(),
+        &ppo,
+        spec,
+        ACTION_LEN,
+        args.envs,
+        args.steps,
+        args.iterations,
+    )
+    .map_err(|e| anyhow!("learner: {e}"))?;
+    println!(
+        "learner run: default network and [ppo] ({} epochs × minibatch {}), {} envs × {} steps = {} \
+         samples an iteration, mean of {} iterations: rollout inference {:.2} s + update {:.2} s",
+        ppo.update_epochs,
+        ppo.minibatch_size,
+        args.envs,
+        args.steps,
+        l.samples,
+        l.iterations,
+        l.rollout_s,
+        l.update_s
+    );
+    println!("learner: {:.0} samples/s", l.samples_per_s);
+    println!("train_step_b64: {default_train:.1} ms");
+    Ok(())
 }
