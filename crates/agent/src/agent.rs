@@ -317,7 +317,7 @@ impl Agent {
         })
     }
 
-    /// `V(obs)` for `n` observations, in chunks of at most `chunk` (one forward pass each).
+    /// `V(obs)` for `n` observations, in chunks of at most 256 (one forward pass each).
     pub fn values(&self, vectors: &[f32], images: &[u8], n: usize) -> Result<Vec<f32>, AgentError> {
         self.check_batch(vectors, images, n)?;
         const CHUNK: usize = 256;

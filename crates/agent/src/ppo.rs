@@ -13,8 +13,8 @@ use burn::prelude::*;
 use rand::Rng;
 
 use crate::agent::Agent;
-use crate::config::PpoConfig;
-use crate::distribution::HALF_LN_2PI;
+use crate::config::{ActionBound, PpoConfig};
+use crate::distribution::{tanh_log_det, HALF_LN_2PI};
 use crate::error::AgentError;
 use crate::gae::gae;
 use crate::rollout::Rollout;
@@ -75,7 +75,8 @@ pub(crate) mod stat {
 /// `value` `[b, 1]` and `log_std` `[a]`, and detached statistics
 /// `[loss, pg, v_loss, entropy, approx_kl, old_approx_kl, clipfrac]` (read with one sync).
 ///
-/// The tanh correction is omitted: it depends on the stored sample only and cancels in the ratio.
+/// `mb.old_log_probs` are Gaussian log-densities of the stored samples: with tanh squashing the
+/// caller removes the correction, which depends on the sample only and cancels in the ratio.
 pub(crate) fn ppo_loss(
     mean: Tensor<2>,
     value: Tensor<2>,
@@ -232,6 +233,7 @@ impl Agent {
         }
         rollout.check_complete()?;
         let cfg = self.ppo.clone();
+        let bound = self.network.action_bound;
         let n = rollout.len();
         let (vl, il, ad) = (self.spec.vector_len, self.spec.image_len(), self.action_dim);
 
@@ -334,7 +336,16 @@ impl Agent {
                     mb_vec.extend_from_slice(&b_vec[t * vl..(t + 1) * vl]);
                     mb_img.extend_from_slice(&rollout.images[t * il..(t + 1) * il]);
                     mb_u.extend_from_slice(&rollout.samples[t * ad..(t + 1) * ad]);
-                    mb_lp.push(rollout.log_probs[t]);
+                    // The stored log-prob of a squashed action includes −Σ log(1 − tanh²u);
+                    // it depends on u only, so it is removed here and the ratio compares the
+                    // Gaussian densities.
+                    let lp = rollout.log_probs[t];
+                    mb_lp.push(match bound {
+                        ActionBound::Clip => lp,
+                        ActionBound::Tanh => {
+                            lp + tanh_log_det(&rollout.samples[t * ad..(t + 1) * ad])
+                        }
+                    });
                     mb_v.push(rollout.values[t]);
                     mb_adv.push(b_adv[t]);
                     mb_ret.push(b_ret[t]);

@@ -1,4 +1,6 @@
-//! Save → load → identical actions, shape-mismatch errors, and the NaN guard of `update`.
+//! Agent API tests: save → load → identical actions, shape-mismatch errors, the NaN guard of
+//! `update`, and that acting and learning agree on log-probs (PPO's first ratio is 1) for both
+//! action bounds.
 
 use ficl_agent::{Agent, AgentError, NetworkConfig, ObsSpec, PpoConfig, Rollout, Transition};
 
@@ -161,4 +163,32 @@ fn act_checks_lengths_and_bounds_actions() {
     // Same seed → same actions.
     let mut b = Agent::new(&small_net(), &PpoConfig::default(), spec(), 2, 1).unwrap();
     assert_eq!(b.act(&v, &img, 3, false).unwrap(), out);
+}
+
+#[test]
+fn first_ratio_is_one_for_clip_and_tanh() {
+    for bound in [ficl_agent::ActionBound::Clip, ficl_agent::ActionBound::Tanh] {
+        let net = NetworkConfig {
+            action_bound: bound,
+            ..small_net()
+        };
+        // A vanishing learning rate and one epoch: every minibatch sees the acting policy.
+        let ppo = PpoConfig {
+            learning_rate: 1e-12,
+            anneal_lr: false,
+            update_epochs: 1,
+            minibatch_size: 8,
+            ..Default::default()
+        };
+        let mut a = Agent::new(&net, &ppo, spec(), 2, 11).unwrap();
+        let r = rollout(&mut a, 16, 0.3);
+        let m = a.update(&r, 0.0).unwrap();
+        assert!(
+            m.approx_kl.abs() < 1e-6 && m.old_approx_kl.abs() < 1e-5,
+            "{bound:?}: {m:?}"
+        );
+        assert_eq!(m.clipfrac, 0.0, "{bound:?}");
+        assert_eq!(m.minibatches, 4);
+        assert!(m.explained_variance.is_finite());
+    }
 }
