@@ -2,8 +2,8 @@
 //!
 //! `ExperimentConfig` is what a run directory's `config.toml` holds, fully resolved. The `[run]`
 //! table is defined here (method label, seed, budget, evaluation schedule, rollout size, optional
-//! fixed cost table); `[curriculum]` and `[teacher]` are ficl-core's, `[env]` ficl-drone's,
-//! `[render]` ficl-render's profile table, `[network]` and `[ppo]` ficl-agent's. Every struct
+//! fixed cost table); `[curriculum]` and `[teacher]` are ficl-core's, `[drone]` and `[render]`
+//! ficl-drone's (the latter holding ficl-render's fidelity profiles), `[network]` and `[ppo]` ficl-agent's. Every struct
 //! denies unknown fields, so a typo is an error naming the field. `CompareConfig` is the other
 //! document kind: a list of method configs, seeds and an override table applied to each.
 //!
@@ -12,7 +12,11 @@
 
 use std::collections::BTreeMap;
 
-use anyhow::{bail, Result};
+use anyhow::{anyhow, bail, Result};
+use ficl_agent::{ComputeDevice, NetworkConfig, PpoConfig};
+use ficl_core::curriculum::{Curriculum, CurriculumConfig};
+use ficl_core::teacher::TeacherConfig;
+use ficl_drone::{DroneConfig, RenderConfig, FIDELITY_NAMES};
 use serde::{Deserialize, Serialize};
 
 /// One training run, fully described.
@@ -21,24 +25,62 @@ use serde::{Deserialize, Serialize};
 pub struct ExperimentConfig {
     /// The outer loop: method label, seed, budget, evaluation, rollouts.
     pub run: RunConfig,
-    /// Difficulty × fidelity names and the target task (ficl-core).
+    /// Difficulty × fidelity names and the target task (ficl-core). Required: it is what makes
+    /// a method.
+    pub curriculum: CurriculumConfig,
+    /// The curriculum teacher (ficl-core); defaults to FICL's cost-aware window teacher.
     #[serde(default)]
-    pub curriculum: toml::Table,
-    /// The curriculum teacher (ficl-core).
+    pub teacher: TeacherConfig,
+    /// The drone scenario (ficl-drone): dynamics, reward, episodes, difficulty levels, image size.
     #[serde(default)]
-    pub teacher: toml::Table,
-    /// The drone scenario (ficl-drone).
+    pub drone: DroneConfig,
+    /// Camera field of view, fidelity profiles and forest layout (ficl-drone / ficl-render).
     #[serde(default)]
-    pub env: toml::Table,
-    /// Camera and fidelity profiles (ficl-render / ficl-drone).
-    #[serde(default)]
-    pub render: toml::Table,
+    pub render: RenderConfig,
     /// Actor-critic network sizes (ficl-agent).
     #[serde(default)]
-    pub network: toml::Table,
+    pub network: NetworkConfig,
     /// PPO hyperparameters (ficl-agent).
     #[serde(default)]
-    pub ppo: toml::Table,
+    pub ppo: PpoConfig,
+}
+
+impl ExperimentConfig {
+    /// Every table's range checks plus the cross-table ones: curriculum names known to the
+    /// drone and the renderer, the teacher fitting the curriculum, the fixed cost table covering
+    /// every fidelity. Errors name the field with its table path.
+    pub fn validate(&self) -> Result<()> {
+        self.run.validate()?;
+        let curriculum = Curriculum::from_config(&self.curriculum)?;
+        self.teacher.validate(curriculum.len())?;
+        self.drone.validate().map_err(|e| anyhow!("{}", e.0))?;
+        self.render.validate().map_err(|e| anyhow!("{}", e.0))?;
+        self.network.validate().map_err(|e| anyhow!("{e}"))?;
+        self.ppo.validate().map_err(|e| anyhow!("{e}"))?;
+        for (i, name) in self.curriculum.difficulties.iter().enumerate() {
+            if self.drone.difficulty_index(name).is_none() {
+                let known: Vec<&str> = self.drone.difficulties.iter().map(|d| d.name.as_str()).collect();
+                bail!(
+                    "curriculum.difficulties[{i}] = {name:?} is not a drone difficulty level (drone.difficulties has {})",
+                    known.join(", ")
+                );
+            }
+        }
+        for (i, name) in self.curriculum.fidelities.iter().enumerate() {
+            if self.render.profile(name).is_none() {
+                bail!(
+                    "curriculum.fidelities[{i}] = {name:?} is not a fidelity level (expected one of {})",
+                    FIDELITY_NAMES.join(", ")
+                );
+            }
+            if let Some(fc) = &self.run.fixed_cost {
+                if !fc.sample_s_per_step.contains_key(name) {
+                    bail!("run.fixed_cost.sample_s_per_step has no entry for fidelity {name:?}");
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// `[run]`: everything the outer loop itself needs.
@@ -78,6 +120,10 @@ pub struct RunConfig {
     /// Draw progress bars on a terminal. Default true.
     #[serde(default = "default_true")]
     pub progress: bool,
+    /// Where the network runs: `cpu` (default), `cuda` or `wgpu` (those need ficl-agent's cargo
+    /// feature of the same name).
+    #[serde(default)]
+    pub device: ComputeDevice,
 }
 
 /// `[run.budget]`: the limits of a run; it stops when the first one is reached.
@@ -261,6 +307,7 @@ mod tests {
             threads: 0,
             fixed_cost: None,
             progress: true,
+            device: ComputeDevice::Cpu,
         }
     }
 

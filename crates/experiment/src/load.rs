@@ -152,7 +152,7 @@ pub fn load_experiment(path: &Path, sets: &[String]) -> Result<ExperimentConfig>
 /// Types and validates a resolved tree.
 pub fn experiment_from_tree(tree: toml::Table) -> Result<ExperimentConfig> {
     let cfg: ExperimentConfig = parse_tree(tree)?;
-    cfg.run.validate()?;
+    cfg.validate()?;
     Ok(cfg)
 }
 
@@ -296,7 +296,7 @@ mod tests {
     #[test]
     fn set_overrides_after_base() {
         let dir = tempfile::tempdir().unwrap();
-        let p = write(dir.path(), "x.toml", "[run]\nmethod = \"ficl\"\nbudget = { iterations = 2 }\n");
+        let p = write(dir.path(), "x.toml", "[run]\nmethod = \"ficl\"\nbudget = { iterations = 2 }\n[curriculum]\ndifficulties = [\"far\"]\nfidelities = [\"HF\"]\n");
         let cfg = load_experiment(&p, &["run.budget.iterations=9".into(), "run.seed=4".into()]).unwrap();
         assert_eq!(cfg.run.budget.iterations, Some(9));
         assert_eq!(cfg.run.seed, 4);

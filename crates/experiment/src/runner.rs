@@ -746,7 +746,7 @@ pub(crate) mod tests {
 
     pub(crate) fn config(budget: Budget, fixed: bool) -> ExperimentConfig {
         let mut sample = std::collections::BTreeMap::new();
-        sample.insert("LF".to_string(), 0.001);
+        sample.insert("LF1".to_string(), 0.001);
         sample.insert("HF".to_string(), 0.005);
         ExperimentConfig {
             run: RunConfig {
@@ -760,23 +760,23 @@ pub(crate) mod tests {
                 threads: 1,
                 fixed_cost: fixed.then(|| FixedCost { sample_s_per_step: sample, update_s_per_step: 0.0001 }),
                 progress: false,
+                device: ficl_agent::ComputeDevice::Cpu,
             },
-            curriculum: toml::Table::new(),
-            teacher: toml::Table::new(),
-            env: toml::Table::new(),
-            render: toml::Table::new(),
-            network: toml::Table::new(),
-            ppo: toml::Table::new(),
+            curriculum: CurriculumConfig {
+                difficulties: vec!["near".into(), "far".into()],
+                fidelities: vec!["LF1".into(), "HF".into()],
+                target: None,
+            },
+            teacher: TeacherConfig::default(),
+            drone: Default::default(),
+            render: Default::default(),
+            network: Default::default(),
+            ppo: Default::default(),
         }
     }
 
     pub(crate) fn setup(config: ExperimentConfig, student: NudgeStudent) -> RunSetup<LineEnv> {
-        let cc = CurriculumConfig {
-            difficulties: vec!["near".into(), "far".into()],
-            fidelities: vec!["LF".into(), "HF".into()],
-            target: None,
-        };
-        let curriculum = Curriculum::from_config(&cc).unwrap();
+        let curriculum = Curriculum::from_config(&config.curriculum).unwrap();
         let teacher = build_teacher(&TeacherConfig::default(), &curriculum).unwrap();
         let tasks: Vec<Task> = curriculum.tasks().collect();
         RunSetup {
@@ -837,7 +837,7 @@ pub(crate) mod tests {
         }
         // The modelled clock: LF steps cost 1 ms, HF 5 ms, updates 0.1 ms per step.
         for r in read_iterations(&ra.dir.join("iterations.csv")).unwrap() {
-            let c = if r.fidelity == "LF" { 0.001 } else { 0.005 };
+            let c = if r.fidelity == "LF1" { 0.001 } else { 0.005 };
             assert!((r.cost_per_step - c).abs() < 1e-15);
             assert!((r.update_s - 0.0001 * r.steps as f64).abs() < 1e-12);
         }

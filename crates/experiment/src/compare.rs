@@ -1,0 +1,191 @@
+//! `ficl compare`: every method × seed of a compare config, then the report.
+//!
+//! Output layout:
+//!
+//! ```text
+//! <out>/<compare.name>/
+//!   compare.json            name, methods in order, seeds, source file, machine
+//!   runs/<method>__<name>__seed<k>__<timestamp>/   one run directory each (see run_dir)
+//!   report.md, *.png        the report (see report)
+//! ```
+//!
+//! Runs are ordered seed-major (all methods with the first seed, then the next seed), so a
+//! comparison stopped early still covers every method. `jobs = 1` (default) runs them one after
+//! another — the only setting under which measured costs compare fairly, since parallel runs
+//! share the cores; `jobs > 1` runs that many at once. With `resume`, runs whose summary says
+//! their budget was reached are kept, interrupted ones continue from `last`, missing ones start.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+
+use anyhow::{anyhow, bail, Context, Result};
+use indicatif::MultiProgress;
+use serde::{Deserialize, Serialize};
+
+use crate::config::ExperimentConfig;
+use crate::eval::{generalisation, TaskSelection};
+use crate::load::load_compare;
+use crate::machine::Machine;
+use crate::report::build_report;
+use crate::run_dir::{write_atomic, CONFIG_FILE};
+use crate::runner::{run, RunOptions, Start};
+use crate::scenario::build_run;
+use crate::summary::Summary;
+
+/// How `compare` is asked to run.
+#[derive(Clone, Default)]
+pub struct CompareOptions {
+    /// Parent folder of the comparison folder.
+    pub out: PathBuf,
+    /// Replace the config's seed list: seeds `1..=n`.
+    pub seeds: Option<usize>,
+    /// Runs at once (≥ 1).
+    pub jobs: usize,
+    /// `--set` overrides applied to every method.
+    pub sets: Vec<String>,
+    /// Continue an existing comparison folder.
+    pub resume: bool,
+    pub run: RunOptions,
+}
+
+/// `compare.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CompareManifest {
+    pub name: String,
+    pub methods: Vec<String>,
+    pub seeds: Vec<u64>,
+    pub source: String,
+    pub machine: Machine,
+}
+
+/// One cell of the comparison.
+struct Job {
+    method: String,
+    seed: u64,
+    config: ExperimentConfig,
+}
+
+/// Runs the comparison; returns the comparison folder (holding `report.md`).
+pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
+    let setup = load_compare(path, &options.sets)?;
+    let name = setup.config.compare.name.clone();
+    let seeds: Vec<u64> = match options.seeds {
+        Some(0) => bail!("--seeds must be >= 1"),
+        Some(n) => (1..=n as u64).collect(),
+        None => setup.config.compare.seeds.clone(),
+    };
+    let dir = options.out.join(&name);
+    let runs_dir = dir.join("runs");
+    if runs_dir.is_dir() && std::fs::read_dir(&runs_dir)?.next().is_some() && !options.resume {
+        bail!(
+            "{} already holds runs; pass --resume to continue it, or choose another --out",
+            dir.display()
+        );
+    }
+    std::fs::create_dir_all(&runs_dir).with_context(|| format!("while creating {}", runs_dir.display()))?;
+    let methods: Vec<String> = setup.methods.iter().map(|(_, c)| c.run.method.clone()).collect();
+    let manifest = CompareManifest {
+        name: name.clone(),
+        methods: methods.clone(),
+        seeds: seeds.clone(),
+        source: path.display().to_string(),
+        machine: Machine::current(),
+    };
+    write_atomic(&dir.join("compare.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+
+    let mut jobs = Vec::new();
+    for &seed in &seeds {
+        for (_, cfg) in &setup.methods {
+            let mut config = cfg.clone();
+            config.run.seed = seed;
+            jobs.push(Job { method: config.run.method.clone(), seed, config });
+        }
+    }
+    let gen_episodes = setup.config.compare.generalisation_episodes as usize;
+    let n_jobs = options.jobs.max(1);
+    let queue = Arc::new(Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>()));
+    let total = queue.lock().map(|q| q.len()).unwrap_or(0);
+    let errors: Arc<Mutex<Vec<String>>> = Arc::new(Mutex::new(Vec::new()));
+    let multi = (n_jobs > 1).then(MultiProgress::new);
+
+    let worker = |_: usize| {
+        loop {
+            if options.run.stop.load(Ordering::Relaxed) {
+                return;
+            }
+            let next = queue.lock().ok().and_then(|mut q| if q.is_empty() { None } else { Some(q.remove(0)) });
+            let Some((k, job)) = next else { return };
+            eprintln!("compare {name}: run {}/{total}: {} seed {}", k + 1, job.method, job.seed);
+            let mut run_options = options.run.clone();
+            run_options.multi = multi.clone();
+            match run_one(&runs_dir, &name, job, &run_options, options.resume, gen_episodes) {
+                Ok(()) => {}
+                Err(e) => {
+                    eprintln!("compare {name}: {e:#}");
+                    if let Ok(mut v) = errors.lock() {
+                        v.push(format!("{e:#}"));
+                    }
+                }
+            }
+        }
+    };
+    if n_jobs == 1 {
+        worker(0);
+    } else {
+        std::thread::scope(|s| {
+            for j in 0..n_jobs {
+                let w = &worker;
+                s.spawn(move || w(j));
+            }
+        });
+    }
+    let report = build_report(&dir, &methods).context("while writing the report")?;
+    eprintln!("compare {name}: report at {}", report.display());
+    let errors = errors.lock().map(|v| v.clone()).unwrap_or_default();
+    if !errors.is_empty() {
+        bail!("{} of {total} runs failed (report written from the rest): {}", errors.len(), errors.join("; "));
+    }
+    if options.run.stop.load(Ordering::Relaxed) {
+        eprintln!("compare {name}: interrupted; continue with --resume");
+    }
+    Ok(dir)
+}
+
+/// Finds this (method, seed)'s run directory in `runs_dir`, if any.
+fn existing_run(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Option<PathBuf> {
+    let prefix = format!("{method}__{name}__seed{seed}__");
+    let mut found: Vec<PathBuf> = std::fs::read_dir(runs_dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join(CONFIG_FILE).is_file())
+        .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with(&prefix)))
+        .collect();
+    found.sort();
+    found.pop()
+}
+
+fn run_one(runs_dir: &Path, name: &str, job: Job, options: &RunOptions, resume: bool, gen_episodes: usize) -> Result<()> {
+    let mut start = Start::Fresh(runs_dir.to_path_buf());
+    if resume {
+        if let Some(dir) = existing_run(runs_dir, &job.method, name, job.seed) {
+            let done = Summary::read(&dir.join("summary.json")).is_ok_and(|s| s.stop_reason.starts_with("budget"));
+            if done {
+                eprintln!("compare {name}: {} seed {} already finished; kept", job.method, job.seed);
+                return Ok(());
+            }
+            if dir.join("checkpoints/last.ckpt").is_file() {
+                start = Start::Resume(dir);
+            }
+        }
+    }
+    let setup = build_run(job.config, name)
+        .with_context(|| format!("while building {} seed {}", job.method, job.seed))?;
+    let outcome = run(setup, start, options.clone())
+        .map_err(|e| anyhow!("{} seed {}: {e:#}", job.method, job.seed))?;
+    if gen_episodes > 0 && !outcome.interrupted {
+        generalisation(&outcome.dir, "best_return", &TaskSelection::All, gen_episodes, &options.stop)
+            .with_context(|| format!("generalisation matrix of {}", outcome.dir.display()))?;
+    }
+    Ok(())
+}

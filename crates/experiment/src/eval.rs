@@ -1,0 +1,176 @@
+//! `ficl eval`: a checkpoint evaluated on many tasks — the generalisation matrix.
+//!
+//! FICL's claim rests on *fidelity invariance*: a policy trained mostly at low fidelity must
+//! work at high fidelity. This measures it instead of assuming it: the chosen checkpoint
+//! (`best_return` by default) runs `episodes` deterministic episodes of every task of the full
+//! drone curriculum (every difficulty level × LF1, LF2, HF), or of the run's own tasks, or of its
+//! target only, and the rows go to the run's `generalisation.csv`. Each task's episodes are
+//! seeded from the run's evaluation seed and the task id, so repeated calls agree.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::{anyhow, bail, Context, Result};
+use ficl_core::curriculum::Curriculum;
+use ficl_core::env::Env;
+use ficl_core::TaskId;
+use ficl_drone::ACTION_LEN;
+
+use crate::checkpoint;
+use crate::load::load_experiment;
+use crate::metrics::{write_generalisation, GenRow};
+use crate::ppo_student::PpoStudent;
+use crate::run_dir::RunDir;
+use crate::runner::{eval_seed, evaluate};
+use crate::scenario::{env_factory, full_curriculum, obs_spec};
+use crate::student::Student;
+
+/// Which tasks to evaluate.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum TaskSelection {
+    /// Every drone difficulty × every fidelity level.
+    All,
+    /// The tasks of the run's own curriculum.
+    Run,
+    /// The run's target task only.
+    Target,
+}
+
+impl std::str::FromStr for TaskSelection {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "all" => Ok(TaskSelection::All),
+            "run" => Ok(TaskSelection::Run),
+            "target" => Ok(TaskSelection::Target),
+            other => bail!("--tasks must be all, run or target (got {other:?})"),
+        }
+    }
+}
+
+/// Evaluates `student` on `tasks` of `curriculum`; one row per task.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_tasks<E: Env>(
+    student: &mut dyn Student,
+    make_envs: &dyn Fn(usize) -> Result<Vec<E>>,
+    curriculum: &Curriculum,
+    tasks: &[TaskId],
+    checkpoint: &str,
+    episodes: usize,
+    num_envs: usize,
+    threads: usize,
+    seed: u64,
+    stop: &AtomicBool,
+) -> Result<Vec<GenRow>> {
+    let mut rows = Vec::with_capacity(tasks.len());
+    for &id in tasks {
+        let t = curriculum.task(id).ok_or_else(|| anyhow!("task {id} is not in the curriculum"))?;
+        let s = evaluate(student, make_envs, id, episodes, num_envs, threads, seed ^ (id.0 as u64 + 1), stop)?;
+        rows.push(GenRow {
+            checkpoint: checkpoint.to_string(),
+            task: id.0,
+            difficulty: curriculum.difficulties()[t.difficulty].clone(),
+            fidelity: curriculum.fidelities()[t.fidelity].clone(),
+            episodes: s.episodes,
+            mean_return: s.mean_return,
+            std_return: s.std_return,
+            mean_frac_tmax: s.mean_frac_tmax,
+            success_rate: s.success_rate,
+        });
+    }
+    Ok(rows)
+}
+
+/// Evaluates checkpoint `name` of the drone run in `dir` and writes `generalisation.csv`.
+pub fn generalisation(dir: &Path, name: &str, selection: &TaskSelection, episodes: usize, stop: &AtomicBool) -> Result<Vec<GenRow>> {
+    let rd = RunDir::open(dir)?;
+    let config = load_experiment(&rd.config(), &[]).context("the run's config.toml")?;
+    let path = rd.checkpoint(name);
+    if !path.is_file() {
+        bail!(
+            "{} has no checkpoint {name:?} (expected {}; the run keeps best_return, best_frac_tmax, last)",
+            dir.display(),
+            path.display()
+        );
+    }
+    let (_, bytes) = checkpoint::read(&path)?;
+    let mut student = PpoStudent::from_config(&config, obs_spec(&config.drone), ACTION_LEN)?;
+    student.load_bytes(&bytes).with_context(|| format!("while loading {}", path.display()))?;
+    let run_curriculum = Curriculum::from_config(&config.curriculum)?;
+    let curriculum = match selection {
+        TaskSelection::All => full_curriculum(&config.drone)?,
+        _ => run_curriculum.clone(),
+    };
+    let tasks: Vec<TaskId> = match selection {
+        TaskSelection::Target => vec![run_curriculum.target()],
+        _ => curriculum.tasks().map(|t| t.id).collect(),
+    };
+    let make_envs = env_factory(&config, &curriculum)?;
+    let rows = evaluate_tasks(
+        &mut student,
+        &*make_envs,
+        &curriculum,
+        &tasks,
+        name,
+        episodes,
+        config.run.num_envs as usize,
+        config.run.threads as usize,
+        eval_seed(config.run.seed),
+        stop,
+    )?;
+    write_generalisation(&rd.generalisation(), &rows)?;
+    Ok(rows)
+}
+
+/// The matrix as a markdown table: difficulty rows × fidelity columns of `mean return (frac)`.
+pub fn table(rows: &[GenRow]) -> String {
+    let mut diffs: Vec<&str> = Vec::new();
+    let mut fids: Vec<&str> = Vec::new();
+    for r in rows {
+        if !diffs.contains(&r.difficulty.as_str()) {
+            diffs.push(&r.difficulty);
+        }
+        if !fids.contains(&r.fidelity.as_str()) {
+            fids.push(&r.fidelity);
+        }
+    }
+    let mut out = format!("| difficulty | {} |\n| --- |{}\n", fids.join(" | "), " --- |".repeat(fids.len()));
+    for d in &diffs {
+        out.push_str(&format!("| {d} |"));
+        for f in &fids {
+            match rows.iter().find(|r| r.difficulty == *d && r.fidelity == *f) {
+                Some(r) => out.push_str(&format!(" {:.4} ({:.3}, {:.0}%) |", r.mean_return, r.mean_frac_tmax, 100.0 * r.success_rate)),
+                None => out.push_str(" n/a |"),
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::tests::{LineEnv, NudgeStudent};
+    use ficl_core::curriculum::CurriculumConfig;
+    use ficl_core::Task;
+
+    #[test]
+    fn every_task_gets_a_row_and_the_table_lays_them_out() {
+        let cc = CurriculumConfig { difficulties: vec!["near".into(), "far".into()], fidelities: vec!["LF1".into(), "HF".into()], target: None };
+        let c = Curriculum::from_config(&cc).unwrap();
+        let tasks: Vec<Task> = c.tasks().collect();
+        let make = move |n: usize| -> Result<Vec<LineEnv>> { Ok((0..n).map(|_| LineEnv::new(tasks.clone())).collect()) };
+        let mut s = NudgeStudent::new(1);
+        let ids: Vec<TaskId> = c.tasks().map(|t| t.id).collect();
+        let rows = evaluate_tasks(&mut s, &make, &c, &ids, "last", 3, 2, 1, 5, &AtomicBool::new(false)).unwrap();
+        assert_eq!(rows.len(), 4);
+        assert_eq!((rows[3].difficulty.as_str(), rows[3].fidelity.as_str()), ("far", "HF"));
+        // w = 0: the untrained student never moves, so it always times out.
+        assert!(rows.iter().all(|r| r.mean_return == 0.0 && r.mean_frac_tmax == 1.0 && r.episodes == 3));
+        let t = table(&rows);
+        assert!(t.starts_with("| difficulty | LF1 | HF |\n| --- | --- | --- |\n| near |"), "{t}");
+        assert!(t.contains("| far | 0.0000 (1.000, 0%) | 0.0000 (1.000, 0%) |"), "{t}");
+        assert!("everything".parse::<TaskSelection>().is_err());
+    }
+}
