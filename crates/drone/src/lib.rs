@@ -20,7 +20,7 @@
 //! assert!(step.reward > 0.0 && !step.terminated);
 //! ```
 //!
-//! Modules, in the order an episode uses them: [`config`] (constants), [`episode`] (goal,
+//! Modules (an episode uses them in this order): [`config`] (constants), [`episode`] (goal,
 //! offsets, Tmax per episode), [`dynamics`] (eq. 4.3–4.11), [`camera`] (the image seam), [`env`]
 //! (reward, termination, observation: the `Env` impl).
 
