@@ -21,8 +21,9 @@
 //!    the iteration in progress.
 //!
 //! The run ends at the first budget limit reached (iterations, env steps, training seconds), at
-//! Ctrl-C (the stop flag: the iteration in progress is dropped, the logs and `last` describe
-//! the previous one) or at an error of the student (a NaN loss: the message says where, `last`
+//! Ctrl-C (the stop flag: a rollout in progress is dropped and the logs and `last` describe the
+//! previous iteration; during an evaluation, that evaluation is skipped and `last` describes the
+//! iteration just logged) or at an error of the student (a NaN loss: the message says where, `last`
 //! keeps the last good parameters). `summary.json` is written in every case.
 //!
 //! With `run.fixed_cost` every time is modelled from step counts instead of measured, which
@@ -538,11 +539,19 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
             iter_rows.push(row);
 
             let last_one = exhausted(&state).is_some();
-            if i % rc.eval_every as u64 == 0 || last_one {
-                let row = do_eval(&mut state, &mut *student, &mut eval_rows, &mut eval_sink)?;
-                last_eval_return = Some(row.mean_return);
-            }
             state.rng_word_pos = rng.get_word_pos().to_string();
+            if i % rc.eval_every as u64 == 0 || last_one {
+                match do_eval(&mut state, &mut *student, &mut eval_rows, &mut eval_sink) {
+                    Ok(row) => last_eval_return = Some(row.mean_return),
+                    Err(e) if e.is::<Interrupted>() => {
+                        // Ctrl-C during the evaluation: the iteration itself is complete and
+                        // logged, so checkpoint it; only this evaluation is skipped.
+                        write_ckpt("last", &state, &*student)?;
+                        return Err(e);
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
             write_ckpt("last", &state, &*student)?;
             bar.set_position(progress_position(&config, &state));
         }

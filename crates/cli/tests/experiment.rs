@@ -1,0 +1,262 @@
+//! CLI integration tests of the experiment commands: `ficl compare`, `train` (fresh, resume,
+//! Ctrl-C), `report`, `eval`, and the errors of bad configs. All use configs/smoke.toml (16×16
+//! images, a tiny network, short distances), so each finishes in seconds in release mode.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use ficl_experiment::metrics::{eval_columns, iteration_columns, read_evals, read_iterations};
+use ficl_experiment::summary::{best_frac_tmax, best_return, Summary};
+
+fn ficl() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_ficl"))
+}
+
+fn configs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")
+}
+
+fn smoke() -> PathBuf {
+    configs().join("smoke.toml")
+}
+
+fn run_ok(cmd: &mut Command) -> Output {
+    let out = cmd.output().expect("ficl runs");
+    assert!(
+        out.status.success(),
+        "ficl failed: {}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn run_err(cmd: &mut Command) -> String {
+    let out = cmd.output().expect("ficl runs");
+    assert!(!out.status.success(), "expected a failure, got success:\n{}", String::from_utf8_lossy(&out.stdout));
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn header(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().next().unwrap().split(',').map(str::to_string).collect()
+}
+
+fn run_dirs(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_dir()).collect();
+    v.sort();
+    v
+}
+
+/// A fixed cost table: LF1 1 ms, LF2 2 ms, HF 5 ms per step; updates 0.1 ms per sample.
+const FIXED: &str = "run.fixed_cost={ sample_s_per_step = { LF1 = 0.001, LF2 = 0.002, HF = 0.005 }, update_s_per_step = 0.0001 }";
+
+#[test]
+fn compare_smoke_end_to_end_then_report_rebuilds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t0 = Instant::now();
+    let out = run_ok(ficl().args(["compare", "--no-progress", "--config"]).arg(smoke()).arg("--out").arg(tmp.path()));
+    eprintln!("compare smoke: {:.1} s", t0.elapsed().as_secs_f64());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("report:"), "{stdout}");
+    let dir = tmp.path().join("smoke");
+    let runs = run_dirs(&dir.join("runs"));
+    assert_eq!(runs.len(), 6, "3 methods × 2 seeds: {runs:?}");
+    for r in &runs {
+        for f in ["config.toml", "iterations.csv", "eval.csv", "summary.json"] {
+            assert!(r.join(f).is_file(), "{} lacks {f}", r.display());
+        }
+        for c in ["best_return", "best_frac_tmax", "last"] {
+            assert!(r.join("checkpoints").join(format!("{c}.ckpt")).is_file(), "{c}");
+        }
+        let name = r.file_name().unwrap().to_string_lossy().into_owned();
+        let n_tasks = if name.starts_with("ficl__") {
+            9
+        } else if name.starts_with("hf-tscl__") {
+            3
+        } else {
+            1
+        };
+        assert_eq!(header(&r.join("iterations.csv")), iteration_columns(n_tasks), "{name}");
+        assert_eq!(header(&r.join("eval.csv")), eval_columns(), "{name}");
+        let its = read_iterations(&r.join("iterations.csv")).unwrap();
+        assert_eq!(its.len(), 3, "budget of 3 iterations");
+        let evals = read_evals(&r.join("eval.csv")).unwrap();
+        assert_eq!(evals.iter().map(|e| e.iteration).collect::<Vec<_>>(), vec![0, 2, 3]);
+        let s = Summary::read(&r.join("summary.json")).unwrap();
+        assert_eq!(s.best_return, best_return(&evals), "{name}");
+        assert_eq!(s.best_frac_tmax, best_frac_tmax(&evals), "{name}");
+        assert_eq!(s.stop_reason, "budget: iterations");
+        assert_eq!(s.totals.env_steps, its.last().unwrap().cum_steps);
+    }
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for m in ["| ficl |", "| hf-tscl |", "| hf-noncl |"] {
+        assert!(report.contains(m), "report names {m}:\n{report}");
+    }
+    assert!(report.contains("machine: "), "{report}");
+    for f in ["eval_return.png", "frac_tmax.png", "teacher_probs.png", "cost_per_step.png"] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    // `ficl report` rebuilds the same tables from the CSVs alone.
+    std::fs::remove_file(dir.join("report.md")).unwrap();
+    std::fs::remove_file(dir.join("eval_return.png")).unwrap();
+    run_ok(ficl().arg("report").arg(&dir));
+    assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), report);
+    assert!(dir.join("eval_return.png").is_file());
+    // A second compare into the same folder refuses to mix runs.
+    let err = run_err(ficl().args(["compare", "--no-progress", "--config"]).arg(smoke()).arg("--out").arg(tmp.path()));
+    assert!(err.contains("already holds runs"), "{err}");
+}
+
+fn train_smoke(out: &Path, extra: &[&str]) -> PathBuf {
+    let mut cmd = ficl();
+    cmd.args(["train", "--no-progress", "--method", "ficl", "--config"]).arg(smoke()).arg("--out").arg(out);
+    cmd.args(extra);
+    run_ok(&mut cmd);
+    let dirs = run_dirs(out);
+    dirs.last().unwrap().clone()
+}
+
+#[test]
+fn same_seed_and_fixed_costs_give_identical_logs() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    let ra = train_smoke(a.path(), &["--seed", "4", "--set", FIXED]);
+    let rb = train_smoke(b.path(), &["--seed", "4", "--set", FIXED]);
+    for f in ["iterations.csv", "eval.csv"] {
+        let x = std::fs::read_to_string(ra.join(f)).unwrap();
+        let y = std::fs::read_to_string(rb.join(f)).unwrap();
+        assert_eq!(x, y, "{f} differs between two runs with the same seed");
+    }
+    let its = read_iterations(&ra.join("iterations.csv")).unwrap();
+    for r in &its {
+        let c = match r.fidelity.as_str() {
+            "LF1" => 0.001,
+            "LF2" => 0.002,
+            _ => 0.005,
+        };
+        assert!((r.cost_per_step - c).abs() < 1e-12, "modelled cost {}", r.cost_per_step);
+    }
+    // A different seed gives different logs.
+    let c = tempfile::tempdir().unwrap();
+    let rc = train_smoke(c.path(), &["--seed", "5", "--set", FIXED]);
+    assert_ne!(
+        std::fs::read_to_string(ra.join("iterations.csv")).unwrap(),
+        std::fs::read_to_string(rc.join("iterations.csv")).unwrap()
+    );
+}
+
+#[test]
+fn resume_continues_the_iteration_count_without_duplicates() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = train_smoke(tmp.path(), &["--set", "run.budget.iterations=2"]);
+    let before = std::fs::read_to_string(dir.join("iterations.csv")).unwrap();
+    assert_eq!(before.lines().count(), 3);
+    run_ok(ficl().args(["train", "--no-progress", "--resume"]).arg(&dir).args(["--set", "run.budget.iterations=4"]));
+    let after = std::fs::read_to_string(dir.join("iterations.csv")).unwrap();
+    assert!(after.starts_with(&before), "rows up to the checkpoint are kept");
+    let its = read_iterations(&dir.join("iterations.csv")).unwrap();
+    assert_eq!(its.iter().map(|r| r.iteration).collect::<Vec<_>>(), vec![1, 2, 3, 4]);
+    for w in its.windows(2) {
+        assert_eq!(w[1].cum_steps, w[0].cum_steps + w[1].steps, "cumulative counters continue");
+    }
+    let evals = read_evals(&dir.join("eval.csv")).unwrap();
+    let iters: Vec<u64> = evals.iter().map(|e| e.iteration).collect();
+    assert_eq!(iters, vec![0, 2, 4], "the final evaluation of the first leg (2) is not repeated");
+    let s = Summary::read(&dir.join("summary.json")).unwrap();
+    assert_eq!(s.totals.iterations, 4);
+    // Only the budget may change on resume.
+    let err = run_err(ficl().args(["train", "--resume"]).arg(&dir).args(["--set", "ppo.learning_rate=1"]));
+    assert!(err.contains("only for run.budget"), "{err}");
+}
+
+#[test]
+fn ctrl_c_flushes_logs_and_checkpoint_and_the_run_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let child = ficl()
+        .args(["train", "--no-progress", "--method", "ficl", "--config"])
+        .arg(smoke())
+        .arg("--out")
+        .arg(tmp.path())
+        .args(["--set", "run.budget.iterations=100000"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let iters_file = loop {
+        let found = std::fs::read_dir(tmp.path())
+            .ok()
+            .and_then(|mut d| d.next())
+            .map(|e| e.unwrap().path().join("iterations.csv"));
+        if let Some(f) = found.filter(|f| std::fs::read_to_string(f).map(|t| t.lines().count() >= 3).unwrap_or(false)) {
+            break f;
+        }
+        assert!(Instant::now() < deadline, "no iterations logged within 60 s");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("interrupted: continue with"), "{stdout}");
+    let dir = iters_file.parent().unwrap().to_path_buf();
+    let s = Summary::read(&dir.join("summary.json")).unwrap();
+    assert_eq!(s.stop_reason, "interrupted");
+    let n = read_iterations(&iters_file).unwrap().len() as u64;
+    let (state, _) = ficl_experiment::checkpoint::read(&dir.join("checkpoints/last.ckpt")).unwrap();
+    assert_eq!(state.iteration, n, "the checkpoint describes the last logged iteration");
+    let budget = format!("run.budget.iterations={}", n + 1);
+    run_ok(ficl().args(["train", "--no-progress", "--resume"]).arg(&dir).args(["--set", &budget]));
+    let its = read_iterations(&iters_file).unwrap();
+    assert_eq!(its.iter().map(|r| r.iteration).collect::<Vec<_>>(), (1..=n + 1).collect::<Vec<_>>());
+}
+
+#[test]
+fn eval_writes_the_generalisation_matrix() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = train_smoke(tmp.path(), &["--set", "run.budget.iterations=1"]);
+    let out = run_ok(ficl().args(["eval", "--episodes", "1", "--run"]).arg(&dir));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("| difficulty | LF1 | LF2 | HF |"), "{stdout}");
+    let rows = ficl_experiment::metrics::read_generalisation(&dir.join("generalisation.csv")).unwrap();
+    assert_eq!(rows.len(), 9);
+    assert!(rows.iter().all(|r| r.checkpoint == "best_return" && r.episodes == 1));
+    let err = run_err(ficl().args(["eval", "--checkpoint", "nope", "--run"]).arg(&dir));
+    assert!(err.contains("no checkpoint \"nope\""), "{err}");
+}
+
+#[test]
+fn bad_configs_fail_with_messages_that_name_the_problem() {
+    let tmp = tempfile::tempdir().unwrap();
+    let typo = tmp.path().join("typo.toml");
+    std::fs::write(
+        &typo,
+        format!("base = \"{}\"\n[ppo]\nlerning_rate = 1e-4\n", configs().join("ficl.toml").display()),
+    )
+    .unwrap();
+    let err = run_err(ficl().args(["train", "--config"]).arg(&typo).arg("--out").arg(tmp.path()));
+    assert!(err.contains("ppo") && err.contains("lerning_rate"), "{err}");
+    assert!(err.contains("typo.toml"), "{err}");
+
+    let err = run_err(ficl().args(["train", "--config", "/nonexistent/ficl.toml"]));
+    assert!(err.contains("config file /nonexistent/ficl.toml not found"), "{err}");
+
+    let err = run_err(ficl().args(["train", "--method", "nope", "--config"]).arg(smoke()));
+    assert!(err.contains("unknown method \"nope\"") && err.contains("ficl, hf-tscl, hf-noncl"), "{err}");
+
+    let err = run_err(
+        ficl().args(["train", "--config"]).arg(configs().join("ficl.toml")).args(["--set", "run.budget.train_seconds=-5"]),
+    );
+    assert!(err.contains("run.budget.train_seconds must be finite and > 0 (got -5)"), "{err}");
+
+    let err = run_err(ficl().args(["train", "--config"]).arg(configs().join("ficl.toml")).args(["--set", "curriculum.fidelities=[\"LF9\"]"]));
+    assert!(err.contains("curriculum.fidelities[0]") && err.contains("LF9"), "{err}");
+
+    let err = run_err(ficl().args(["compare", "--config"]).arg(configs().join("ficl.toml")));
+    assert!(err.contains("no [compare] table"), "{err}");
+    assert!(run_dirs(tmp.path()).is_empty(), "no run directory is created for a bad config");
+}
