@@ -31,6 +31,8 @@ pub mod primitive;
 pub mod profile;
 pub mod render;
 pub mod scene;
+mod shadow;
+mod view;
 
 pub use camera::Camera;
 pub use primitive::{Material, Pattern, Primitive, Shape};

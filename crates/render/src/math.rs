@@ -115,7 +115,16 @@ pub fn hash32(mut x: u32) -> u32 {
 /// Hash of an integer lattice point in 2D, mapped to [0, 1).
 #[inline]
 pub fn hash2(ix: i32, iy: i32, seed: u32) -> f32 {
-    let h = hash32((ix as u32).wrapping_mul(0x9e37_79b1) ^ hash32((iy as u32) ^ seed));
+    // One multiply-xorshift round over a linear mix of the coordinates: enough for textures,
+    // and a quarter of the cost of two full `hash32` rounds.
+    let mut h = (ix as u32).wrapping_mul(0x8da6_b343)
+        ^ (iy as u32).wrapping_mul(0xd816_3841)
+        ^ seed.wrapping_mul(0xcb1a_b31f);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x2c1b_3c6d);
+    h ^= h >> 12;
+    h = h.wrapping_mul(0x297a_2d39);
+    h ^= h >> 15;
     (h >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 

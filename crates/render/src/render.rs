@@ -11,6 +11,8 @@ use crate::math::{mix, value_noise, V3};
 use crate::primitive::{normal, Part, Pattern, Shape};
 use crate::profile::{FidelityProfile, Shading, Upsample};
 use crate::scene::Scene;
+use crate::shadow::GroundShadows;
+use crate::view::ViewBins;
 
 /// Ambient light fraction for lit shading.
 const AMBIENT: f32 = 0.50;
@@ -25,6 +27,10 @@ pub struct Renderer {
     internal: Vec<[f32; 3]>,
     /// Per output column: source columns and weight of the second (nearest: weight 0).
     columns: Vec<(u32, u32, f32)>,
+    /// Per-frame index of the primitives in view, for primary rays.
+    bins: ViewBins,
+    /// Lazily traced sun visibility of the ground, kept while the scene is unchanged.
+    shadows: GroundShadows,
 }
 
 impl Renderer {
@@ -57,10 +63,25 @@ impl Renderer {
         let (ih, iw) = profile.internal_size(height, width);
         let basis = camera.basis(ih, iw);
         let ss = profile.supersample.clamp(1, 4) as usize;
+        self.bins.build(
+            scene,
+            basis.origin,
+            basis.forward,
+            basis.right,
+            basis.up,
+            profile.max_detail,
+            profile.draw_distance,
+            (iw * 2).max(4),
+        );
+        if profile.shadows && profile.shading == Shading::Lit {
+            self.shadows.prepare(scene, profile.max_detail);
+        }
+        let bins = &self.bins;
+        let shadows = &mut self.shadows;
         if (ih, iw) == (height, width) {
             for i in 0..ih {
                 for j in 0..iw {
-                    let c = pixel(scene, profile, &basis, i, j, ih, iw, ss);
+                    let c = pixel(scene, profile, bins, shadows, &basis, i, j, ih, iw, ss);
                     let k = (i * iw + j) * 3;
                     out[k..k + 3].copy_from_slice(&quantize(c));
                 }
@@ -71,7 +92,7 @@ impl Renderer {
         self.internal.reserve(ih * iw);
         for i in 0..ih {
             for j in 0..iw {
-                let c = pixel(scene, profile, &basis, i, j, ih, iw, ss);
+                let c = pixel(scene, profile, bins, shadows, &basis, i, j, ih, iw, ss);
                 self.internal.push(c);
             }
         }
@@ -130,6 +151,8 @@ fn quantize(c: [f32; 3]) -> [u8; 3] {
 fn pixel(
     scene: &Scene,
     profile: &FidelityProfile,
+    bins: &ViewBins,
+    shadows: &mut GroundShadows,
     b: &Basis,
     i: usize,
     j: usize,
@@ -141,7 +164,7 @@ fn pixel(
         let v = 1.0 - 2.0 * (i as f32 + 0.5) / h as f32;
         let u = 2.0 * (j as f32 + 0.5) / w as f32 - 1.0;
         let d = (b.forward + b.right * u + b.up * v).normalized();
-        return shade(scene, profile, b.origin, d);
+        return shade_with(scene, profile, b.origin, d, Some((bins, &mut *shadows)));
     }
     let mut acc = [0.0f32; 3];
     let inv = 1.0 / ss as f32;
@@ -150,7 +173,7 @@ fn pixel(
         for c in 0..ss {
             let u = 2.0 * (j as f32 + (c as f32 + 0.5) * inv) / w as f32 - 1.0;
             let d = (b.forward + b.right * u + b.up * v).normalized();
-            let s = shade(scene, profile, b.origin, d);
+            let s = shade_with(scene, profile, b.origin, d, Some((bins, &mut *shadows)));
             acc = [acc[0] + s[0], acc[1] + s[1], acc[2] + s[2]];
         }
     }
@@ -169,9 +192,22 @@ fn sky(scene: &Scene, profile: &FidelityProfile, d: V3) -> [f32; 3] {
     }
 }
 
-/// Colour seen along one ray (d unit length).
-#[inline]
+/// Colour seen along one ray (d unit length), tracing through the grid.
+#[cfg(test)]
 pub(crate) fn shade(scene: &Scene, profile: &FidelityProfile, o: V3, d: V3) -> [f32; 3] {
+    shade_with(scene, profile, o, d, None)
+}
+
+/// Colour seen along one ray (d unit length); primary rays use the frame's view bins (whose
+/// origin is `o`) when given.
+#[inline]
+fn shade_with(
+    scene: &Scene,
+    profile: &FidelityProfile,
+    o: V3,
+    d: V3,
+    mut view: Option<(&ViewBins, &mut GroundShadows)>,
+) -> [f32; 3] {
     let env = &scene.environment;
     let above = o.z - env.ground_z;
     // Ground plane hit: the ray must move towards the plane from the side it starts on.
@@ -182,7 +218,11 @@ pub(crate) fn shade(scene: &Scene, profile: &FidelityProfile, o: V3, d: V3) -> [
     };
     let draw = profile.draw_distance.max(1e-3);
     let t_max = t_ground.min(draw);
-    let hit = scene.trace(o, d, t_max, profile.max_detail, false);
+    let hit = match &view {
+        Some((b, _)) => b.trace(scene, d, t_max, profile.max_detail),
+        None => scene.trace(o, d, t_max, profile.max_detail, false),
+    };
+    let mut on_ground = false;
     let (t, albedo, n) = if let Some(h) = hit {
         let p = o + d * h.t;
         let prim = &scene.primitives()[h.primitive as usize];
@@ -214,6 +254,7 @@ pub(crate) fn shade(scene: &Scene, profile: &FidelityProfile, o: V3, d: V3) -> [
         } else {
             V3::new(0.0, 0.0, -1.0)
         };
+        on_ground = above >= 0.0;
         (t_ground, albedo, n)
     } else if t_ground.is_finite() {
         // The ground beyond the draw distance: the horizon haze.
@@ -226,7 +267,12 @@ pub(crate) fn shade(scene: &Scene, profile: &FidelityProfile, o: V3, d: V3) -> [
         Shading::Lit => {
             let sun = scene.sun();
             let mut diffuse = n.dot(sun).max(0.0);
-            if profile.shadows && diffuse > 0.0 {
+            if profile.shadows && diffuse > 0.0 && on_ground && view.is_some() {
+                if let Some((_, cache)) = view.as_mut() {
+                    let p = o + d * t;
+                    diffuse *= cache.light(scene, p.x, p.y, SHADOW_BIAS);
+                }
+            } else if profile.shadows && diffuse > 0.0 {
                 let p = o + d * t + n * SHADOW_BIAS;
                 if scene
                     .trace(p, sun, f32::INFINITY, profile.max_detail, true)

@@ -6,7 +6,7 @@
 //! hit. A scene is cleared and refilled between episodes without freeing its buffers.
 
 use crate::math::{floor_i32, fmax, fmin, V3};
-use crate::primitive::{intersect, Part, Primitive};
+use crate::primitive::{intersect, Part, Primitive, Shape};
 use serde::{Deserialize, Serialize};
 
 /// Everything that is not a primitive: sky colours, the infinite ground plane and the sun.
@@ -55,14 +55,14 @@ pub struct Hit {
 /// A primitive's entry in a grid cell: its vertical bounding cylinder (xy circle and z range) and
 /// detail range, tested before the exact shape so most misses never touch the primitive.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct Item {
-    cx: f32,
-    cy: f32,
-    r2: f32,
-    zmin: f32,
-    zmax: f32,
-    index: u32,
-    detail: (u8, u8),
+pub(crate) struct Item {
+    pub(crate) cx: f32,
+    pub(crate) cy: f32,
+    pub(crate) r2: f32,
+    pub(crate) zmin: f32,
+    pub(crate) zmax: f32,
+    pub(crate) index: u32,
+    pub(crate) detail: (u8, u8),
 }
 
 /// A drawable world: environment + primitives + the acceleration grid.
@@ -79,6 +79,8 @@ pub struct Scene {
     cells: [usize; 2],
     cell_start: Vec<u32>,
     cell_items: Vec<Item>,
+    /// One bounding item per primitive (in primitive order), for per-frame view binning.
+    items: Vec<Item>,
     /// Per cell: the z range its primitives occupy (empty cells: +inf, -inf).
     cell_z: Vec<(f32, f32)>,
     /// Blocks of `BLOCK × BLOCK` cells: counts per axis and z range per block.
@@ -87,7 +89,12 @@ pub struct Scene {
     z_range: (f32, f32),
     sun: V3,
     built: bool,
+    /// Unique id of the last `build` (0: never built), so caches can tell scenes apart.
+    generation: u64,
 }
+
+/// Source of [`Scene`] generation ids.
+static GENERATION: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 impl Default for Scene {
     fn default() -> Self {
@@ -115,12 +122,14 @@ impl Scene {
             cells: [0; 2],
             cell_start: Vec::new(),
             cell_items: Vec::new(),
+            items: Vec::new(),
             cell_z: Vec::new(),
             blocks: [0; 2],
             block_z: Vec::new(),
             z_range: (0.0, 0.0),
             sun: V3::new(0.0, 0.0, 1.0),
             built: false,
+            generation: 0,
         }
     }
 
@@ -161,16 +170,34 @@ impl Scene {
         &self.primitives
     }
 
+    /// Bounding items, one per primitive (valid after `build`).
+    #[inline]
+    pub(crate) fn items(&self) -> &[Item] {
+        if self.built {
+            &self.items
+        } else {
+            &[]
+        }
+    }
+
+    /// The z range all primitives lie in (valid after `build`; empty scene: (0, 0)).
+    #[inline]
+    pub(crate) fn z_range(&self) -> (f32, f32) {
+        self.z_range
+    }
+
     /// (Re)builds the grid over the current primitives, reusing its buffers.
     pub fn build(&mut self) {
         self.sun = V3::from_array(self.environment.sun_direction).normalized();
         self.cell_start.clear();
         self.cell_items.clear();
+        self.items.clear();
         self.cell_z.clear();
         self.block_z.clear();
         if self.primitives.is_empty() {
             self.cells = [0, 0];
             self.built = true;
+            self.generation = GENERATION.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             return;
         }
         let mut lo = V3::new(f32::INFINITY, f32::INFINITY, f32::INFINITY);
@@ -212,15 +239,23 @@ impl Scene {
         for (index, p) in self.primitives.iter().enumerate() {
             let (a, b) = p.bounds();
             let (hx, hy) = (0.5 * (b.x - a.x), 0.5 * (b.y - a.y));
+            // Round shapes: their own radius; boxes: the half diagonal.
+            let r2 = match p.shape {
+                Shape::Sphere { radius, .. }
+                | Shape::Cylinder { radius, .. }
+                | Shape::Cone { radius, .. } => radius * radius,
+                Shape::Box { .. } => hx * hx + hy * hy,
+            };
             let item = Item {
                 cx: 0.5 * (a.x + b.x),
                 cy: 0.5 * (a.y + b.y),
-                r2: (hx * hx + hy * hy) * (1.0 + 1e-5),
+                r2: r2 * (1.0 + 1e-4) + 1e-6,
                 zmin: a.z,
                 zmax: b.z,
                 index: index as u32,
                 detail: p.detail,
             };
+            self.items.push(item);
             for iy in range(a.y, lo.y, ny)..=range(b.y, lo.y, ny) {
                 for ix in range(a.x, lo.x, nx)..=range(b.x, lo.x, nx) {
                     let c = iy * nx + ix;
@@ -243,6 +278,30 @@ impl Scene {
             }
         }
         self.built = true;
+        self.generation = GENERATION.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// Id of the last build (unique per process; 0 before the first build).
+    #[inline]
+    pub(crate) fn generation(&self) -> u64 {
+        if self.built {
+            self.generation
+        } else {
+            0
+        }
+    }
+
+    /// The grid's xy extent `(min, max)` (valid after `build`; empty scene: `None`).
+    pub(crate) fn extent(&self) -> Option<([f32; 2], [f32; 2])> {
+        if !self.built || self.cells[0] == 0 {
+            return None;
+        }
+        let [nx, ny] = self.cells;
+        let o = self.origin;
+        Some((
+            o,
+            [o[0] + nx as f32 * self.cell, o[1] + ny as f32 * self.cell],
+        ))
     }
 
     /// Nearest primitive hit along `o + t d` (d unit length) with `t < t_max`, among primitives

@@ -1,0 +1,267 @@
+//! `ViewBins`: a per-frame index of the primitives in front of the camera, for primary rays.
+//!
+//! Every primary ray of a frame starts at the camera, so its ground projection is a half-line
+//! from one point. Binning the primitives' bounding circles by the horizontal tangent
+//! `s = (d · right) / (d · forward)` they subtend (tangent lines from the camera, one square root
+//! per primitive) gives, per bin, the short list of primitives a ray through that bin can hit,
+//! sorted near to far by their 2D distance. A ray then tests its bin's list until the next entry
+//! lies beyond its nearest hit, instead of walking grid cells. Entries carry the camera-relative
+//! circle terms, so the rejection test costs a few multiplies. The lists are a superset of what
+//! the grid would test, so the nearest hit is the same. Frames looking nearly straight up or
+//! down (no usable forward direction) fall back to the grid.
+
+use crate::math::{fmax, fmin, V3};
+use crate::primitive::intersect;
+use crate::scene::{Hit, Scene};
+
+/// Distance buckets (per world unit) of the near-to-far counting sort.
+const BUCKETS_PER_UNIT: f32 = 2.0;
+/// Number of distance buckets; farther entries share the last one.
+const BUCKETS: usize = 1024;
+
+/// One primitive in a bin, relative to the camera.
+#[derive(Clone, Copy, Debug, Default)]
+struct Entry {
+    /// Camera minus circle centre (x, y).
+    ox: f32,
+    oy: f32,
+    /// `ox² + oy² − r²`.
+    cc: f32,
+    zmin: f32,
+    zmax: f32,
+    /// Lower bound of the 2D distance from the camera to the circle (its sort key).
+    near: f32,
+    index: u32,
+}
+
+/// A visible primitive before distribution into bins.
+#[derive(Clone, Copy, Debug, Default)]
+struct Visible {
+    entry: Entry,
+    bucket: u32,
+    b0: u32,
+    b1: u32,
+}
+
+/// Per-frame scratch: bins of primitives over the horizontal tangent, reused between frames.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ViewBins {
+    active: bool,
+    origin: V3,
+    /// Horizontal forward and right unit vectors.
+    fwd: [f32; 2],
+    right: [f32; 2],
+    /// Tangent range covered: bins span `[−s_max, s_max]`, `scale` bins per tangent unit.
+    s_max: f32,
+    scale: f32,
+    bins: usize,
+    start: Vec<u32>,
+    entries: Vec<Entry>,
+    visible: Vec<Visible>,
+    sorted: Vec<u32>,
+    counts: Vec<u32>,
+}
+
+impl ViewBins {
+    /// Indexes `scene`'s primitives drawn at `detail` within `reach` (2D world units) for rays
+    /// from `origin` along `forward + u right + v up`, u, v ∈ [−1, 1], into `bins` bins.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn build(
+        &mut self,
+        scene: &Scene,
+        origin: V3,
+        forward: V3,
+        right: V3,
+        up: V3,
+        detail: u8,
+        reach: f32,
+        bins: usize,
+    ) {
+        self.active = false;
+        self.origin = origin;
+        let fl = (forward.x * forward.x + forward.y * forward.y).sqrt();
+        if !(fl > 1e-3) || !origin.is_finite() {
+            return;
+        }
+        let fwd = [forward.x / fl, forward.y / fl];
+        let rgt = [fwd[1], -fwd[0]];
+        // `right` is horizontal and perpendicular to `fwd`; the forward component of a ray is
+        // linear in v, so its minimum over the image is at v = ±1.
+        let dh = |v: f32| (forward.x + v * up.x) * fwd[0] + (forward.y + v * up.y) * fwd[1];
+        let den = fmin(dh(-1.0), dh(1.0));
+        let rl = (right.x * right.x + right.y * right.y).sqrt();
+        if !(den > 0.05) || !rl.is_finite() {
+            return;
+        }
+        let s_max = rl / den * 1.001 + 1e-4;
+        let bins = bins.clamp(1, 512);
+        let scale = bins as f32 / (2.0 * s_max);
+        self.fwd = fwd;
+        self.right = rgt;
+        self.s_max = s_max;
+        self.scale = scale;
+        self.bins = bins;
+        self.visible.clear();
+        self.counts.clear();
+        self.counts.resize(BUCKETS.max(bins + 1), 0);
+        let last = (bins - 1) as f32;
+        for (k, it) in scene.items().iter().enumerate() {
+            if detail < it.detail.0 || detail > it.detail.1 {
+                continue;
+            }
+            let (dx, dy) = (it.cx - origin.x, it.cy - origin.y);
+            let x = dx * fwd[0] + dy * fwd[1];
+            let r2 = it.r2 * (1.0 + 2e-3) + 1e-6;
+            if x * x > r2 && x < 0.0 {
+                continue; // wholly behind the camera
+            }
+            let y = dx * rgt[0] + dy * rgt[1];
+            let d2 = x * x + y * y;
+            let r = r2.sqrt();
+            let near = fmax(d2.sqrt() - r, 0.0);
+            if near > reach {
+                continue;
+            }
+            let (b0, b1) = if d2 <= r2 || x <= r {
+                // Around or beside the camera: every bin (rare).
+                (0.0, last)
+            } else {
+                let q = r * (d2 - r2).sqrt();
+                let inv = 1.0 / (x * x - r2);
+                let pad = 1e-3;
+                let s0 = (x * y - q) * inv;
+                let s1 = (x * y + q) * inv;
+                let s0 = s0 - pad * (1.0 + s0.abs());
+                let s1 = s1 + pad * (1.0 + s1.abs());
+                if s1 < -s_max || s0 > s_max {
+                    continue;
+                }
+                (
+                    ((s0 + s_max) * scale).clamp(0.0, last),
+                    ((s1 + s_max) * scale).clamp(0.0, last),
+                )
+            };
+            let bucket = ((near * BUCKETS_PER_UNIT) as usize).min(BUCKETS - 1);
+            self.counts[bucket] += 1;
+            let (ox, oy) = (-dx, -dy);
+            self.visible.push(Visible {
+                entry: Entry {
+                    ox,
+                    oy,
+                    cc: ox * ox + oy * oy - it.r2,
+                    zmin: it.zmin,
+                    zmax: it.zmax,
+                    near: bucket as f32 / BUCKETS_PER_UNIT,
+                    index: k as u32,
+                },
+                bucket: bucket as u32,
+                b0: b0 as u32,
+                b1: b1 as u32,
+            });
+        }
+        // Counting sort by distance bucket.
+        let mut acc = 0u32;
+        for c in self.counts.iter_mut().take(BUCKETS) {
+            let n = *c;
+            *c = acc;
+            acc += n;
+        }
+        self.sorted.clear();
+        self.sorted.resize(self.visible.len(), 0);
+        for (i, v) in self.visible.iter().enumerate() {
+            let c = &mut self.counts[v.bucket as usize];
+            self.sorted[*c as usize] = i as u32;
+            *c += 1;
+        }
+        // Distribute into bins (CSR), near to far within each bin.
+        self.start.clear();
+        self.start.resize(bins + 1, 0);
+        for v in &self.visible {
+            for b in v.b0..=v.b1 {
+                self.start[b as usize + 1] += 1;
+            }
+        }
+        for b in 0..bins {
+            self.start[b + 1] += self.start[b];
+        }
+        self.entries.clear();
+        self.entries
+            .resize(self.start[bins] as usize, Entry::default());
+        self.counts.clear();
+        self.counts.extend_from_slice(&self.start[..bins]);
+        for &i in &self.sorted {
+            let v = self.visible[i as usize];
+            for b in v.b0..=v.b1 {
+                let c = &mut self.counts[b as usize];
+                self.entries[*c as usize] = v.entry;
+                *c += 1;
+            }
+        }
+        self.active = true;
+    }
+
+    /// Nearest hit along `origin + t d` (d unit length, from the frame's camera) with
+    /// `t < t_max` among the binned primitives; falls back to the grid when the frame or the ray
+    /// is not covered.
+    #[inline]
+    pub(crate) fn trace(&self, scene: &Scene, d: V3, t_max: f32, detail: u8) -> Option<Hit> {
+        let o = self.origin;
+        if !self.active {
+            return scene.trace(o, d, t_max, detail, false);
+        }
+        let dh = d.x * self.fwd[0] + d.y * self.fwd[1];
+        if !(dh > 1e-4) {
+            return scene.trace(o, d, t_max, detail, false);
+        }
+        let s = (d.x * self.right[0] + d.y * self.right[1]) / dh;
+        let b = ((s + self.s_max) * self.scale).clamp(0.0, (self.bins - 1) as f32) as usize;
+        // Nothing lies above or below the primitives' height range.
+        let (zlo, zhi) = scene.z_range();
+        let mut limit = t_max;
+        if d.z > 1e-9 {
+            limit = fmin(limit, (zhi - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
+        } else if d.z < -1e-9 {
+            limit = fmin(limit, (zlo - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
+        }
+        if !(limit > 0.0) {
+            return None;
+        }
+        let a = d.x * d.x + d.y * d.y;
+        let inv_a = 1.0 / a;
+        let len = a.sqrt();
+        let mut best_t = limit;
+        let mut best: Option<Hit> = None;
+        let (s0, s1) = (self.start[b] as usize, self.start[b + 1] as usize);
+        let prims = scene.primitives();
+        for e in &self.entries[s0..s1] {
+            if e.near > best_t * len {
+                break;
+            }
+            let bb = e.ox * d.x + e.oy * d.y;
+            let disc = bb * bb - a * e.cc;
+            if disc < 0.0 {
+                continue;
+            }
+            let sq = disc.sqrt();
+            let tb = (-bb + sq) * inv_a;
+            let ta = fmax((-bb - sq) * inv_a, 0.0);
+            if tb < 0.0 || ta > best_t {
+                continue;
+            }
+            let (z0, z1) = (o.z + d.z * ta, o.z + d.z * tb);
+            if fmax(z0, z1) < e.zmin || fmin(z0, z1) > e.zmax {
+                continue;
+            }
+            let p = &prims[e.index as usize];
+            if let Some((t, part)) = intersect(&p.shape, o, d, best_t) {
+                best_t = t;
+                best = Some(Hit {
+                    t,
+                    primitive: e.index,
+                    part,
+                });
+            }
+        }
+        best
+    }
+}
