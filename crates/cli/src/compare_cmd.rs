@@ -43,7 +43,10 @@ pub fn run_cmd(args: CompareArgs) -> anyhow::Result<()> {
         jobs: args.jobs,
         sets,
         resume: args.resume,
-        run: RunOptions { stop: stop_flag(), multi: None },
+        run: RunOptions {
+            stop: stop_flag(),
+            multi: None,
+        },
     };
     let dir = compare(&args.config, &options)?;
     println!("comparison: {}", dir.display());

@@ -28,9 +28,22 @@ pub fn run_cmd(args: EvalArgs) -> anyhow::Result<()> {
         anyhow::bail!("--episodes must be >= 1");
     }
     let stop = stop_flag();
-    let rows = generalisation(&args.run, &args.checkpoint, &args.tasks, args.episodes, &stop)?;
-    println!("checkpoint {} of {}: mean return (mean fraction of Tmax, success rate)\n", args.checkpoint, args.run.display());
+    let rows = generalisation(
+        &args.run,
+        &args.checkpoint,
+        &args.tasks,
+        args.episodes,
+        &stop,
+    )?;
+    println!(
+        "checkpoint {} of {}: mean return (mean fraction of Tmax, success rate)\n",
+        args.checkpoint,
+        args.run.display()
+    );
     print!("{}", table(&rows));
-    println!("\nwritten to {}", args.run.join("generalisation.csv").display());
+    println!(
+        "\nwritten to {}",
+        args.run.join("generalisation.csv").display()
+    );
     Ok(())
 }

@@ -69,7 +69,10 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
     if args.no_progress {
         sets.push("run.progress=false".into());
     }
-    let options = RunOptions { stop: stop_flag(), multi: None };
+    let options = RunOptions {
+        stop: stop_flag(),
+        multi: None,
+    };
     let outcome = if let Some(dir) = &args.resume {
         for s in &args.sets {
             let key = s.split('=').next().unwrap_or_default().trim();
@@ -87,7 +90,9 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
         eprintln!("resuming {}", dir.display());
         run(setup, Start::Resume(dir.clone()), options)?
     } else {
-        let Some(path) = args.config.as_deref() else { bail!("--config is required (or --resume DIR)") };
+        let Some(path) = args.config.as_deref() else {
+            bail!("--config is required (or --resume DIR)")
+        };
         let mut config = match &args.method {
             Some(m) => {
                 let setup = load_compare(path, &sets)?;
@@ -106,7 +111,12 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
     println!("run directory: {}", outcome.dir.display());
     println!(
         "{}: {} iterations, {} env steps, {:.1} training s ({:.1} sampling), {:.1} eval s",
-        s.stop_reason, s.totals.iterations, s.totals.env_steps, s.totals.train_s, s.totals.sample_s, s.totals.eval_s
+        s.stop_reason,
+        s.totals.iterations,
+        s.totals.env_steps,
+        s.totals.train_s,
+        s.totals.sample_s,
+        s.totals.eval_s
     );
     if let Some(b) = s.best_return {
         println!(
@@ -121,7 +131,10 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
         );
     }
     if outcome.interrupted {
-        println!("interrupted: continue with `ficl train --resume {}`", outcome.dir.display());
+        println!(
+            "interrupted: continue with `ficl train --resume {}`",
+            outcome.dir.display()
+        );
     }
     Ok(())
 }

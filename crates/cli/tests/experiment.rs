@@ -35,17 +35,30 @@ fn run_ok(cmd: &mut Command) -> Output {
 
 fn run_err(cmd: &mut Command) -> String {
     let out = cmd.output().expect("ficl runs");
-    assert!(!out.status.success(), "expected a failure, got success:\n{}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        !out.status.success(),
+        "expected a failure, got success:\n{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 fn header(path: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(path).unwrap();
-    text.lines().next().unwrap().split(',').map(str::to_string).collect()
+    text.lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect()
 }
 
 fn run_dirs(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_dir()).collect();
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .collect();
     v.sort();
     v
 }
@@ -57,7 +70,13 @@ const FIXED: &str = "run.fixed_cost={ sample_s_per_step = { LF1 = 0.001, LF2 = 0
 fn compare_smoke_end_to_end_then_report_rebuilds() {
     let tmp = tempfile::tempdir().unwrap();
     let t0 = Instant::now();
-    let out = run_ok(ficl().args(["compare", "--no-progress", "--config"]).arg(smoke()).arg("--out").arg(tmp.path()));
+    let out = run_ok(
+        ficl()
+            .args(["compare", "--no-progress", "--config"])
+            .arg(smoke())
+            .arg("--out")
+            .arg(tmp.path()),
+    );
     eprintln!("compare smoke: {:.1} s", t0.elapsed().as_secs_f64());
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("report:"), "{stdout}");
@@ -69,7 +88,10 @@ fn compare_smoke_end_to_end_then_report_rebuilds() {
             assert!(r.join(f).is_file(), "{} lacks {f}", r.display());
         }
         for c in ["best_return", "best_frac_tmax", "last"] {
-            assert!(r.join("checkpoints").join(format!("{c}.ckpt")).is_file(), "{c}");
+            assert!(
+                r.join("checkpoints").join(format!("{c}.ckpt")).is_file(),
+                "{c}"
+            );
         }
         let name = r.file_name().unwrap().to_string_lossy().into_owned();
         let n_tasks = if name.starts_with("ficl__") {
@@ -79,12 +101,19 @@ fn compare_smoke_end_to_end_then_report_rebuilds() {
         } else {
             1
         };
-        assert_eq!(header(&r.join("iterations.csv")), iteration_columns(n_tasks), "{name}");
+        assert_eq!(
+            header(&r.join("iterations.csv")),
+            iteration_columns(n_tasks),
+            "{name}"
+        );
         assert_eq!(header(&r.join("eval.csv")), eval_columns(), "{name}");
         let its = read_iterations(&r.join("iterations.csv")).unwrap();
         assert_eq!(its.len(), 3, "budget of 3 iterations");
         let evals = read_evals(&r.join("eval.csv")).unwrap();
-        assert_eq!(evals.iter().map(|e| e.iteration).collect::<Vec<_>>(), vec![0, 2, 3]);
+        assert_eq!(
+            evals.iter().map(|e| e.iteration).collect::<Vec<_>>(),
+            vec![0, 2, 3]
+        );
         let s = Summary::read(&r.join("summary.json")).unwrap();
         assert_eq!(s.best_return, best_return(&evals), "{name}");
         assert_eq!(s.best_frac_tmax, best_frac_tmax(&evals), "{name}");
@@ -96,23 +125,40 @@ fn compare_smoke_end_to_end_then_report_rebuilds() {
         assert!(report.contains(m), "report names {m}:\n{report}");
     }
     assert!(report.contains("machine: "), "{report}");
-    for f in ["eval_return.png", "frac_tmax.png", "teacher_probs.png", "cost_per_step.png"] {
+    for f in [
+        "eval_return.png",
+        "frac_tmax.png",
+        "teacher_probs.png",
+        "cost_per_step.png",
+    ] {
         assert!(dir.join(f).is_file(), "{f}");
     }
     // `ficl report` rebuilds the same tables from the CSVs alone.
     std::fs::remove_file(dir.join("report.md")).unwrap();
     std::fs::remove_file(dir.join("eval_return.png")).unwrap();
     run_ok(ficl().arg("report").arg(&dir));
-    assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), report);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("report.md")).unwrap(),
+        report
+    );
     assert!(dir.join("eval_return.png").is_file());
     // A second compare into the same folder refuses to mix runs.
-    let err = run_err(ficl().args(["compare", "--no-progress", "--config"]).arg(smoke()).arg("--out").arg(tmp.path()));
+    let err = run_err(
+        ficl()
+            .args(["compare", "--no-progress", "--config"])
+            .arg(smoke())
+            .arg("--out")
+            .arg(tmp.path()),
+    );
     assert!(err.contains("already holds runs"), "{err}");
 }
 
 fn train_smoke(out: &Path, extra: &[&str]) -> PathBuf {
     let mut cmd = ficl();
-    cmd.args(["train", "--no-progress", "--method", "ficl", "--config"]).arg(smoke()).arg("--out").arg(out);
+    cmd.args(["train", "--no-progress", "--method", "ficl", "--config"])
+        .arg(smoke())
+        .arg("--out")
+        .arg(out);
     cmd.args(extra);
     run_ok(&mut cmd);
     let dirs = run_dirs(out);
@@ -137,7 +183,11 @@ fn same_seed_and_fixed_costs_give_identical_logs() {
             "LF2" => 0.002,
             _ => 0.005,
         };
-        assert!((r.cost_per_step - c).abs() < 1e-12, "modelled cost {}", r.cost_per_step);
+        assert!(
+            (r.cost_per_step - c).abs() < 1e-12,
+            "modelled cost {}",
+            r.cost_per_step
+        );
     }
     // A different seed gives different logs.
     let c = tempfile::tempdir().unwrap();
@@ -154,21 +204,45 @@ fn resume_continues_the_iteration_count_without_duplicates() {
     let dir = train_smoke(tmp.path(), &["--set", "run.budget.iterations=2"]);
     let before = std::fs::read_to_string(dir.join("iterations.csv")).unwrap();
     assert_eq!(before.lines().count(), 3);
-    run_ok(ficl().args(["train", "--no-progress", "--resume"]).arg(&dir).args(["--set", "run.budget.iterations=4"]));
+    run_ok(
+        ficl()
+            .args(["train", "--no-progress", "--resume"])
+            .arg(&dir)
+            .args(["--set", "run.budget.iterations=4"]),
+    );
     let after = std::fs::read_to_string(dir.join("iterations.csv")).unwrap();
-    assert!(after.starts_with(&before), "rows up to the checkpoint are kept");
+    assert!(
+        after.starts_with(&before),
+        "rows up to the checkpoint are kept"
+    );
     let its = read_iterations(&dir.join("iterations.csv")).unwrap();
-    assert_eq!(its.iter().map(|r| r.iteration).collect::<Vec<_>>(), vec![1, 2, 3, 4]);
+    assert_eq!(
+        its.iter().map(|r| r.iteration).collect::<Vec<_>>(),
+        vec![1, 2, 3, 4]
+    );
     for w in its.windows(2) {
-        assert_eq!(w[1].cum_steps, w[0].cum_steps + w[1].steps, "cumulative counters continue");
+        assert_eq!(
+            w[1].cum_steps,
+            w[0].cum_steps + w[1].steps,
+            "cumulative counters continue"
+        );
     }
     let evals = read_evals(&dir.join("eval.csv")).unwrap();
     let iters: Vec<u64> = evals.iter().map(|e| e.iteration).collect();
-    assert_eq!(iters, vec![0, 2, 4], "the final evaluation of the first leg (2) is not repeated");
+    assert_eq!(
+        iters,
+        vec![0, 2, 4],
+        "the final evaluation of the first leg (2) is not repeated"
+    );
     let s = Summary::read(&dir.join("summary.json")).unwrap();
     assert_eq!(s.totals.iterations, 4);
     // Only the budget may change on resume.
-    let err = run_err(ficl().args(["train", "--resume"]).arg(&dir).args(["--set", "ppo.learning_rate=1"]));
+    let err = run_err(
+        ficl()
+            .args(["train", "--resume"])
+            .arg(&dir)
+            .args(["--set", "ppo.learning_rate=1"]),
+    );
     assert!(err.contains("only for run.budget"), "{err}");
 }
 
@@ -191,28 +265,53 @@ fn ctrl_c_flushes_logs_and_checkpoint_and_the_run_resumes() {
             .ok()
             .and_then(|mut d| d.next())
             .map(|e| e.unwrap().path().join("iterations.csv"));
-        if let Some(f) = found.filter(|f| std::fs::read_to_string(f).map(|t| t.lines().count() >= 3).unwrap_or(false)) {
+        if let Some(f) = found.filter(|f| {
+            std::fs::read_to_string(f)
+                .map(|t| t.lines().count() >= 3)
+                .unwrap_or(false)
+        }) {
             break f;
         }
-        assert!(Instant::now() < deadline, "no iterations logged within 60 s");
+        assert!(
+            Instant::now() < deadline,
+            "no iterations logged within 60 s"
+        );
         std::thread::sleep(Duration::from_millis(50));
     };
-    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(status.success());
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(stdout.contains("interrupted: continue with"), "{stdout}");
     let dir = iters_file.parent().unwrap().to_path_buf();
     let s = Summary::read(&dir.join("summary.json")).unwrap();
     assert_eq!(s.stop_reason, "interrupted");
     let n = read_iterations(&iters_file).unwrap().len() as u64;
     let (state, _) = ficl_experiment::checkpoint::read(&dir.join("checkpoints/last.ckpt")).unwrap();
-    assert_eq!(state.iteration, n, "the checkpoint describes the last logged iteration");
+    assert_eq!(
+        state.iteration, n,
+        "the checkpoint describes the last logged iteration"
+    );
     let budget = format!("run.budget.iterations={}", n + 1);
-    run_ok(ficl().args(["train", "--no-progress", "--resume"]).arg(&dir).args(["--set", &budget]));
+    run_ok(
+        ficl()
+            .args(["train", "--no-progress", "--resume"])
+            .arg(&dir)
+            .args(["--set", &budget]),
+    );
     let its = read_iterations(&iters_file).unwrap();
-    assert_eq!(its.iter().map(|r| r.iteration).collect::<Vec<_>>(), (1..=n + 1).collect::<Vec<_>>());
+    assert_eq!(
+        its.iter().map(|r| r.iteration).collect::<Vec<_>>(),
+        (1..=n + 1).collect::<Vec<_>>()
+    );
 }
 
 #[test]
@@ -221,11 +320,21 @@ fn eval_writes_the_generalisation_matrix() {
     let dir = train_smoke(tmp.path(), &["--set", "run.budget.iterations=1"]);
     let out = run_ok(ficl().args(["eval", "--episodes", "1", "--run"]).arg(&dir));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("| difficulty | LF1 | LF2 | HF |"), "{stdout}");
-    let rows = ficl_experiment::metrics::read_generalisation(&dir.join("generalisation.csv")).unwrap();
+    assert!(
+        stdout.contains("| difficulty | LF1 | LF2 | HF |"),
+        "{stdout}"
+    );
+    let rows =
+        ficl_experiment::metrics::read_generalisation(&dir.join("generalisation.csv")).unwrap();
     assert_eq!(rows.len(), 9);
-    assert!(rows.iter().all(|r| r.checkpoint == "best_return" && r.episodes == 1));
-    let err = run_err(ficl().args(["eval", "--checkpoint", "nope", "--run"]).arg(&dir));
+    assert!(rows
+        .iter()
+        .all(|r| r.checkpoint == "best_return" && r.episodes == 1));
+    let err = run_err(
+        ficl()
+            .args(["eval", "--checkpoint", "nope", "--run"])
+            .arg(&dir),
+    );
     assert!(err.contains("no checkpoint \"nope\""), "{err}");
 }
 
@@ -235,28 +344,68 @@ fn bad_configs_fail_with_messages_that_name_the_problem() {
     let typo = tmp.path().join("typo.toml");
     std::fs::write(
         &typo,
-        format!("base = \"{}\"\n[ppo]\nlerning_rate = 1e-4\n", configs().join("ficl.toml").display()),
+        format!(
+            "base = \"{}\"\n[ppo]\nlerning_rate = 1e-4\n",
+            configs().join("ficl.toml").display()
+        ),
     )
     .unwrap();
-    let err = run_err(ficl().args(["train", "--config"]).arg(&typo).arg("--out").arg(tmp.path()));
+    let err = run_err(
+        ficl()
+            .args(["train", "--config"])
+            .arg(&typo)
+            .arg("--out")
+            .arg(tmp.path()),
+    );
     assert!(err.contains("ppo") && err.contains("lerning_rate"), "{err}");
     assert!(err.contains("typo.toml"), "{err}");
 
     let err = run_err(ficl().args(["train", "--config", "/nonexistent/ficl.toml"]));
-    assert!(err.contains("config file /nonexistent/ficl.toml not found"), "{err}");
-
-    let err = run_err(ficl().args(["train", "--method", "nope", "--config"]).arg(smoke()));
-    assert!(err.contains("unknown method \"nope\"") && err.contains("ficl, hf-tscl, hf-noncl"), "{err}");
+    assert!(
+        err.contains("config file /nonexistent/ficl.toml not found"),
+        "{err}"
+    );
 
     let err = run_err(
-        ficl().args(["train", "--config"]).arg(configs().join("ficl.toml")).args(["--set", "run.budget.train_seconds=-5"]),
+        ficl()
+            .args(["train", "--method", "nope", "--config"])
+            .arg(smoke()),
     );
-    assert!(err.contains("run.budget.train_seconds must be finite and > 0 (got -5)"), "{err}");
+    assert!(
+        err.contains("unknown method \"nope\"") && err.contains("ficl, hf-tscl, hf-noncl"),
+        "{err}"
+    );
 
-    let err = run_err(ficl().args(["train", "--config"]).arg(configs().join("ficl.toml")).args(["--set", "curriculum.fidelities=[\"LF9\"]"]));
-    assert!(err.contains("curriculum.fidelities[0]") && err.contains("LF9"), "{err}");
+    let err = run_err(
+        ficl()
+            .args(["train", "--config"])
+            .arg(configs().join("ficl.toml"))
+            .args(["--set", "run.budget.train_seconds=-5"]),
+    );
+    assert!(
+        err.contains("run.budget.train_seconds must be finite and > 0 (got -5)"),
+        "{err}"
+    );
 
-    let err = run_err(ficl().args(["compare", "--config"]).arg(configs().join("ficl.toml")));
+    let err = run_err(
+        ficl()
+            .args(["train", "--config"])
+            .arg(configs().join("ficl.toml"))
+            .args(["--set", "curriculum.fidelities=[\"LF9\"]"]),
+    );
+    assert!(
+        err.contains("curriculum.fidelities[0]") && err.contains("LF9"),
+        "{err}"
+    );
+
+    let err = run_err(
+        ficl()
+            .args(["compare", "--config"])
+            .arg(configs().join("ficl.toml")),
+    );
     assert!(err.contains("no [compare] table"), "{err}");
-    assert!(run_dirs(tmp.path()).is_empty(), "no run directory is created for a bad config");
+    assert!(
+        run_dirs(tmp.path()).is_empty(),
+        "no run directory is created for a bad config"
+    );
 }

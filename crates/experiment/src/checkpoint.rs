@@ -53,15 +53,19 @@ pub fn decode(bytes: &[u8]) -> Result<(RunnerState, &[u8])> {
     }
     let len = u64::from_le_bytes(bytes[12..20].try_into().unwrap_or_default()) as usize;
     let end = 20usize.checked_add(len).filter(|&e| e <= bytes.len());
-    let Some(end) = end else { bail!("checkpoint truncated") };
+    let Some(end) = end else {
+        bail!("checkpoint truncated")
+    };
     let state: RunnerState = serde_json::from_slice(&bytes[20..end]).context("checkpoint state")?;
     Ok((state, &bytes[end..]))
 }
 
 /// Reads and decodes a checkpoint file; returns the state and the student's bytes.
 pub fn read(path: &std::path::Path) -> Result<(RunnerState, Vec<u8>)> {
-    let bytes = std::fs::read(path).with_context(|| format!("while reading checkpoint {}", path.display()))?;
-    let (state, student) = decode(&bytes).with_context(|| format!("in checkpoint {}", path.display()))?;
+    let bytes = std::fs::read(path)
+        .with_context(|| format!("while reading checkpoint {}", path.display()))?;
+    let (state, student) =
+        decode(&bytes).with_context(|| format!("in checkpoint {}", path.display()))?;
     Ok((state, student.to_vec()))
 }
 
@@ -83,7 +87,10 @@ mod tests {
         assert_eq!(back, s);
         assert_eq!(student, b"params");
         assert!(decode(&bytes[..15]).is_err());
-        assert!(decode(b"NOTACKPTxxxxxxxxxxxxxxxx").unwrap_err().to_string().contains("bad magic"));
+        assert!(decode(b"NOTACKPTxxxxxxxxxxxxxxxx")
+            .unwrap_err()
+            .to_string()
+            .contains("bad magic"));
         let mut cut = bytes.clone();
         cut.truncate(25);
         assert!(decode(&cut).is_err());

@@ -83,8 +83,13 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
             dir.display()
         );
     }
-    std::fs::create_dir_all(&runs_dir).with_context(|| format!("while creating {}", runs_dir.display()))?;
-    let methods: Vec<String> = setup.methods.iter().map(|(_, c)| c.run.method.clone()).collect();
+    std::fs::create_dir_all(&runs_dir)
+        .with_context(|| format!("while creating {}", runs_dir.display()))?;
+    let methods: Vec<String> = setup
+        .methods
+        .iter()
+        .map(|(_, c)| c.run.method.clone())
+        .collect();
     let manifest = CompareManifest {
         name: name.clone(),
         methods: methods.clone(),
@@ -92,14 +97,21 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         source: path.display().to_string(),
         machine: Machine::current(),
     };
-    write_atomic(&dir.join("compare.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+    write_atomic(
+        &dir.join("compare.json"),
+        serde_json::to_string_pretty(&manifest)?.as_bytes(),
+    )?;
 
     let mut jobs = Vec::new();
     for &seed in &seeds {
         for (_, cfg) in &setup.methods {
             let mut config = cfg.clone();
             config.run.seed = seed;
-            jobs.push(Job { method: config.run.method.clone(), seed, config });
+            jobs.push(Job {
+                method: config.run.method.clone(),
+                seed,
+                config,
+            });
         }
     }
     let gen_episodes = setup.config.compare.generalisation_episodes as usize;
@@ -109,23 +121,39 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
     let errors: Arc<Mutex<Vec<String>>> = Arc::new(Mutex::new(Vec::new()));
     let multi = (n_jobs > 1).then(MultiProgress::new);
 
-    let worker = |_: usize| {
-        loop {
-            if options.run.stop.load(Ordering::Relaxed) {
-                return;
+    let worker = |_: usize| loop {
+        if options.run.stop.load(Ordering::Relaxed) {
+            return;
+        }
+        let next = queue.lock().ok().and_then(|mut q| {
+            if q.is_empty() {
+                None
+            } else {
+                Some(q.remove(0))
             }
-            let next = queue.lock().ok().and_then(|mut q| if q.is_empty() { None } else { Some(q.remove(0)) });
-            let Some((k, job)) = next else { return };
-            eprintln!("compare {name}: run {}/{total}: {} seed {}", k + 1, job.method, job.seed);
-            let mut run_options = options.run.clone();
-            run_options.multi = multi.clone();
-            match run_one(&runs_dir, &name, job, &run_options, options.resume, gen_episodes) {
-                Ok(()) => {}
-                Err(e) => {
-                    eprintln!("compare {name}: {e:#}");
-                    if let Ok(mut v) = errors.lock() {
-                        v.push(format!("{e:#}"));
-                    }
+        });
+        let Some((k, job)) = next else { return };
+        eprintln!(
+            "compare {name}: run {}/{total}: {} seed {}",
+            k + 1,
+            job.method,
+            job.seed
+        );
+        let mut run_options = options.run.clone();
+        run_options.multi = multi.clone();
+        match run_one(
+            &runs_dir,
+            &name,
+            job,
+            &run_options,
+            options.resume,
+            gen_episodes,
+        ) {
+            Ok(()) => {}
+            Err(e) => {
+                eprintln!("compare {name}: {e:#}");
+                if let Ok(mut v) = errors.lock() {
+                    v.push(format!("{e:#}"));
                 }
             }
         }
@@ -144,7 +172,11 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
     eprintln!("compare {name}: report at {}", report.display());
     let errors = errors.lock().map(|v| v.clone()).unwrap_or_default();
     if !errors.is_empty() {
-        bail!("{} of {total} runs failed (report written from the rest): {}", errors.len(), errors.join("; "));
+        bail!(
+            "{} of {total} runs failed (report written from the rest): {}",
+            errors.len(),
+            errors.join("; ")
+        );
     }
     if options.run.stop.load(Ordering::Relaxed) {
         eprintln!("compare {name}: interrupted; continue with --resume");
@@ -159,19 +191,33 @@ fn existing_run(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Option<
         .ok()?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.join(CONFIG_FILE).is_file())
-        .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with(&prefix)))
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with(&prefix))
+        })
         .collect();
     found.sort();
     found.pop()
 }
 
-fn run_one(runs_dir: &Path, name: &str, job: Job, options: &RunOptions, resume: bool, gen_episodes: usize) -> Result<()> {
+fn run_one(
+    runs_dir: &Path,
+    name: &str,
+    job: Job,
+    options: &RunOptions,
+    resume: bool,
+    gen_episodes: usize,
+) -> Result<()> {
     let mut start = Start::Fresh(runs_dir.to_path_buf());
     if resume {
         if let Some(dir) = existing_run(runs_dir, &job.method, name, job.seed) {
-            let done = Summary::read(&dir.join("summary.json")).is_ok_and(|s| s.stop_reason.starts_with("budget"));
+            let done = Summary::read(&dir.join("summary.json"))
+                .is_ok_and(|s| s.stop_reason.starts_with("budget"));
             if done {
-                eprintln!("compare {name}: {} seed {} already finished; kept", job.method, job.seed);
+                eprintln!(
+                    "compare {name}: {} seed {} already finished; kept",
+                    job.method, job.seed
+                );
                 return Ok(());
             }
             if dir.join("checkpoints/last.ckpt").is_file() {
@@ -184,8 +230,14 @@ fn run_one(runs_dir: &Path, name: &str, job: Job, options: &RunOptions, resume: 
     let outcome = run(setup, start, options.clone())
         .map_err(|e| anyhow!("{} seed {}: {e:#}", job.method, job.seed))?;
     if gen_episodes > 0 && !outcome.interrupted {
-        generalisation(&outcome.dir, "best_return", &TaskSelection::All, gen_episodes, &options.stop)
-            .with_context(|| format!("generalisation matrix of {}", outcome.dir.display()))?;
+        generalisation(
+            &outcome.dir,
+            "best_return",
+            &TaskSelection::All,
+            gen_episodes,
+            &options.stop,
+        )
+        .with_context(|| format!("generalisation matrix of {}", outcome.dir.display()))?;
     }
     Ok(())
 }

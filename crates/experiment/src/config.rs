@@ -59,7 +59,12 @@ impl ExperimentConfig {
         self.ppo.validate().map_err(|e| anyhow!("{e}"))?;
         for (i, name) in self.curriculum.difficulties.iter().enumerate() {
             if self.drone.difficulty_index(name).is_none() {
-                let known: Vec<&str> = self.drone.difficulties.iter().map(|d| d.name.as_str()).collect();
+                let known: Vec<&str> = self
+                    .drone
+                    .difficulties
+                    .iter()
+                    .map(|d| d.name.as_str())
+                    .collect();
                 bail!(
                     "curriculum.difficulties[{i}] = {name:?} is not a drone difficulty level (drone.difficulties has {})",
                     known.join(", ")
@@ -101,6 +106,11 @@ pub struct RunConfig {
     /// before training (iteration 0) and once at the end. Default 5.
     #[serde(default = "default_eval_every")]
     pub eval_every: i64,
+    /// Also evaluate whenever the cumulative training seconds cross a multiple of this (an
+    /// evaluation schedule on the cost axis, the same for every method whatever its iteration
+    /// lengths). Default: none, only `eval_every`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_every_train_s: Option<f64>,
     /// Deterministic evaluation episodes on the target task (SPEC §5 `W`). Default 10.
     #[serde(default = "default_eval_episodes")]
     pub eval_episodes: i64,
@@ -177,7 +187,10 @@ impl RunConfig {
     /// Checks ranges; errors name the field with its table path and the allowed range.
     pub fn validate(&self) -> Result<()> {
         if self.method.is_empty()
-            || !self.method.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            || !self
+                .method
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
         {
             bail!(
                 "run.method must be non-empty and use only letters, digits, '-' and '_' (got {:?})",
@@ -203,16 +216,26 @@ impl RunConfig {
             }
         }
         positive_int("run.eval_every", self.eval_every)?;
+        if let Some(t) = self.eval_every_train_s {
+            if !(t.is_finite() && t > 0.0) {
+                bail!("run.eval_every_train_s must be finite and > 0 (got {t})");
+            }
+        }
         positive_int("run.eval_episodes", self.eval_episodes)?;
         positive_int("run.num_envs", self.num_envs)?;
         positive_int("run.min_steps_per_iteration", self.min_steps_per_iteration)?;
         if self.threads < 0 {
-            bail!("run.threads must be >= 0 (0 = one per core) (got {})", self.threads);
+            bail!(
+                "run.threads must be >= 0 (0 = one per core) (got {})",
+                self.threads
+            );
         }
         if let Some(fc) = &self.fixed_cost {
             for (name, &c) in &fc.sample_s_per_step {
                 if !(c.is_finite() && c > 0.0) {
-                    bail!("run.fixed_cost.sample_s_per_step.{name} must be finite and > 0 (got {c})");
+                    bail!(
+                        "run.fixed_cost.sample_s_per_step.{name} must be finite and > 0 (got {c})"
+                    );
                 }
             }
             let u = fc.update_s_per_step;
@@ -268,7 +291,10 @@ fn default_seeds() -> Vec<u64> {
 impl CompareSection {
     pub fn validate(&self) -> Result<()> {
         if self.name.is_empty()
-            || !self.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
         {
             bail!(
                 "compare.name must be non-empty and use only letters, digits, '-' and '_' (got {:?})",
@@ -301,6 +327,7 @@ mod tests {
             seed: 1,
             budget,
             eval_every: 5,
+            eval_every_train_s: None,
             eval_episodes: 10,
             num_envs: 8,
             min_steps_per_iteration: 2048,
@@ -315,20 +342,39 @@ mod tests {
     fn budget_is_required_and_positive() {
         let err = run(Budget::default()).validate().unwrap_err().to_string();
         assert!(err.contains("run.budget needs at least one"), "{err}");
-        let b = Budget { iterations: Some(-3), ..Budget::default() };
+        let b = Budget {
+            iterations: Some(-3),
+            ..Budget::default()
+        };
         let err = run(b).validate().unwrap_err().to_string();
         assert_eq!(err, "run.budget.iterations must be >= 1 (got -3)");
-        let b = Budget { train_seconds: Some(-1.0), ..Budget::default() };
+        let b = Budget {
+            train_seconds: Some(-1.0),
+            ..Budget::default()
+        };
         let err = run(b).validate().unwrap_err().to_string();
-        assert_eq!(err, "run.budget.train_seconds must be finite and > 0 (got -1)");
-        let b = Budget { env_steps: Some(10), ..Budget::default() };
+        assert_eq!(
+            err,
+            "run.budget.train_seconds must be finite and > 0 (got -1)"
+        );
+        let b = Budget {
+            env_steps: Some(10),
+            ..Budget::default()
+        };
         run(b).validate().unwrap();
     }
 
     #[test]
     fn method_label_is_checked() {
-        let mut r = run(Budget { iterations: Some(1), ..Budget::default() });
+        let mut r = run(Budget {
+            iterations: Some(1),
+            ..Budget::default()
+        });
         r.method = "a b".into();
-        assert!(r.validate().unwrap_err().to_string().starts_with("run.method"));
+        assert!(r
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("run.method"));
     }
 }

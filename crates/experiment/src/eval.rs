@@ -21,7 +21,7 @@ use crate::load::load_experiment;
 use crate::metrics::{write_generalisation, GenRow};
 use crate::ppo_student::PpoStudent;
 use crate::run_dir::RunDir;
-use crate::runner::{eval_seed, evaluate};
+use crate::runner::{eval_seed, evaluate, EvalPlan};
 use crate::scenario::{env_factory, full_curriculum, obs_spec};
 use crate::student::Student;
 
@@ -48,24 +48,29 @@ impl std::str::FromStr for TaskSelection {
     }
 }
 
-/// Evaluates `student` on `tasks` of `curriculum`; one row per task.
-#[allow(clippy::too_many_arguments)]
+/// Evaluates `student` on `tasks` of `curriculum`; one row per task. `plan` gives episodes,
+/// environments, threads and the base seed (its `task` is ignored; task `k`'s environments are
+/// seeded with `plan.seed ^ (k + 1)`).
 pub fn evaluate_tasks<E: Env>(
     student: &mut dyn Student,
     make_envs: &dyn Fn(usize) -> Result<Vec<E>>,
     curriculum: &Curriculum,
     tasks: &[TaskId],
     checkpoint: &str,
-    episodes: usize,
-    num_envs: usize,
-    threads: usize,
-    seed: u64,
+    plan: &EvalPlan,
     stop: &AtomicBool,
 ) -> Result<Vec<GenRow>> {
     let mut rows = Vec::with_capacity(tasks.len());
     for &id in tasks {
-        let t = curriculum.task(id).ok_or_else(|| anyhow!("task {id} is not in the curriculum"))?;
-        let s = evaluate(student, make_envs, id, episodes, num_envs, threads, seed ^ (id.0 as u64 + 1), stop)?;
+        let t = curriculum
+            .task(id)
+            .ok_or_else(|| anyhow!("task {id} is not in the curriculum"))?;
+        let task_plan = EvalPlan {
+            task: id,
+            seed: plan.seed ^ (id.0 as u64 + 1),
+            ..*plan
+        };
+        let s = evaluate(student, make_envs, &task_plan, stop)?;
         rows.push(GenRow {
             checkpoint: checkpoint.to_string(),
             task: id.0,
@@ -82,7 +87,13 @@ pub fn evaluate_tasks<E: Env>(
 }
 
 /// Evaluates checkpoint `name` of the drone run in `dir` and writes `generalisation.csv`.
-pub fn generalisation(dir: &Path, name: &str, selection: &TaskSelection, episodes: usize, stop: &AtomicBool) -> Result<Vec<GenRow>> {
+pub fn generalisation(
+    dir: &Path,
+    name: &str,
+    selection: &TaskSelection,
+    episodes: usize,
+    stop: &AtomicBool,
+) -> Result<Vec<GenRow>> {
     let rd = RunDir::open(dir)?;
     let config = load_experiment(&rd.config(), &[]).context("the run's config.toml")?;
     let path = rd.checkpoint(name);
@@ -95,7 +106,9 @@ pub fn generalisation(dir: &Path, name: &str, selection: &TaskSelection, episode
     }
     let (_, bytes) = checkpoint::read(&path)?;
     let mut student = PpoStudent::from_config(&config, obs_spec(&config.drone), ACTION_LEN)?;
-    student.load_bytes(&bytes).with_context(|| format!("while loading {}", path.display()))?;
+    student
+        .load_bytes(&bytes)
+        .with_context(|| format!("while loading {}", path.display()))?;
     let run_curriculum = Curriculum::from_config(&config.curriculum)?;
     let curriculum = match selection {
         TaskSelection::All => full_curriculum(&config.drone)?,
@@ -112,10 +125,13 @@ pub fn generalisation(dir: &Path, name: &str, selection: &TaskSelection, episode
         &curriculum,
         &tasks,
         name,
-        episodes,
-        config.run.num_envs as usize,
-        config.run.threads as usize,
-        eval_seed(config.run.seed),
+        &EvalPlan {
+            task: run_curriculum.target(),
+            episodes,
+            num_envs: config.run.num_envs as usize,
+            threads: config.run.threads as usize,
+            seed: eval_seed(config.run.seed),
+        },
         stop,
     )?;
     write_generalisation(&rd.generalisation(), &rows)?;
@@ -134,12 +150,21 @@ pub fn table(rows: &[GenRow]) -> String {
             fids.push(&r.fidelity);
         }
     }
-    let mut out = format!("| difficulty | {} |\n| --- |{}\n", fids.join(" | "), " --- |".repeat(fids.len()));
+    let mut out = format!(
+        "| difficulty | {} |\n| --- |{}\n",
+        fids.join(" | "),
+        " --- |".repeat(fids.len())
+    );
     for d in &diffs {
         out.push_str(&format!("| {d} |"));
         for f in &fids {
             match rows.iter().find(|r| r.difficulty == *d && r.fidelity == *f) {
-                Some(r) => out.push_str(&format!(" {:.4} ({:.3}, {:.0}%) |", r.mean_return, r.mean_frac_tmax, 100.0 * r.success_rate)),
+                Some(r) => out.push_str(&format!(
+                    " {:.4} ({:.3}, {:.0}%) |",
+                    r.mean_return,
+                    r.mean_frac_tmax,
+                    100.0 * r.success_rate
+                )),
                 None => out.push_str(" n/a |"),
             }
         }
@@ -157,20 +182,52 @@ mod tests {
 
     #[test]
     fn every_task_gets_a_row_and_the_table_lays_them_out() {
-        let cc = CurriculumConfig { difficulties: vec!["near".into(), "far".into()], fidelities: vec!["LF1".into(), "HF".into()], target: None };
+        let cc = CurriculumConfig {
+            difficulties: vec!["near".into(), "far".into()],
+            fidelities: vec!["LF1".into(), "HF".into()],
+            target: None,
+        };
         let c = Curriculum::from_config(&cc).unwrap();
         let tasks: Vec<Task> = c.tasks().collect();
-        let make = move |n: usize| -> Result<Vec<LineEnv>> { Ok((0..n).map(|_| LineEnv::new(tasks.clone())).collect()) };
+        let make = move |n: usize| -> Result<Vec<LineEnv>> {
+            Ok((0..n).map(|_| LineEnv::new(tasks.clone())).collect())
+        };
         let mut s = NudgeStudent::new(1);
         let ids: Vec<TaskId> = c.tasks().map(|t| t.id).collect();
-        let rows = evaluate_tasks(&mut s, &make, &c, &ids, "last", 3, 2, 1, 5, &AtomicBool::new(false)).unwrap();
+        let rows = evaluate_tasks(
+            &mut s,
+            &make,
+            &c,
+            &ids,
+            "last",
+            &EvalPlan {
+                task: TaskId(0),
+                episodes: 3,
+                num_envs: 2,
+                threads: 1,
+                seed: 5,
+            },
+            &AtomicBool::new(false),
+        )
+        .unwrap();
         assert_eq!(rows.len(), 4);
-        assert_eq!((rows[3].difficulty.as_str(), rows[3].fidelity.as_str()), ("far", "HF"));
+        assert_eq!(
+            (rows[3].difficulty.as_str(), rows[3].fidelity.as_str()),
+            ("far", "HF")
+        );
         // w = 0: the untrained student never moves, so it always times out.
-        assert!(rows.iter().all(|r| r.mean_return == 0.0 && r.mean_frac_tmax == 1.0 && r.episodes == 3));
+        assert!(rows
+            .iter()
+            .all(|r| r.mean_return == 0.0 && r.mean_frac_tmax == 1.0 && r.episodes == 3));
         let t = table(&rows);
-        assert!(t.starts_with("| difficulty | LF1 | HF |\n| --- | --- | --- |\n| near |"), "{t}");
-        assert!(t.contains("| far | 0.0000 (1.000, 0%) | 0.0000 (1.000, 0%) |"), "{t}");
+        assert!(
+            t.starts_with("| difficulty | LF1 | HF |\n| --- | --- | --- |\n| near |"),
+            "{t}"
+        );
+        assert!(
+            t.contains("| far | 0.0000 (1.000, 0%) | 0.0000 (1.000, 0%) |"),
+            "{t}"
+        );
         assert!("everything".parse::<TaskSelection>().is_err());
     }
 }

@@ -35,12 +35,15 @@ fn load_tree_inner(path: &Path, stack: &mut Vec<PathBuf>) -> Result<toml::Table>
         .canonicalize()
         .with_context(|| format!("config file {} not found", path.display()))?;
     if stack.contains(&canonical) {
-        bail!("config {} inherits from itself (base cycle)", path.display());
+        bail!(
+            "config {} inherits from itself (base cycle)",
+            path.display()
+        );
     }
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("while reading config {}", path.display()))?;
-    let mut doc: toml::Table =
-        toml::from_str(&text).with_context(|| format!("while parsing config {}", path.display()))?;
+    let mut doc: toml::Table = toml::from_str(&text)
+        .with_context(|| format!("while parsing config {}", path.display()))?;
     let bases = match doc.remove("base") {
         None => Vec::new(),
         Some(toml::Value::String(s)) => vec![s],
@@ -87,16 +90,18 @@ pub fn merge_tables(dst: &mut toml::Table, over: toml::Table) {
 pub fn parse_literal(text: &str) -> toml::Value {
     let doc = format!("v = {text}");
     match toml::from_str::<toml::Table>(&doc) {
-        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(text.to_string())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| toml::Value::String(text.to_string())),
         Err(_) => toml::Value::String(text.to_string()),
     }
 }
 
 /// Applies one `a.b.c=value` assignment to the tree.
 pub fn apply_set(tree: &mut toml::Table, assignment: &str) -> Result<()> {
-    let (key, value) = assignment
-        .split_once('=')
-        .ok_or_else(|| anyhow!("--set expects KEY=VALUE, e.g. ppo.learning_rate=1e-4 (got {assignment:?})"))?;
+    let (key, value) = assignment.split_once('=').ok_or_else(|| {
+        anyhow!("--set expects KEY=VALUE, e.g. ppo.learning_rate=1e-4 (got {assignment:?})")
+    })?;
     let key = key.trim();
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
@@ -109,10 +114,7 @@ pub fn apply_set(tree: &mut toml::Table, assignment: &str) -> Result<()> {
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         table = match entry {
             toml::Value::Table(t) => t,
-            _ => bail!(
-                "--set {key}: {} is not a table",
-                parts[..=depth].join(".")
-            ),
+            _ => bail!("--set {key}: {} is not a table", parts[..=depth].join(".")),
         };
     }
     let last = parts[parts.len() - 1];
@@ -191,7 +193,11 @@ pub fn load_compare(path: &Path, sets: &[String]) -> Result<CompareSetup> {
             apply_set(&mut tree, s)?;
         }
         let cfg = experiment_from_tree(tree).with_context(|| {
-            format!("in config {} (with the overrides of {})", mpath.display(), path.display())
+            format!(
+                "in config {} (with the overrides of {})",
+                mpath.display(),
+                path.display()
+            )
         })?;
         if methods.iter().any(|(_, c)| c.run.method == cfg.run.method) {
             bail!(
@@ -212,8 +218,15 @@ impl CompareSetup {
             .map(|(_, c)| c)
             .find(|c| c.run.method == name)
             .ok_or_else(|| {
-                let known: Vec<&str> = self.methods.iter().map(|(_, c)| c.run.method.as_str()).collect();
-                anyhow!("unknown method {name:?}; this compare config has {}", known.join(", "))
+                let known: Vec<&str> = self
+                    .methods
+                    .iter()
+                    .map(|(_, c)| c.run.method.as_str())
+                    .collect();
+                anyhow!(
+                    "unknown method {name:?}; this compare config has {}",
+                    known.join(", ")
+                )
             })
     }
 }
@@ -253,9 +266,17 @@ mod tests {
     #[test]
     fn base_chain_merges_table_wise() {
         let dir = tempfile::tempdir().unwrap();
-        write(dir.path(), "a.toml", "[ppo]\nlr = 1\nepochs = 4\n[run]\nmethod = \"a\"\n");
+        write(
+            dir.path(),
+            "a.toml",
+            "[ppo]\nlr = 1\nepochs = 4\n[run]\nmethod = \"a\"\n",
+        );
         write(dir.path(), "b.toml", "base = \"a.toml\"\n[ppo]\nlr = 2\n");
-        let c = write(dir.path(), "c.toml", "base = [\"b.toml\"]\n[run]\nseed = 3\n");
+        let c = write(
+            dir.path(),
+            "c.toml",
+            "base = [\"b.toml\"]\n[run]\nseed = 3\n",
+        );
         let t = load_tree(&c).unwrap();
         assert_eq!(t["ppo"]["lr"].as_integer(), Some(2));
         assert_eq!(t["ppo"]["epochs"].as_integer(), Some(4));
@@ -289,18 +310,31 @@ mod tests {
 
     #[test]
     fn missing_file_is_a_clear_error() {
-        let err = format!("{:#}", load_experiment(Path::new("/nonexistent/f.toml"), &[]).unwrap_err());
-        assert!(err.contains("config file /nonexistent/f.toml not found"), "{err}");
+        let err = format!(
+            "{:#}",
+            load_experiment(Path::new("/nonexistent/f.toml"), &[]).unwrap_err()
+        );
+        assert!(
+            err.contains("config file /nonexistent/f.toml not found"),
+            "{err}"
+        );
     }
 
     #[test]
     fn set_overrides_after_base() {
         let dir = tempfile::tempdir().unwrap();
         let p = write(dir.path(), "x.toml", "[run]\nmethod = \"ficl\"\nbudget = { iterations = 2 }\n[curriculum]\ndifficulties = [\"far\"]\nfidelities = [\"HF\"]\n");
-        let cfg = load_experiment(&p, &["run.budget.iterations=9".into(), "run.seed=4".into()]).unwrap();
+        let cfg =
+            load_experiment(&p, &["run.budget.iterations=9".into(), "run.seed=4".into()]).unwrap();
         assert_eq!(cfg.run.budget.iterations, Some(9));
         assert_eq!(cfg.run.seed, 4);
-        let err = format!("{:#}", load_experiment(&p, &["run.budget.iterations=-1".into()]).unwrap_err());
-        assert!(err.contains("run.budget.iterations must be >= 1 (got -1)"), "{err}");
+        let err = format!(
+            "{:#}",
+            load_experiment(&p, &["run.budget.iterations=-1".into()]).unwrap_err()
+        );
+        assert!(
+            err.contains("run.budget.iterations must be >= 1 (got -1)"),
+            "{err}"
+        );
     }
 }

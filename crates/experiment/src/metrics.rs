@@ -175,8 +175,12 @@ impl IterationRow {
 
     fn parse(rec: &Record) -> Result<Self> {
         let n = rec.header.iter().filter(|h| h.starts_with("q_")).count();
-        let q = (0..n).map(|i| rec.f64(&format!("q_{i}"))).collect::<Result<_>>()?;
-        let p = (0..n).map(|i| rec.f64(&format!("p_{i}"))).collect::<Result<_>>()?;
+        let q = (0..n)
+            .map(|i| rec.f64(&format!("q_{i}")))
+            .collect::<Result<_>>()?;
+        let p = (0..n)
+            .map(|i| rec.f64(&format!("p_{i}")))
+            .collect::<Result<_>>()?;
         Ok(IterationRow {
             iteration: rec.u64("iteration")?,
             task: rec.u64("task")? as usize,
@@ -258,27 +262,41 @@ impl Record<'_> {
             .iter()
             .position(|h| h == col)
             .ok_or_else(|| anyhow!("missing column {col}"))?;
-        self.fields.get(i).ok_or_else(|| anyhow!("line {}: missing field {col}", self.line))
+        self.fields
+            .get(i)
+            .ok_or_else(|| anyhow!("line {}: missing field {col}", self.line))
     }
     fn f64(&self, col: &str) -> Result<f64> {
         let s = self.str(col)?;
-        s.parse().map_err(|_| anyhow!("line {}: column {col} is not a number ({s:?})", self.line))
+        s.parse()
+            .map_err(|_| anyhow!("line {}: column {col} is not a number ({s:?})", self.line))
     }
     fn u64(&self, col: &str) -> Result<u64> {
         let s = self.str(col)?;
-        s.parse()
-            .map_err(|_| anyhow!("line {}: column {col} is not a whole number ({s:?})", self.line))
+        s.parse().map_err(|_| {
+            anyhow!(
+                "line {}: column {col} is not a whole number ({s:?})",
+                self.line
+            )
+        })
     }
 }
 
-fn read_rows<T>(path: &Path, parse: impl Fn(&Record) -> Result<T>) -> Result<(Vec<String>, Vec<T>)> {
+fn read_rows<T>(
+    path: &Path,
+    parse: impl Fn(&Record) -> Result<T>,
+) -> Result<(Vec<String>, Vec<T>)> {
     let mut reader = csv::Reader::from_path(path)
         .with_context(|| format!("while opening {}", path.display()))?;
     let header: Vec<String> = reader.headers()?.iter().map(str::to_string).collect();
     let mut rows = Vec::new();
     for (k, rec) in reader.records().enumerate() {
         let rec = rec.with_context(|| format!("while reading {}", path.display()))?;
-        let r = Record { header: &header, fields: &rec, line: k as u64 + 2 };
+        let r = Record {
+            header: &header,
+            fields: &rec,
+            line: k as u64 + 2,
+        };
         rows.push(parse(&r).with_context(|| format!("in {}", path.display()))?);
     }
     Ok((header, rows))
@@ -303,11 +321,15 @@ pub struct CsvSink {
 impl CsvSink {
     /// Creates the file with its header (replacing any old one).
     pub fn create(path: &Path, header: &[String]) -> Result<Self> {
-        let file = File::create(path).with_context(|| format!("while creating {}", path.display()))?;
+        let file =
+            File::create(path).with_context(|| format!("while creating {}", path.display()))?;
         let mut writer = csv::Writer::from_writer(file);
         writer.write_record(header)?;
         writer.flush()?;
-        Ok(CsvSink { writer, columns: header.len() })
+        Ok(CsvSink {
+            writer,
+            columns: header.len(),
+        })
     }
 
     /// Reopens an existing file for a resumed run: rows whose `iteration` is greater than
@@ -318,7 +340,10 @@ impl CsvSink {
         let mut lines = text.lines();
         let first = lines.next().unwrap_or_default();
         if first != header.join(",") {
-            bail!("{} has an unexpected header; cannot resume into it", path.display());
+            bail!(
+                "{} has an unexpected header; cannot resume into it",
+                path.display()
+            );
         }
         let mut kept = String::from(first);
         kept.push('\n');
@@ -335,7 +360,10 @@ impl CsvSink {
         }
         write_atomic(path, kept.as_bytes())?;
         let file = OpenOptions::new().append(true).open(path)?;
-        Ok(CsvSink { writer: csv::Writer::from_writer(file), columns: header.len() })
+        Ok(CsvSink {
+            writer: csv::Writer::from_writer(file),
+            columns: header.len(),
+        })
     }
 
     fn write(&mut self, record: Vec<String>) -> Result<()> {
@@ -448,7 +476,10 @@ pub(crate) mod tests {
             cum_train_s: 0.15 * i as f64,
             cum_steps: 100 * i,
             steps_per_s: 666.5,
-            update: UpdateMetrics { policy_loss: -0.01, ..UpdateMetrics::default() },
+            update: UpdateMetrics {
+                policy_loss: -0.01,
+                ..UpdateMetrics::default()
+            },
             q: vec![0.25; n],
             p: vec![1.0 / n as f64; n],
         }
@@ -466,7 +497,11 @@ pub(crate) mod tests {
         drop(sink);
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(text.starts_with("iteration,task,difficulty,fidelity,steps,episodes,mean_return,"));
-        assert!(text.lines().next().unwrap().ends_with(",q_0,q_1,q_2,p_0,p_1,p_2"));
+        assert!(text
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",q_0,q_1,q_2,p_0,p_1,p_2"));
         assert_eq!(read_iterations(&p).unwrap(), rows);
     }
 
@@ -495,9 +530,15 @@ pub(crate) mod tests {
         let mut sink = CsvSink::resume(&p, &eval_columns(), 10).unwrap();
         sink.write_eval(&row(20)).unwrap();
         drop(sink);
-        let its: Vec<u64> = read_evals(&p).unwrap().iter().map(|r| r.iteration).collect();
+        let its: Vec<u64> = read_evals(&p)
+            .unwrap()
+            .iter()
+            .map(|r| r.iteration)
+            .collect();
         assert_eq!(its, vec![0, 5, 10, 20]);
-        let err = CsvSink::resume(&p, &iteration_columns(2), 10).err().unwrap();
+        let err = CsvSink::resume(&p, &iteration_columns(2), 10)
+            .err()
+            .unwrap();
         assert!(err.to_string().contains("unexpected header"));
     }
 }

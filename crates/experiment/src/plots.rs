@@ -93,7 +93,11 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
         return (0.0, 1.0);
     }
     if hi - lo < 1e-12 {
-        let pad = if lo.abs() > 1e-12 { lo.abs() * 0.1 } else { 1.0 };
+        let pad = if lo.abs() > 1e-12 {
+            lo.abs() * 0.1
+        } else {
+            1.0
+        };
         return (lo - pad, hi + pad);
     }
     let pad = (hi - lo) * 0.05;
@@ -108,13 +112,18 @@ fn frame<'a>(
 ) -> Result<DrawingArea<BitMapBackend<'a>, Shift>> {
     root.fill(&WHITE).map_err(err)?;
     let (top, rest) = root.split_vertically(34);
-    top.draw_text(title, &(FONT, 22).into_font().color(&BLACK), (12, 6)).map_err(err)?;
+    top.draw_text(title, &(FONT, 22).into_font().color(&BLACK), (12, 6))
+        .map_err(err)?;
     let (_, h) = rest.dim_in_pixel();
     let foot_h = 16 * footer.len() as u32 + 6;
     let (plot, foot) = rest.split_vertically(h.saturating_sub(foot_h));
     for (i, line) in footer.iter().enumerate() {
-        foot.draw_text(line, &(FONT, 13).into_font().color(&RGBColor(90, 90, 90)), (12, 3 + 16 * i as i32))
-            .map_err(err)?;
+        foot.draw_text(
+            line,
+            &(FONT, 13).into_font().color(&RGBColor(90, 90, 90)),
+            (12, 3 + 16 * i as i32),
+        )
+        .map_err(err)?;
     }
     Ok(plot)
 }
@@ -132,7 +141,11 @@ pub fn line_with_bands(
     let root = BitMapBackend::new(path, (960, 600)).into_drawing_area();
     let plot = frame(&root, title, footer)?;
     let (x0, x1) = range(curves.iter().flat_map(|c| c.x.iter().copied()));
-    let (y0, y1) = range(curves.iter().flat_map(|c| c.lo.iter().chain(&c.hi).chain(&c.mean).copied()));
+    let (y0, y1) = range(
+        curves
+            .iter()
+            .flat_map(|c| c.lo.iter().chain(&c.hi).chain(&c.mean).copied()),
+    );
     let mut chart = ChartBuilder::on(&plot)
         .margin(12)
         .x_label_area_size(44)
@@ -152,7 +165,9 @@ pub fn line_with_bands(
         if c.x.len() >= 2 && c.lo != c.hi {
             let mut poly: Vec<(f64, f64)> = c.x.iter().copied().zip(c.hi.iter().copied()).collect();
             poly.extend(c.x.iter().copied().zip(c.lo.iter().copied()).rev());
-            chart.draw_series(std::iter::once(Polygon::new(poly, col.mix(0.18)))).map_err(err)?;
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.18))))
+                .map_err(err)?;
         }
         let pts: Vec<(f64, f64)> = c.x.iter().copied().zip(c.mean.iter().copied()).collect();
         chart
@@ -161,7 +176,9 @@ pub fn line_with_bands(
             .label(c.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
         if pts.len() == 1 {
-            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled()))).map_err(err)?;
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
+                .map_err(err)?;
         }
     }
     chart
@@ -190,10 +207,16 @@ fn panel_grid(n: usize) -> (usize, usize) {
 pub fn stacked_areas(path: &Path, title: &str, footer: &[String], panels: &[Stack]) -> Result<()> {
     init_font();
     let (rows, cols) = panel_grid(panels.len());
-    let root = BitMapBackend::new(path, (440 * cols as u32 + 40, 380 * rows as u32 + 90)).into_drawing_area();
+    let root = BitMapBackend::new(path, (440 * cols as u32 + 40, 380 * rows as u32 + 90))
+        .into_drawing_area();
     let plot = frame(&root, title, footer)?;
     for (area, panel) in plot.split_evenly((rows, cols)).iter().zip(panels) {
-        let x1 = panel.x.last().copied().unwrap_or(1.0).max(panel.x.first().copied().unwrap_or(0.0) + 1.0);
+        let x1 = panel
+            .x
+            .last()
+            .copied()
+            .unwrap_or(1.0)
+            .max(panel.x.first().copied().unwrap_or(0.0) + 1.0);
         let x0 = panel.x.first().copied().unwrap_or(0.0);
         let mut chart = ChartBuilder::on(area)
             .caption(&panel.label, (FONT, 17))
@@ -213,7 +236,8 @@ pub fn stacked_areas(path: &Path, title: &str, footer: &[String], panels: &[Stac
         let mut lower = vec![0.0; panel.x.len()];
         for (k, (name, heights)) in panel.layers.iter().enumerate() {
             let upper: Vec<f64> = lower.iter().zip(heights).map(|(l, h)| l + h).collect();
-            let mut poly: Vec<(f64, f64)> = panel.x.iter().copied().zip(upper.iter().copied()).collect();
+            let mut poly: Vec<(f64, f64)> =
+                panel.x.iter().copied().zip(upper.iter().copied()).collect();
             poly.extend(panel.x.iter().copied().zip(lower.iter().copied()).rev());
             let col = color(k);
             chart
@@ -247,9 +271,14 @@ pub fn scatter_panels(
 ) -> Result<()> {
     init_font();
     let (rows, cols) = panel_grid(panels.len());
-    let root = BitMapBackend::new(path, (440 * cols as u32 + 40, 380 * rows as u32 + 90)).into_drawing_area();
+    let root = BitMapBackend::new(path, (440 * cols as u32 + 40, 380 * rows as u32 + 90))
+        .into_drawing_area();
     let plot = frame(&root, title, footer)?;
-    let (y0, y1) = range(panels.iter().flat_map(|p| p.series.iter().flat_map(|s| s.1.iter().map(|q| q.1))));
+    let (y0, y1) = range(
+        panels
+            .iter()
+            .flat_map(|p| p.series.iter().flat_map(|s| s.1.iter().map(|q| q.1))),
+    );
     let y0 = y0.max(0.0).min(y1 * 0.5);
     for (area, panel) in plot.split_evenly((rows, cols)).iter().zip(panels) {
         let (x0, x1) = range(panel.series.iter().flat_map(|s| s.1.iter().map(|q| q.0)));
@@ -300,9 +329,14 @@ fn heat_color(t: f64) -> RGBColor {
 pub fn heatmaps(path: &Path, title: &str, footer: &[String], panels: &[Heat]) -> Result<()> {
     init_font();
     let (rows, cols) = panel_grid(panels.len());
-    let root = BitMapBackend::new(path, (400 * cols as u32 + 40, 360 * rows as u32 + 90)).into_drawing_area();
+    let root = BitMapBackend::new(path, (400 * cols as u32 + 40, 360 * rows as u32 + 90))
+        .into_drawing_area();
     let plot = frame(&root, title, footer)?;
-    let (lo, hi) = range(panels.iter().flat_map(|p| p.values.iter().flatten().flatten().copied()));
+    let (lo, hi) = range(
+        panels
+            .iter()
+            .flat_map(|p| p.values.iter().flatten().flatten().copied()),
+    );
     for (area, panel) in plot.split_evenly((rows, cols)).iter().zip(panels) {
         let (nr, nc) = (panel.rows.len().max(1), panel.cols.len().max(1));
         let mut chart = ChartBuilder::on(area)
@@ -331,9 +365,16 @@ pub fn heatmaps(path: &Path, title: &str, footer: &[String], panels: &[Heat]) ->
                 let (x, y) = (c as f64, r as f64);
                 let t = v.map(|v| (v - lo) / (hi - lo));
                 let fill = t.map_or(RGBColor(230, 230, 230), heat_color);
-                let ink = if t.is_some_and(|t| t < 0.5) { WHITE } else { BLACK };
+                let ink = if t.is_some_and(|t| t < 0.5) {
+                    WHITE
+                } else {
+                    BLACK
+                };
                 chart
-                    .draw_series(std::iter::once(Rectangle::new([(x, y), (x + 1.0, y + 1.0)], fill.filled())))
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(x, y), (x + 1.0, y + 1.0)],
+                        fill.filled(),
+                    )))
                     .map_err(err)?;
                 let text = v.map_or("n/a".to_string(), |v| format!("{v:.3}"));
                 chart
@@ -401,7 +442,10 @@ mod tests {
         stacked_areas(&p, "teacher", &foot, &[stack.clone(), stack]).unwrap();
         assert!(png_size(&p).0 > 800);
 
-        let sc = Scatter { label: "ficl".into(), series: vec![("LF1".into(), vec![(1.0, 0.001), (2.0, 0.002)])] };
+        let sc = Scatter {
+            label: "ficl".into(),
+            series: vec![("LF1".into(), vec![(1.0, 0.001), (2.0, 0.002)])],
+        };
         let p = dir.join("c.png");
         scatter_panels(&p, "cost", "iteration", "s/step", &foot, &[sc]).unwrap();
 

@@ -28,13 +28,28 @@ impl PpoStudent {
         action_len: usize,
         seed: u64,
     ) -> Result<Self> {
-        let agent = Agent::new_on(network, ppo, spec, action_len, seed, device).map_err(|e| anyhow!("{e}"))?;
-        Ok(PpoStudent { agent, rollout: Rollout::new(spec, action_len) })
+        let agent = Agent::new_on(network, ppo, spec, action_len, seed, device)
+            .map_err(|e| anyhow!("{e}"))?;
+        Ok(PpoStudent {
+            agent,
+            rollout: Rollout::new(spec, action_len),
+        })
     }
 
     /// As [`PpoStudent::new`] from a run config.
-    pub fn from_config(config: &ExperimentConfig, spec: ObsSpec, action_len: usize) -> Result<Self> {
-        Self::new(&config.network, &config.ppo, config.run.device, spec, action_len, config.run.seed)
+    pub fn from_config(
+        config: &ExperimentConfig,
+        spec: ObsSpec,
+        action_len: usize,
+    ) -> Result<Self> {
+        Self::new(
+            &config.network,
+            &config.ppo,
+            config.run.device,
+            spec,
+            action_len,
+            config.run.seed,
+        )
     }
 
     pub fn agent(&self) -> &Agent {
@@ -43,9 +58,23 @@ impl PpoStudent {
 }
 
 impl Student for PpoStudent {
-    fn act(&mut self, vectors: &[f32], images: &[u8], n: usize, deterministic: bool) -> Result<Act> {
-        let out = self.agent.act(vectors, images, n, deterministic).map_err(|e| anyhow!("{e}"))?;
-        Ok(Act { actions: out.actions, samples: out.samples, log_probs: out.log_probs, values: out.values })
+    fn act(
+        &mut self,
+        vectors: &[f32],
+        images: &[u8],
+        n: usize,
+        deterministic: bool,
+    ) -> Result<Act> {
+        let out = self
+            .agent
+            .act(vectors, images, n, deterministic)
+            .map_err(|e| anyhow!("{e}"))?;
+        Ok(Act {
+            actions: out.actions,
+            samples: out.samples,
+            log_probs: out.log_probs,
+            values: out.values,
+        })
     }
 
     fn record(&mut self, env: usize, s: &StepRecord) -> Result<()> {
@@ -69,7 +98,9 @@ impl Student for PpoStudent {
     }
 
     fn cut(&mut self, env: usize, next_vector: &[f32], next_image: &[u8]) -> Result<()> {
-        self.rollout.cut(env, next_vector, next_image).map_err(|e| anyhow!("{e}"))
+        self.rollout
+            .cut(env, next_vector, next_image)
+            .map_err(|e| anyhow!("{e}"))
     }
 
     fn update(&mut self, progress: f64) -> Result<UpdateMetrics> {

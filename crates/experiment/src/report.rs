@@ -25,7 +25,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use crate::machine::Machine;
-use crate::metrics::{read_evals, read_generalisation, read_iterations, EvalRow, GenRow, IterationRow};
+use crate::metrics::{
+    read_evals, read_generalisation, read_iterations, EvalRow, GenRow, IterationRow,
+};
 use crate::plots::{self, Curve, Heat, Scatter, Stack};
 use crate::run_dir::{CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE};
 use crate::stats::MeanCi;
@@ -53,7 +55,11 @@ impl RunData {
         if nd == 0 || id >= nd * self.fidelities.len() {
             return format!("task {id}");
         }
-        format!("{}/{}", self.difficulties[id % nd], self.fidelities[id / nd])
+        format!(
+            "{}/{}",
+            self.difficulties[id % nd],
+            self.fidelities[id / nd]
+        )
     }
 
     /// Reads a run directory.
@@ -68,16 +74,26 @@ impl RunData {
             .and_then(|v| v.as_str())
             .unwrap_or("unknown")
             .to_string();
-        let seed = run.and_then(|r| r.get("seed")).and_then(|v| v.as_integer()).unwrap_or(0) as u64;
+        let seed = run
+            .and_then(|r| r.get("seed"))
+            .and_then(|v| v.as_integer())
+            .unwrap_or(0) as u64;
         let names = |key: &str| -> Vec<String> {
             cfg.get("curriculum")
                 .and_then(|c| c.get(key))
                 .and_then(|v| v.as_array())
-                .map(|a| a.iter().filter_map(|s| s.as_str().map(str::to_string)).collect())
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|s| s.as_str().map(str::to_string))
+                        .collect()
+                })
                 .unwrap_or_default()
         };
         let summary = Summary::read(&dir.join(SUMMARY_FILE)).ok();
-        let dir_name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let dir_name = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let config_name = summary
             .as_ref()
             .map(|s| s.config.clone())
@@ -118,7 +134,8 @@ pub fn find_runs(dir: &Path) -> Result<Vec<PathBuf>> {
         if depth == 0 {
             return Ok(());
         }
-        let entries = std::fs::read_dir(dir).with_context(|| format!("while listing {}", dir.display()))?;
+        let entries =
+            std::fs::read_dir(dir).with_context(|| format!("while listing {}", dir.display()))?;
         for e in entries {
             let p = e?.path();
             if p.is_dir() {
@@ -182,17 +199,33 @@ pub fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
 pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
     let series: Vec<Vec<(f64, f64)>> = runs
         .iter()
-        .map(|r| r.evals.iter().map(|e| (e.cum_train_s, metric(e))).filter(|p| p.1.is_finite()).collect())
+        .map(|r| {
+            r.evals
+                .iter()
+                .map(|e| (e.cum_train_s, metric(e)))
+                .filter(|p| p.1.is_finite())
+                .collect()
+        })
         .filter(|s: &Vec<(f64, f64)>| !s.is_empty())
         .collect();
-    let mut curve = Curve { label: format!("{label} (n={})", series.len()), ..Curve::default() };
+    let mut curve = Curve {
+        label: format!("{label} (n={})", series.len()),
+        ..Curve::default()
+    };
     if series.is_empty() {
         return curve;
     }
-    let end = series.iter().map(|s| s[s.len() - 1].0).fold(f64::INFINITY, f64::min);
+    let end = series
+        .iter()
+        .map(|s| s[s.len() - 1].0)
+        .fold(f64::INFINITY, f64::min);
     let steps = if end > 0.0 { 60 } else { 0 };
     for k in 0..=steps {
-        let x = if steps == 0 { 0.0 } else { end * k as f64 / steps as f64 };
+        let x = if steps == 0 {
+            0.0
+        } else {
+            end * k as f64 / steps as f64
+        };
         let ys: Vec<f64> = series.iter().map(|s| interpolate(s, x)).collect();
         if let Some(m) = MeanCi::of(&ys) {
             let (lo, hi) = m.bounds();
@@ -214,14 +247,23 @@ fn ci_cell(xs: &[f64], digits: usize) -> String {
 pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     let paths = find_runs(dir)?;
     if paths.is_empty() {
-        bail!("no run directories (with {CONFIG_FILE} and {EVAL_FILE}) under {}", dir.display());
+        bail!(
+            "no run directories (with {CONFIG_FILE} and {EVAL_FILE}) under {}",
+            dir.display()
+        );
     }
-    let runs: Vec<RunData> = paths.iter().map(|p| RunData::load(p)).collect::<Result<_>>()?;
+    let runs: Vec<RunData> = paths
+        .iter()
+        .map(|p| RunData::load(p))
+        .collect::<Result<_>>()?;
     let groups = group(&runs, order);
     let machine = runs.iter().find_map(|r| r.machine.clone());
     let machine_line = match &machine {
         Some(m) => format!("machine: {}", m.describe()),
-        None => format!("machine: {} (of the report; runs did not record theirs)", Machine::current().describe()),
+        None => format!(
+            "machine: {} (of the report; runs did not record theirs)",
+            Machine::current().describe()
+        ),
     };
     let mut config_names: Vec<String> = runs.iter().map(|r| r.config_name.clone()).collect();
     config_names.sort();
@@ -231,13 +273,23 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         .map(|(m, v)| format!("{m}: {} seed(s)", v.len()))
         .collect::<Vec<_>>()
         .join(", ");
-    let footer = vec![machine_line.clone(), format!("config: {} — {seeds_line}", config_names.join(", "))];
+    let footer = vec![
+        machine_line.clone(),
+        format!("config: {} — {seeds_line}", config_names.join(", ")),
+    ];
 
     let mut md = String::new();
-    let title = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let title = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     writeln!(md, "# FICL comparison: {title}\n")?;
     writeln!(md, "- {machine_line}")?;
-    writeln!(md, "- config: {} (each run's resolved config is its `config.toml`)", config_names.join(", "))?;
+    writeln!(
+        md,
+        "- config: {} (each run's resolved config is its `config.toml`)",
+        config_names.join(", ")
+    )?;
     writeln!(md, "- runs: {} ({seeds_line})", runs.len())?;
     writeln!(
         md,
@@ -253,15 +305,24 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     for (m, rs) in &groups {
         let br: Vec<_> = rs.iter().filter_map(|r| best_return(&r.evals)).collect();
         let bf: Vec<_> = rs.iter().filter_map(|r| best_frac_tmax(&r.evals)).collect();
-        let total: Vec<f64> = rs.iter().filter_map(|r| r.iterations.last().map(|l| l.cum_train_s)).collect();
+        let total: Vec<f64> = rs
+            .iter()
+            .filter_map(|r| r.iterations.last().map(|l| l.cum_train_s))
+            .collect();
         writeln!(
             md,
             "| {m} | {} | {} | {} | {} | {} | {} |",
             rs.len(),
             ci_cell(&br.iter().map(|p| p.train_s).collect::<Vec<_>>(), 1),
-            ci_cell(&br.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(), 0),
+            ci_cell(
+                &br.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(),
+                0
+            ),
             ci_cell(&bf.iter().map(|p| p.train_s).collect::<Vec<_>>(), 1),
-            ci_cell(&bf.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(), 0),
+            ci_cell(
+                &bf.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(),
+                0
+            ),
             ci_cell(&total, 1),
         )?;
     }
@@ -280,17 +341,28 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
             ci_cell(&br.iter().map(|p| p.other).collect::<Vec<_>>(), 3),
             ci_cell(&bf.iter().map(|p| p.value).collect::<Vec<_>>(), 3),
             ci_cell(&last.iter().map(|e| e.mean_return).collect::<Vec<_>>(), 4),
-            ci_cell(&last.iter().map(|e| e.mean_frac_tmax).collect::<Vec<_>>(), 3),
+            ci_cell(
+                &last.iter().map(|e| e.mean_frac_tmax).collect::<Vec<_>>(),
+                3
+            ),
             ci_cell(&last.iter().map(|e| e.success_rate).collect::<Vec<_>>(), 2),
         )?;
     }
 
     writeln!(md, "\n## Runs\n")?;
     writeln!(md, "| run | method | seed | iterations | env steps | train s | eval s | best return (iteration) | min frac Tmax (iteration) |")?;
-    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- | --- |")?;
+    writeln!(
+        md,
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+    )?;
     for (m, rs) in &groups {
         for r in rs {
-            let name = r.dir.strip_prefix(dir).unwrap_or(&r.dir).display().to_string();
+            let name = r
+                .dir
+                .strip_prefix(dir)
+                .unwrap_or(&r.dir)
+                .display()
+                .to_string();
             let last = r.iterations.last();
             let br = best_return(&r.evals);
             let bf = best_frac_tmax(&r.evals);
@@ -302,8 +374,14 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
                 last.map_or(0, |l| l.cum_steps),
                 last.map_or(0.0, |l| l.cum_train_s),
                 r.evals.iter().map(|e| e.eval_s).sum::<f64>(),
-                br.map_or("n/a".into(), |p| format!("{:.4} ({})", p.value, p.iteration)),
-                bf.map_or("n/a".into(), |p| format!("{:.3} ({})", p.value, p.iteration)),
+                br.map_or("n/a".into(), |p| format!(
+                    "{:.4} ({})",
+                    p.value, p.iteration
+                )),
+                bf.map_or("n/a".into(), |p| format!(
+                    "{:.3} ({})",
+                    p.value, p.iteration
+                )),
             )?;
         }
     }
@@ -326,7 +404,10 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     }
 
     // Figures.
-    let curves: Vec<Curve> = groups.iter().map(|(m, rs)| band(m, rs, |e| e.mean_return)).collect();
+    let curves: Vec<Curve> = groups
+        .iter()
+        .map(|(m, rs)| band(m, rs, |e| e.mean_return))
+        .collect();
     plots::line_with_bands(
         &dir.join("eval_return.png"),
         "Target task: evaluation mean return vs training seconds (mean, 95% CI)",
@@ -335,7 +416,10 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         &footer,
         &curves,
     )?;
-    let curves: Vec<Curve> = groups.iter().map(|(m, rs)| band(m, rs, |e| e.mean_frac_tmax)).collect();
+    let curves: Vec<Curve> = groups
+        .iter()
+        .map(|(m, rs)| band(m, rs, |e| e.mean_frac_tmax))
+        .collect();
     plots::line_with_bands(
         &dir.join("frac_tmax.png"),
         "Target task: mean fraction of Tmax vs training seconds (lower is better)",
@@ -345,7 +429,12 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         &curves,
     )?;
     let stacks: Vec<Stack> = groups.iter().map(|(m, rs)| teacher_stack(m, rs)).collect();
-    plots::stacked_areas(&dir.join("teacher_probs.png"), "Teacher task probabilities per iteration", &footer, &stacks)?;
+    plots::stacked_areas(
+        &dir.join("teacher_probs.png"),
+        "Teacher task probabilities per iteration",
+        &footer,
+        &stacks,
+    )?;
     let scatters: Vec<Scatter> = groups.iter().map(|(m, rs)| cost_scatter(m, rs)).collect();
     plots::scatter_panels(
         &dir.join("cost_per_step.png"),
@@ -361,7 +450,10 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     writeln!(md, "![teacher probabilities](teacher_probs.png)\n")?;
     writeln!(md, "![cost per step](cost_per_step.png)\n")?;
 
-    let heats: Vec<Heat> = groups.iter().filter_map(|(m, rs)| generalisation_heat(m, rs, &mut md)).collect();
+    let heats: Vec<Heat> = groups
+        .iter()
+        .filter_map(|(m, rs)| generalisation_heat(m, rs, &mut md))
+        .collect();
     if !heats.is_empty() {
         plots::heatmaps(
             &dir.join("generalisation.png"),
@@ -379,16 +471,29 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
 /// Mean teacher probabilities per iteration index over a method's seeds.
 fn teacher_stack(method: &str, runs: &[&RunData]) -> Stack {
     let n_iter = runs.iter().map(|r| r.iterations.len()).min().unwrap_or(0);
-    let n_tasks = runs.first().and_then(|r| r.iterations.first()).map_or(0, |it| it.p.len());
-    let mut stack = Stack { label: method.to_string(), ..Stack::default() };
+    let n_tasks = runs
+        .first()
+        .and_then(|r| r.iterations.first())
+        .map_or(0, |it| it.p.len());
+    let mut stack = Stack {
+        label: method.to_string(),
+        ..Stack::default()
+    };
     for k in 0..n_tasks {
         let label = runs[0].task_label(k);
         let heights = (0..n_iter)
-            .map(|j| runs.iter().map(|r| r.iterations[j].p.get(k).copied().unwrap_or(0.0)).sum::<f64>() / runs.len() as f64)
+            .map(|j| {
+                runs.iter()
+                    .map(|r| r.iterations[j].p.get(k).copied().unwrap_or(0.0))
+                    .sum::<f64>()
+                    / runs.len() as f64
+            })
             .collect();
         stack.layers.push((label, heights));
     }
-    stack.x = (0..n_iter).map(|j| runs[0].iterations[j].iteration as f64).collect();
+    stack.x = (0..n_iter)
+        .map(|j| runs[0].iterations[j].iteration as f64)
+        .collect();
     stack
 }
 
@@ -396,12 +501,17 @@ fn cost_scatter(method: &str, runs: &[&RunData]) -> Scatter {
     let mut per: BTreeMap<usize, Vec<(f64, f64)>> = BTreeMap::new();
     for r in runs {
         for it in &r.iterations {
-            per.entry(it.task).or_default().push((it.iteration as f64, it.cost_per_step));
+            per.entry(it.task)
+                .or_default()
+                .push((it.iteration as f64, it.cost_per_step));
         }
     }
     Scatter {
         label: method.to_string(),
-        series: per.into_iter().map(|(t, pts)| (runs[0].task_label(t), pts)).collect(),
+        series: per
+            .into_iter()
+            .map(|(t, pts)| (runs[0].task_label(t), pts))
+            .collect(),
     }
 }
 
@@ -422,10 +532,21 @@ fn generalisation_heat(method: &str, runs: &[&RunData], md: &mut String) -> Opti
         }
     }
     let cell = |d: &str, f: &str, get: fn(&GenRow) -> f64| -> Vec<f64> {
-        rows.iter().filter(|r| r.difficulty == d && r.fidelity == f).map(|r| get(r)).collect()
+        rows.iter()
+            .filter(|r| r.difficulty == d && r.fidelity == f)
+            .map(|r| get(r))
+            .collect()
     };
-    let _ = writeln!(md, "\n### Generalisation matrix: {method} (checkpoint {}, n={})\n", rows[0].checkpoint, runs.len());
-    let _ = writeln!(md, "Mean return (mean fraction of Tmax) of the checkpoint per difficulty × fidelity.\n");
+    let _ = writeln!(
+        md,
+        "\n### Generalisation matrix: {method} (checkpoint {}, n={})\n",
+        rows[0].checkpoint,
+        runs.len()
+    );
+    let _ = writeln!(
+        md,
+        "Mean return (mean fraction of Tmax) of the checkpoint per difficulty × fidelity.\n"
+    );
     let _ = writeln!(md, "| difficulty | {} |", fids.join(" | "));
     let _ = writeln!(md, "| --- |{}", " --- |".repeat(fids.len()));
     let mut values = Vec::new();
@@ -446,7 +567,12 @@ fn generalisation_heat(method: &str, runs: &[&RunData], md: &mut String) -> Opti
         let _ = writeln!(md, "{line}");
         values.push(vrow);
     }
-    Some(Heat { label: method.to_string(), rows: diffs, cols: fids, values })
+    Some(Heat {
+        label: method.to_string(),
+        rows: diffs,
+        cols: fids,
+        values,
+    })
 }
 
 #[cfg(test)]
@@ -455,7 +581,13 @@ mod tests {
     use crate::metrics::{eval_columns, iteration_columns, CsvSink};
 
     /// A synthetic run directory: `final_ret` reached linearly over 4 evaluations.
-    fn fake_run(root: &Path, method: &str, seed: u64, final_ret: f64, secs_per_iter: f64) -> PathBuf {
+    fn fake_run(
+        root: &Path,
+        method: &str,
+        seed: u64,
+        final_ret: f64,
+        secs_per_iter: f64,
+    ) -> PathBuf {
         let dir = root.join(format!("{method}__smoke__seed{seed}__20260101T000000Z"));
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(
@@ -474,7 +606,11 @@ mod tests {
                 it.write_iteration(&row).unwrap();
             }
             if i % 2 == 0 {
-                let mut e = crate::summary::tests::eval(i, final_ret * i as f64 / 6.0, 1.0 - 0.1 * i as f64);
+                let mut e = crate::summary::tests::eval(
+                    i,
+                    final_ret * i as f64 / 6.0,
+                    1.0 - 0.1 * i as f64,
+                );
                 e.cum_train_s = t;
                 ev.write_eval(&e).unwrap();
             }
@@ -508,8 +644,16 @@ mod tests {
         assert!(md.contains("| hf-noncl | 1 | 0.2000 |"), "{md}");
         let noncl = md.find("| hf-noncl | 1").unwrap();
         assert!(noncl < md.find("| ficl | 2").unwrap(), "order given first");
-        assert!(md.contains("| ficl | far/LF | "), "cost table names tasks: {md}");
-        for f in ["eval_return.png", "frac_tmax.png", "teacher_probs.png", "cost_per_step.png"] {
+        assert!(
+            md.contains("| ficl | far/LF | "),
+            "cost table names tasks: {md}"
+        );
+        for f in [
+            "eval_return.png",
+            "frac_tmax.png",
+            "teacher_probs.png",
+            "cost_per_step.png",
+        ] {
             assert!(root.join(f).is_file(), "{f}");
         }
         assert!(!root.join("generalisation.png").exists());

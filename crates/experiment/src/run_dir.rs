@@ -39,7 +39,10 @@ impl RunDir {
     pub fn create(out: &Path, method: &str, config_name: &str, seed: u64) -> Result<RunDir> {
         std::fs::create_dir_all(out)
             .with_context(|| format!("while creating output folder {}", out.display()))?;
-        let base = format!("{method}__{config_name}__seed{seed}__{}", utc_timestamp(SystemTime::now()));
+        let base = format!(
+            "{method}__{config_name}__seed{seed}__{}",
+            utc_timestamp(SystemTime::now())
+        );
         let mut root = out.join(&base);
         let mut k = 2;
         while root.exists() {
@@ -54,10 +57,15 @@ impl RunDir {
     /// Opens an existing run directory (one with a `config.toml`).
     pub fn open(path: &Path) -> Result<RunDir> {
         if !path.join(CONFIG_FILE).is_file() {
-            bail!("{} is not a run directory (no {CONFIG_FILE})", path.display());
+            bail!(
+                "{} is not a run directory (no {CONFIG_FILE})",
+                path.display()
+            );
         }
         std::fs::create_dir_all(path.join(CHECKPOINT_DIR))?;
-        Ok(RunDir { root: path.to_path_buf() })
+        Ok(RunDir {
+            root: path.to_path_buf(),
+        })
     }
 
     pub fn root(&self) -> &Path {
@@ -88,7 +96,10 @@ impl RunDir {
 /// (or a crash) sees the old file or the new one, never half of one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
@@ -104,10 +115,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// `YYYYMMDDTHHMMSSZ` for a system time (UTC, proleptic Gregorian).
 pub fn utc_timestamp(t: SystemTime) -> String {
-    let secs = t.duration_since(UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    let secs = t
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
     let (days, rem) = (secs / 86_400, secs % 86_400);
     let (y, m, d) = civil_from_days(days as i64);
-    format!("{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+    format!(
+        "{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 /// Days since 1970-01-01 → (year, month, day); Howard Hinnant's `civil_from_days`.

@@ -12,7 +12,8 @@
 //! 4. the teacher observes `Outcome { task, i, mean return over the iteration's episodes,
 //!    cost = rollout seconds / steps }` — rollout seconds include simulation, rendering and
 //!    policy inference, and are measured for every method, also those that ignore them;
-//! 5. every `eval_every` iterations (and before training, and at the end) the deterministic
+//! 5. every `eval_every` iterations, whenever the training seconds cross a multiple of
+//!    `eval_every_train_s` (if set), before training and at the end, the deterministic
 //!    policy runs `eval_episodes` episodes of the target task on a separate `VecEnv` whose
 //!    seed is the same at every evaluation (every evaluation sees the same goals); its time is
 //!    logged as `eval_s` and never charged to the training cost;
@@ -47,7 +48,9 @@ use rand_chacha::ChaCha8Rng;
 use crate::checkpoint::{self, RunnerState};
 use crate::config::ExperimentConfig;
 use crate::machine::Machine;
-use crate::metrics::{eval_columns, iteration_columns, read_iterations, CsvSink, EvalRow, IterationRow};
+use crate::metrics::{
+    eval_columns, iteration_columns, read_iterations, CsvSink, EvalRow, IterationRow,
+};
 use crate::run_dir::{write_atomic, RunDir};
 use crate::student::{StepRecord, Student};
 use crate::summary::Summary;
@@ -120,7 +123,11 @@ impl EvalStats {
     pub fn of(episodes: &[EpisodeStats]) -> EvalStats {
         let n = episodes.len().max(1) as f64;
         let mean_return = episodes.iter().map(|e| e.episode_return).sum::<f64>() / n;
-        let var = episodes.iter().map(|e| (e.episode_return - mean_return).powi(2)).sum::<f64>() / n;
+        let var = episodes
+            .iter()
+            .map(|e| (e.episode_return - mean_return).powi(2))
+            .sum::<f64>()
+            / n;
         EvalStats {
             episodes: episodes.len() as u64,
             mean_return,
@@ -136,7 +143,9 @@ impl EvalStats {
 /// Seeds of the run's random streams, all derived from `run.seed`.
 fn derive_seed(seed: u64, stream: u64, extra: u64) -> u64 {
     // SplitMix64 finaliser over the three words: distinct, well-mixed seeds.
-    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ extra.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    let mut z = seed
+        ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ extra.wrapping_mul(0xD1B5_4A32_D192_ED03);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)
@@ -156,27 +165,41 @@ pub fn eval_seed(seed: u64) -> u64 {
     derive_seed(seed, STREAM_EVAL_ENVS, 0)
 }
 
-/// Runs `episodes` deterministic episodes of `task` with `student` on fresh environments
-/// seeded with `seed`, at most `num_envs` at a time, and aggregates them. Episodes are taken
-/// in environment order within each round, never by finishing time (that would favour short
-/// ones). Used by the loop (target task) and by `ficl eval` (every task).
+/// What one evaluation runs: `episodes` deterministic episodes of `task`, at most `num_envs`
+/// environments at a time on `threads` threads, environments seeded with `seed`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EvalPlan {
+    pub task: TaskId,
+    pub episodes: usize,
+    pub num_envs: usize,
+    pub threads: usize,
+    pub seed: u64,
+}
+
+/// Runs `plan` with `student` on fresh environments and aggregates the episodes. Episodes are
+/// taken in environment order within each round, never by finishing time (that would favour
+/// short ones). Used by the loop (target task) and by `ficl eval` (every task).
 pub fn evaluate<E: Env>(
     student: &mut dyn Student,
     make_envs: &dyn Fn(usize) -> Result<Vec<E>>,
-    task: TaskId,
-    episodes: usize,
-    num_envs: usize,
-    threads: usize,
-    seed: u64,
+    plan: &EvalPlan,
     stop: &AtomicBool,
 ) -> Result<EvalStats> {
+    let EvalPlan {
+        task,
+        episodes,
+        num_envs,
+        threads,
+        seed,
+    } = *plan;
     let n = num_envs.min(episodes).max(1);
     let mut vec = VecEnv::new(make_envs(n)?, threads, seed).map_err(|e| anyhow!("{e}"))?;
     vec.set_auto_reset(AutoReset::Off);
     let mut collected: Vec<EpisodeStats> = Vec::with_capacity(episodes);
     let mut batch = Batch::new(&vec);
     while collected.len() < episodes {
-        vec.reset_all(task).map_err(|e| anyhow!("evaluation: {e}"))?;
+        vec.reset_all(task)
+            .map_err(|e| anyhow!("evaluation: {e}"))?;
         loop {
             if stop.load(Ordering::Relaxed) {
                 return Err(Interrupted.into());
@@ -186,7 +209,8 @@ pub fn evaluate<E: Env>(
             }
             let act = student.act(&batch.vectors, &batch.images, batch.idx.len(), true)?;
             batch.scatter(&act.actions, vec.action_len());
-            vec.step(&batch.actions).map_err(|e| anyhow!("evaluation: {e}"))?;
+            vec.step(&batch.actions)
+                .map_err(|e| anyhow!("evaluation: {e}"))?;
         }
         let mut eps = vec.take_episodes();
         eps.sort_by_key(|e| e.env);
@@ -223,13 +247,21 @@ impl Batch {
     /// Packs the active environments' observations; false when none is active.
     fn gather<E: Env>(&mut self, vec: &VecEnv<E>) -> bool {
         self.idx.clear();
-        self.idx.extend(vec.active().iter().enumerate().filter(|(_, a)| **a).map(|(i, _)| i));
+        self.idx.extend(
+            vec.active()
+                .iter()
+                .enumerate()
+                .filter(|(_, a)| **a)
+                .map(|(i, _)| i),
+        );
         self.vectors.clear();
         self.images.clear();
         let (v, im) = (vec.vectors(), vec.images());
         for &i in &self.idx {
-            self.vectors.extend_from_slice(&v[i * self.vl..(i + 1) * self.vl]);
-            self.images.extend_from_slice(&im[i * self.il..(i + 1) * self.il]);
+            self.vectors
+                .extend_from_slice(&v[i * self.vl..(i + 1) * self.vl]);
+            self.images
+                .extend_from_slice(&im[i * self.il..(i + 1) * self.il]);
         }
         !self.idx.is_empty()
     }
@@ -252,7 +284,10 @@ struct Clock {
 impl Clock {
     fn new(config: &ExperimentConfig, curriculum: &Curriculum) -> Result<Clock> {
         let Some(fc) = &config.run.fixed_cost else {
-            return Ok(Clock { fixed_sample: None, fixed_update: 0.0 });
+            return Ok(Clock {
+                fixed_sample: None,
+                fixed_update: 0.0,
+            });
         };
         let mut per_task = Vec::with_capacity(curriculum.len());
         for t in curriculum.tasks() {
@@ -262,7 +297,10 @@ impl Clock {
             })?;
             per_task.push(c);
         }
-        Ok(Clock { fixed_sample: Some(per_task), fixed_update: fc.update_s_per_step })
+        Ok(Clock {
+            fixed_sample: Some(per_task),
+            fixed_update: fc.update_s_per_step,
+        })
     }
 
     fn sample_s(&self, measured: f64, task: TaskId, steps: u64) -> f64 {
@@ -282,7 +320,14 @@ impl Clock {
 
 /// Trains one run to its budget. See the module docs for the loop.
 pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Result<RunOutcome> {
-    let RunSetup { config, config_name, curriculum, mut teacher, mut student, make_envs } = setup;
+    let RunSetup {
+        config,
+        config_name,
+        curriculum,
+        mut teacher,
+        mut student,
+        make_envs,
+    } = setup;
     let rc = &config.run;
     let threads = rc.threads as usize;
     let n_tasks = curriculum.len();
@@ -291,7 +336,8 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
     let machine = Machine::current();
 
     // Run directory, logs and state: fresh, or restored from `last`.
-    let (dir, mut state, mut iter_rows, mut eval_rows, mut iter_sink, mut eval_sink) = match &start {
+    let (dir, mut state, mut iter_rows, mut eval_rows, mut iter_sink, mut eval_sink) = match &start
+    {
         Start::Fresh(out) => {
             let dir = RunDir::create(out, &rc.method, &config_name, rc.seed)?;
             let text = toml::to_string(&config).context("while serialising the resolved config")?;
@@ -310,8 +356,14 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
                 );
             }
             let (state, bytes) = checkpoint::read(&last)?;
-            student.load_bytes(&bytes).context("while restoring the student from checkpoints/last.ckpt")?;
-            let is = CsvSink::resume(&dir.iterations(), &iteration_columns(n_tasks), state.iteration)?;
+            student
+                .load_bytes(&bytes)
+                .context("while restoring the student from checkpoints/last.ckpt")?;
+            let is = CsvSink::resume(
+                &dir.iterations(),
+                &iteration_columns(n_tasks),
+                state.iteration,
+            )?;
             let es = CsvSink::resume(&dir.eval(), &eval_columns(), state.iteration)?;
             let iters = read_iterations(&dir.iterations())?;
             let evals = crate::metrics::read_evals(&dir.eval())?;
@@ -342,8 +394,12 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
     }
 
     // Training environments: a fresh stream per (seed, start iteration).
-    let mut vec = VecEnv::new(make_envs(rc.num_envs as usize)?, threads, derive_seed(rc.seed, STREAM_TRAIN_ENVS, resumed_at))
-        .map_err(|e| anyhow!("{e}"))?;
+    let mut vec = VecEnv::new(
+        make_envs(rc.num_envs as usize)?,
+        threads,
+        derive_seed(rc.seed, STREAM_TRAIN_ENVS, resumed_at),
+    )
+    .map_err(|e| anyhow!("{e}"))?;
     let al = vec.action_len();
     let mut batch = Batch::new(&vec);
 
@@ -372,7 +428,10 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
         if budget.env_steps.is_some_and(|n| s.cum_steps >= n as u64) {
             return Some("budget: env_steps");
         }
-        if budget.train_seconds.is_some_and(|t| s.cum_sample_s + s.cum_update_s >= t) {
+        if budget
+            .train_seconds
+            .is_some_and(|t| s.cum_sample_s + s.cum_update_s >= t)
+        {
             return Some("budget: train_seconds");
         }
         None
@@ -385,21 +444,19 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
 
     // One evaluation on the target task, logged and checkpointed.
     let do_eval = |state: &mut RunnerState,
-                       student: &mut dyn Student,
-                       eval_rows: &mut Vec<EvalRow>,
-                       eval_sink: &mut CsvSink|
+                   student: &mut dyn Student,
+                   eval_rows: &mut Vec<EvalRow>,
+                   eval_sink: &mut CsvSink|
      -> Result<EvalRow> {
         let t0 = Instant::now();
-        let ev = evaluate(
-            student,
-            &*make_envs,
-            target,
-            rc.eval_episodes as usize,
-            rc.num_envs as usize,
+        let plan = EvalPlan {
+            task: target,
+            episodes: rc.eval_episodes as usize,
+            num_envs: rc.num_envs as usize,
             threads,
-            eval_seed(rc.seed),
-            &stop,
-        )?;
+            seed: eval_seed(rc.seed),
+        };
+        let ev = evaluate(student, &*make_envs, &plan, &stop)?;
         let eval_s = match &clock.fixed_sample {
             Some(c) => c[target.0] * ev.steps as f64,
             None => t0.elapsed().as_secs_f64(),
@@ -424,7 +481,10 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
             state.best_return = Some((row.mean_return, row.iteration));
             write_ckpt("best_return", state, student)?;
         }
-        if state.best_frac_tmax.is_none_or(|(b, _)| row.mean_frac_tmax < b) {
+        if state
+            .best_frac_tmax
+            .is_none_or(|(b, _)| row.mean_frac_tmax < b)
+        {
             state.best_frac_tmax = Some((row.mean_frac_tmax, row.iteration));
             write_ckpt("best_frac_tmax", state, student)?;
         }
@@ -446,12 +506,16 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
             let i = state.iteration + 1;
             let task = teacher.sample(&mut rng);
             let label = curriculum.label(task).unwrap_or_else(|| task.to_string());
-            bar.set_message(format!("it {i} · {label} · eval {}", fmt_opt(last_eval_return)));
+            bar.set_message(format!(
+                "it {i} · {label} · eval {}",
+                fmt_opt(last_eval_return)
+            ));
 
             // Rollout: whole episodes of `task`.
             let t0 = Instant::now();
             vec.set_auto_reset(AutoReset::On);
-            vec.reset_all(task).map_err(|e| anyhow!("iteration {i}: {e}"))?;
+            vec.reset_all(task)
+                .map_err(|e| anyhow!("iteration {i}: {e}"))?;
             let min_steps = rc.min_steps_per_iteration as u64;
             let mut steps = 0u64;
             while batch.gather(&vec) {
@@ -464,7 +528,8 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
                 }
                 let act = student.act(&batch.vectors, &batch.images, k, false)?;
                 batch.scatter(&act.actions, al);
-                vec.step(&batch.actions).map_err(|e| anyhow!("iteration {i}: {e}"))?;
+                vec.step(&batch.actions)
+                    .map_err(|e| anyhow!("iteration {i}: {e}"))?;
                 let (vl, il) = (batch.vl, batch.il);
                 for (j, &e) in batch.idx.iter().enumerate() {
                     student.record(
@@ -487,7 +552,11 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
             }
             let (vl, il) = (batch.vl, batch.il);
             for e in 0..vec.len() {
-                student.cut(e, &vec.vectors()[e * vl..(e + 1) * vl], &vec.images()[e * il..(e + 1) * il])?;
+                student.cut(
+                    e,
+                    &vec.vectors()[e * vl..(e + 1) * vl],
+                    &vec.images()[e * il..(e + 1) * il],
+                )?;
             }
             let episodes = vec.take_episodes();
             let measured_sample = t0.elapsed().as_secs_f64();
@@ -503,8 +572,15 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
 
             // Teacher.
             let cost_per_step = sample_s / steps.max(1) as f64;
-            let outcome = Outcome { task, iteration: i, mean_return: stats.mean_return, cost: cost_per_step };
-            outcome.validate(n_tasks).map_err(|e| anyhow!("iteration {i}: outcome for the teacher: {e}"))?;
+            let outcome = Outcome {
+                task,
+                iteration: i,
+                mean_return: stats.mean_return,
+                cost: cost_per_step,
+            };
+            outcome
+                .validate(n_tasks)
+                .map_err(|e| anyhow!("iteration {i}: outcome for the teacher: {e}"))?;
             teacher.observe(&outcome);
 
             state.iteration = i;
@@ -512,7 +588,9 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
             state.cum_episodes += episodes.len() as u64;
             state.cum_sample_s += sample_s;
             state.cum_update_s += update_s;
-            let t = curriculum.task(task).ok_or_else(|| anyhow!("teacher sampled task {task} outside the curriculum"))?;
+            let t = curriculum
+                .task(task)
+                .ok_or_else(|| anyhow!("teacher sampled task {task} outside the curriculum"))?;
             let row = IterationRow {
                 iteration: i,
                 task: task.0,
@@ -540,7 +618,12 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
 
             let last_one = exhausted(&state).is_some();
             state.rng_word_pos = rng.get_word_pos().to_string();
-            if i % rc.eval_every as u64 == 0 || last_one {
+            let train_s = state.cum_sample_s + state.cum_update_s;
+            let last_eval_s = eval_rows.last().map_or(0.0, |e| e.cum_train_s);
+            let by_time = rc
+                .eval_every_train_s
+                .is_some_and(|t| (train_s / t).floor() > (last_eval_s / t).floor());
+            if i % rc.eval_every as u64 == 0 || last_one || by_time {
                 match do_eval(&mut state, &mut *student, &mut eval_rows, &mut eval_sink) {
                     Ok(row) => last_eval_return = Some(row.mean_return),
                     Err(e) if e.is::<Interrupted>() => {
@@ -563,7 +646,15 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
         Err(e) => (format!("error: {e:#}"), false, Some(e)),
     };
     bar.finish_and_clear();
-    let summary = Summary::from_rows(&rc.method, &config_name, rc.seed, machine, &stop_reason, &iter_rows, &eval_rows);
+    let summary = Summary::from_rows(
+        &rc.method,
+        &config_name,
+        rc.seed,
+        machine,
+        &stop_reason,
+        &iter_rows,
+        &eval_rows,
+    );
     write_atomic(&dir.summary(), summary.to_json().as_bytes())?;
     if let Some(e) = error {
         return Err(e.context(format!(
@@ -573,7 +664,11 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
             dir.root().display()
         )));
     }
-    Ok(RunOutcome { dir: dir.root().to_path_buf(), summary, interrupted })
+    Ok(RunOutcome {
+        dir: dir.root().to_path_buf(),
+        summary,
+        interrupted,
+    })
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -594,8 +689,13 @@ fn progress_bar(config: &ExperimentConfig, options: &RunOptions, dir: &RunDir) -
     if !config.run.progress {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
-    let name = dir.root().file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let template = format!("{{prefix}} [{{bar:30}}] {{pos}}/{{len}} {unit} · ETA {{eta}} · {{msg}}");
+    let name = dir
+        .root()
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let template =
+        format!("{{prefix}} [{{bar:30}}] {{pos}}/{{len}} {unit} · ETA {{eta}} · {{msg}}");
     if let Ok(style) = ProgressStyle::with_template(&template) {
         bar.set_style(style.progress_chars("=> "));
     }
@@ -619,7 +719,9 @@ fn progress_position(config: &ExperimentConfig, s: &RunnerState) -> u64 {
 
 /// The `<config-name>` for a config file path: its file stem.
 pub fn config_name(path: &Path) -> String {
-    path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "config".into())
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "config".into())
 }
 
 #[cfg(test)]
@@ -646,18 +748,34 @@ pub(crate) mod tests {
 
     impl LineEnv {
         pub(crate) fn new(tasks: Vec<Task>) -> Self {
-            LineEnv { tasks, x: 0.0, goal: 0.0, t: 0, tmax: 1, reached: false }
+            LineEnv {
+                tasks,
+                x: 0.0,
+                goal: 0.0,
+                t: 0,
+                tmax: 1,
+                reached: false,
+            }
         }
     }
 
     impl Env for LineEnv {
         fn obs_spec(&self) -> ObsSpec {
-            ObsSpec { vector_len: 1, image: None }
+            ObsSpec {
+                vector_len: 1,
+                image: None,
+            }
         }
         fn action_len(&self) -> usize {
             1
         }
-        fn reset(&mut self, task: TaskId, rng: &mut dyn RngCore, vector: &mut [f32], _: &mut [u8]) -> Result<(), EnvError> {
+        fn reset(
+            &mut self,
+            task: TaskId,
+            rng: &mut dyn RngCore,
+            vector: &mut [f32],
+            _: &mut [u8],
+        ) -> Result<(), EnvError> {
             let t = self.tasks.get(task.0).ok_or(EnvError::UnknownTask(task))?;
             self.goal = 2.0 * (t.difficulty as f32 + 1.0) + rng.random::<f32>();
             self.x = 0.0;
@@ -667,7 +785,12 @@ pub(crate) mod tests {
             vector[0] = self.goal - self.x;
             Ok(())
         }
-        fn step(&mut self, action: &[f32], vector: &mut [f32], _: &mut [u8]) -> Result<Step, EnvError> {
+        fn step(
+            &mut self,
+            action: &[f32],
+            vector: &mut [f32],
+            _: &mut [u8],
+        ) -> Result<Step, EnvError> {
             ficl_core::env::check_action(action, 1)?;
             let before = (self.goal - self.x).abs();
             self.x += action[0].clamp(-1.0, 1.0) * 0.5;
@@ -675,7 +798,11 @@ pub(crate) mod tests {
             let d = (self.goal - self.x).abs();
             self.reached = d < 0.25;
             vector[0] = self.goal - self.x;
-            Ok(Step { reward: before - d, terminated: self.reached, truncated: !self.reached && self.t >= self.tmax })
+            Ok(Step {
+                reward: before - d,
+                terminated: self.reached,
+                truncated: !self.reached && self.t >= self.tmax,
+            })
         }
         fn time_limit(&self) -> u32 {
             self.tmax
@@ -699,7 +826,14 @@ pub(crate) mod tests {
 
     impl NudgeStudent {
         pub(crate) fn new(seed: u64) -> Self {
-            NudgeStudent { w: 0.0, rng: ChaCha8Rng::seed_from_u64(seed), recorded: 0, fail_at: None, stop_after: None, updates: 0 }
+            NudgeStudent {
+                w: 0.0,
+                rng: ChaCha8Rng::seed_from_u64(seed),
+                recorded: 0,
+                fail_at: None,
+                stop_after: None,
+                updates: 0,
+            }
         }
     }
 
@@ -707,7 +841,11 @@ pub(crate) mod tests {
         fn act(&mut self, vectors: &[f32], _: &[u8], n: usize, deterministic: bool) -> Result<Act> {
             let mut act = Act::default();
             for v in &vectors[..n] {
-                let noise = if deterministic { 0.0 } else { 0.3 * (self.rng.random::<f32>() - 0.5) };
+                let noise = if deterministic {
+                    0.0
+                } else {
+                    0.3 * (self.rng.random::<f32>() - 0.5)
+                };
                 let u = self.w * v + noise;
                 act.actions.push(u.clamp(-1.0, 1.0));
                 act.samples.push(u);
@@ -737,7 +875,10 @@ pub(crate) mod tests {
                     flag.store(true, Ordering::Relaxed);
                 }
             }
-            Ok(UpdateMetrics { policy_loss: self.w as f64, ..UpdateMetrics::default() })
+            Ok(UpdateMetrics {
+                policy_loss: self.w as f64,
+                ..UpdateMetrics::default()
+            })
         }
         fn to_bytes(&self) -> Result<Vec<u8>> {
             let mut b = self.w.to_le_bytes().to_vec();
@@ -747,7 +888,8 @@ pub(crate) mod tests {
         }
         fn load_bytes(&mut self, bytes: &[u8]) -> Result<()> {
             self.w = f32::from_le_bytes(bytes[0..4].try_into()?);
-            self.rng.set_word_pos(u128::from_le_bytes(bytes[4..20].try_into()?));
+            self.rng
+                .set_word_pos(u128::from_le_bytes(bytes[4..20].try_into()?));
             self.updates = u64::from_le_bytes(bytes[20..28].try_into()?);
             Ok(())
         }
@@ -763,11 +905,15 @@ pub(crate) mod tests {
                 seed: 3,
                 budget,
                 eval_every: 2,
+                eval_every_train_s: None,
                 eval_episodes: 3,
                 num_envs: 2,
                 min_steps_per_iteration: 20,
                 threads: 1,
-                fixed_cost: fixed.then(|| FixedCost { sample_s_per_step: sample, update_s_per_step: 0.0001 }),
+                fixed_cost: fixed.then_some(FixedCost {
+                    sample_s_per_step: sample,
+                    update_s_per_step: 0.0001,
+                }),
                 progress: false,
                 device: ficl_agent::ComputeDevice::Cpu,
             },
@@ -799,30 +945,50 @@ pub(crate) mod tests {
     }
 
     fn iterations(n: i64) -> Budget {
-        Budget { iterations: Some(n), ..Budget::default() }
+        Budget {
+            iterations: Some(n),
+            ..Budget::default()
+        }
     }
 
     #[test]
     fn a_run_writes_every_file_and_evaluates_on_schedule() {
         let dir = tempfile::tempdir().unwrap();
-        let out = run(setup(config(iterations(5), false), NudgeStudent::new(1)), Start::Fresh(dir.path().into()), RunOptions::default()).unwrap();
+        let out = run(
+            setup(config(iterations(5), false), NudgeStudent::new(1)),
+            Start::Fresh(dir.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
         let rd = RunDir::open(&out.dir).unwrap();
         for name in ["best_return", "best_frac_tmax", "last"] {
             assert!(rd.checkpoint(name).is_file(), "{name}");
         }
         let its = read_iterations(&rd.iterations()).unwrap();
-        assert_eq!(its.iter().map(|r| r.iteration).collect::<Vec<_>>(), vec![1, 2, 3, 4, 5]);
+        assert_eq!(
+            its.iter().map(|r| r.iteration).collect::<Vec<_>>(),
+            vec![1, 2, 3, 4, 5]
+        );
         for r in &its {
             assert!(r.steps >= 20, "min steps: {}", r.steps);
             assert!(r.episodes >= 2, "every env finishes an episode");
             assert!((r.p.iter().sum::<f64>() - 1.0).abs() < 1e-9);
-            assert!(r.cost_per_step > 0.0 && (r.cum_train_s - r.cum_sample_s - r.cum_update_s).abs() < 1e-9);
+            assert!(
+                r.cost_per_step > 0.0
+                    && (r.cum_train_s - r.cum_sample_s - r.cum_update_s).abs() < 1e-9
+            );
         }
         let evals = read_evals(&rd.eval()).unwrap();
-        assert_eq!(evals.iter().map(|e| e.iteration).collect::<Vec<_>>(), vec![0, 2, 4, 5]);
+        assert_eq!(
+            evals.iter().map(|e| e.iteration).collect::<Vec<_>>(),
+            vec![0, 2, 4, 5]
+        );
         assert!(evals.iter().all(|e| e.episodes == 3));
         assert_eq!(evals[0].mean_return, 0.0, "w = 0 does not move");
-        assert!(evals[3].mean_return > 1.0, "the nudged policy walks to the goal");
+        assert!(
+            evals[3].mean_return > 1.0,
+            "the nudged policy walks to the goal"
+        );
         let s = Summary::read(&rd.summary()).unwrap();
         assert_eq!(s.stop_reason, "budget: iterations");
         assert_eq!(s.best_return, crate::summary::best_return(&evals));
@@ -831,15 +997,29 @@ pub(crate) mod tests {
         assert_eq!(state.iteration, 5);
         assert!(!out.interrupted);
         let cfg = crate::load::load_experiment(&rd.config(), &[]).unwrap();
-        assert_eq!(cfg.run.budget, iterations(5), "config.toml is the resolved config");
+        assert_eq!(
+            cfg.run.budget,
+            iterations(5),
+            "config.toml is the resolved config"
+        );
     }
 
     #[test]
     fn fixed_costs_make_runs_identical() {
         let a = tempfile::tempdir().unwrap();
         let b = tempfile::tempdir().unwrap();
-        let ra = run(setup(config(iterations(6), true), NudgeStudent::new(1)), Start::Fresh(a.path().into()), RunOptions::default()).unwrap();
-        let rb = run(setup(config(iterations(6), true), NudgeStudent::new(1)), Start::Fresh(b.path().into()), RunOptions::default()).unwrap();
+        let ra = run(
+            setup(config(iterations(6), true), NudgeStudent::new(1)),
+            Start::Fresh(a.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let rb = run(
+            setup(config(iterations(6), true), NudgeStudent::new(1)),
+            Start::Fresh(b.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
         for f in ["iterations.csv", "eval.csv"] {
             let x = std::fs::read(ra.dir.join(f)).unwrap();
             assert_eq!(x, std::fs::read(rb.dir.join(f)).unwrap(), "{f}");
@@ -855,8 +1035,16 @@ pub(crate) mod tests {
     #[test]
     fn time_budget_stops_at_the_first_iteration_past_it() {
         let dir = tempfile::tempdir().unwrap();
-        let budget = Budget { train_seconds: Some(0.5), ..Budget::default() };
-        let out = run(setup(config(budget, true), NudgeStudent::new(1)), Start::Fresh(dir.path().into()), RunOptions::default()).unwrap();
+        let budget = Budget {
+            train_seconds: Some(0.5),
+            ..Budget::default()
+        };
+        let out = run(
+            setup(config(budget, true), NudgeStudent::new(1)),
+            Start::Fresh(dir.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
         let its = read_iterations(&out.dir.join("iterations.csv")).unwrap();
         let n = its.len();
         assert!(its[n - 1].cum_train_s >= 0.5 && its[n - 2].cum_train_s < 0.5);
@@ -869,27 +1057,57 @@ pub(crate) mod tests {
         let opts = RunOptions::default();
         let mut student = NudgeStudent::new(1);
         student.stop_after = Some((3, opts.stop.clone()));
-        let out = run(setup(config(iterations(7), true), student), Start::Fresh(dir.path().into()), opts).unwrap();
+        let out = run(
+            setup(config(iterations(7), true), student),
+            Start::Fresh(dir.path().into()),
+            opts,
+        )
+        .unwrap();
         assert!(out.interrupted);
         assert_eq!(out.summary.stop_reason, "interrupted");
         let before = std::fs::read_to_string(out.dir.join("iterations.csv")).unwrap();
         assert_eq!(before.lines().count(), 1 + 3);
         // A kill between a row and the checkpoint leaves a row past the checkpoint.
         let mut extra = before.clone();
-        extra.push_str(before.lines().last().unwrap().replacen("3,", "4,", 1).as_str());
+        extra.push_str(
+            before
+                .lines()
+                .last()
+                .unwrap()
+                .replacen("3,", "4,", 1)
+                .as_str(),
+        );
         extra.push('\n');
         std::fs::write(out.dir.join("iterations.csv"), extra).unwrap();
 
-        let res = run(setup(config(iterations(7), true), NudgeStudent::new(99)), Start::Resume(out.dir.clone()), RunOptions::default()).unwrap();
+        let res = run(
+            setup(config(iterations(7), true), NudgeStudent::new(99)),
+            Start::Resume(out.dir.clone()),
+            RunOptions::default(),
+        )
+        .unwrap();
         assert!(!res.interrupted);
         let its = read_iterations(&res.dir.join("iterations.csv")).unwrap();
-        assert_eq!(its.iter().map(|r| r.iteration).collect::<Vec<_>>(), (1..=7).collect::<Vec<_>>());
+        assert_eq!(
+            its.iter().map(|r| r.iteration).collect::<Vec<_>>(),
+            (1..=7).collect::<Vec<_>>()
+        );
         let after = std::fs::read_to_string(res.dir.join("iterations.csv")).unwrap();
-        assert!(after.starts_with(&before), "rows up to the checkpoint are kept as they were");
+        assert!(
+            after.starts_with(&before),
+            "rows up to the checkpoint are kept as they were"
+        );
         // The student came back from the checkpoint (w after 3 updates), not from scratch.
-        assert!((its[3].update.policy_loss - (1.0 - 0.7f64.powi(4))).abs() < 1e-6, "{}", its[3].update.policy_loss);
+        assert!(
+            (its[3].update.policy_loss - (1.0 - 0.7f64.powi(4))).abs() < 1e-6,
+            "{}",
+            its[3].update.policy_loss
+        );
         let evals = read_evals(&res.dir.join("eval.csv")).unwrap();
-        assert_eq!(evals.iter().map(|e| e.iteration).collect::<Vec<_>>(), vec![0, 2, 4, 6, 7]);
+        assert_eq!(
+            evals.iter().map(|e| e.iteration).collect::<Vec<_>>(),
+            vec![0, 2, 4, 6, 7]
+        );
         // Cumulative counters continue.
         assert!(its[3].cum_steps == its[2].cum_steps + its[3].steps);
     }
@@ -899,15 +1117,60 @@ pub(crate) mod tests {
         let dir = tempfile::tempdir().unwrap();
         let mut student = NudgeStudent::new(1);
         student.fail_at = Some(3);
-        let err = run(setup(config(iterations(6), true), student), Start::Fresh(dir.path().into()), RunOptions::default()).unwrap_err();
+        let err = run(
+            setup(config(iterations(6), true), student),
+            Start::Fresh(dir.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap_err();
         let msg = format!("{err:#}");
         assert!(msg.contains("stopped at iteration 3"), "{msg}");
         assert!(msg.contains("non-finite value in policy_loss"), "{msg}");
-        let run_dir = std::fs::read_dir(dir.path()).unwrap().next().unwrap().unwrap().path();
+        let run_dir = std::fs::read_dir(dir.path())
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap()
+            .path();
         let (state, _) = checkpoint::read(&run_dir.join("checkpoints/last.ckpt")).unwrap();
         assert_eq!(state.iteration, 2);
         let s = Summary::read(&run_dir.join("summary.json")).unwrap();
-        assert!(s.stop_reason.starts_with("error: PPO update of iteration 3 failed"), "{}", s.stop_reason);
+        assert!(
+            s.stop_reason
+                .starts_with("error: PPO update of iteration 3 failed"),
+            "{}",
+            s.stop_reason
+        );
+    }
+
+    #[test]
+    fn evaluations_also_follow_the_training_seconds_schedule() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut cfg = config(iterations(8), true);
+        cfg.run.eval_every = 1000;
+        cfg.run.eval_every_train_s = Some(0.1);
+        let out = run(
+            setup(cfg, NudgeStudent::new(1)),
+            Start::Fresh(dir.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let its = read_iterations(&out.dir.join("iterations.csv")).unwrap();
+        let evals = read_evals(&out.dir.join("eval.csv")).unwrap();
+        // Expected: iteration 0, every iteration whose cum_train_s enters a new 0.1 s bucket, the last.
+        let mut expected = vec![0u64];
+        let mut last = 0.0f64;
+        for r in &its {
+            if (r.cum_train_s / 0.1).floor() > (last / 0.1).floor() || r.iteration == 8 {
+                expected.push(r.iteration);
+                last = r.cum_train_s;
+            }
+        }
+        assert!(expected.len() > 3, "{expected:?}");
+        assert_eq!(
+            evals.iter().map(|e| e.iteration).collect::<Vec<_>>(),
+            expected
+        );
     }
 
     #[test]
@@ -922,7 +1185,15 @@ pub(crate) mod tests {
             terminated: reached,
         };
         let s = EvalStats::of(&[ep(1.0, 50, 100, true), ep(3.0, 100, 100, false)]);
-        assert_eq!((s.mean_return, s.std_return, s.mean_frac_tmax, s.success_rate), (2.0, 1.0, 0.75, 0.5));
+        assert_eq!(
+            (
+                s.mean_return,
+                s.std_return,
+                s.mean_frac_tmax,
+                s.success_rate
+            ),
+            (2.0, 1.0, 0.75, 0.5)
+        );
         assert_eq!((s.mean_length, s.steps, s.episodes), (75.0, 150, 2));
     }
 }

@@ -25,16 +25,23 @@ pub fn drone_tasks(curriculum: &Curriculum, drone: &DroneConfig) -> Result<Vec<T
         .tasks()
         .map(|t| {
             let name = &curriculum.difficulties()[t.difficulty];
-            let d = drone
-                .difficulty_index(name)
-                .ok_or_else(|| anyhow!("curriculum difficulty {name:?} is not in drone.difficulties"))?;
-            Ok(Task { id: t.id, difficulty: d, fidelity: t.fidelity })
+            let d = drone.difficulty_index(name).ok_or_else(|| {
+                anyhow!("curriculum difficulty {name:?} is not in drone.difficulties")
+            })?;
+            Ok(Task {
+                id: t.id,
+                difficulty: d,
+                fidelity: t.fidelity,
+            })
         })
         .collect()
 }
 
 /// A factory of `n` drone environments with forest cameras for `curriculum`'s tasks.
-pub fn env_factory(config: &ExperimentConfig, curriculum: &Curriculum) -> Result<EnvFactory<DroneEnv>> {
+pub fn env_factory(
+    config: &ExperimentConfig,
+    curriculum: &Curriculum,
+) -> Result<EnvFactory<DroneEnv>> {
     let tasks = drone_tasks(curriculum, &config.drone)?;
     let drone = config.drone.clone();
     let (h, w) = (drone.image.height, drone.image.width);
@@ -47,7 +54,10 @@ pub fn env_factory(config: &ExperimentConfig, curriculum: &Curriculum) -> Result
 
 /// The observation every drone environment of `config` produces.
 pub fn obs_spec(drone: &DroneConfig) -> ObsSpec {
-    ObsSpec { vector_len: OBS_LEN, image: Some((drone.image.height, drone.image.width)) }
+    ObsSpec {
+        vector_len: OBS_LEN,
+        image: Some((drone.image.height, drone.image.width)),
+    }
 }
 
 /// Everything a drone run is made of.

@@ -26,7 +26,11 @@ impl MeanCi {
             let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
             t_975(n - 1) * (var / n as f64).sqrt()
         });
-        Some(MeanCi { mean, half_width, n })
+        Some(MeanCi {
+            mean,
+            half_width,
+            n,
+        })
     }
 
     /// `lo, hi` of the interval (`mean, mean` without one).
@@ -52,7 +56,12 @@ pub fn t_975(df: usize) -> f64 {
         2.1788, 2.1604, 2.1448, 2.1314, 2.1199, 2.1098, 2.1009, 2.0930, 2.0860, 2.0796, 2.0739,
         2.0687, 2.0639, 2.0595, 2.0555, 2.0518, 2.0484, 2.0452, 2.0423,
     ];
-    const TAIL: [(f64, f64); 4] = [(30.0, 2.0423), (40.0, 2.0211), (60.0, 2.0003), (120.0, 1.9799)];
+    const TAIL: [(f64, f64); 4] = [
+        (30.0, 2.0423),
+        (40.0, 2.0211),
+        (60.0, 2.0003),
+        (120.0, 1.9799),
+    ];
     match df {
         0 => f64::NAN,
         1..=30 => TABLE[df - 1],

@@ -42,7 +42,8 @@ pub struct StepRecord<'a> {
 /// A learner the outer loop can train, evaluate and checkpoint.
 pub trait Student {
     /// Act on `n` observations; `deterministic` = the mean action (evaluation).
-    fn act(&mut self, vectors: &[f32], images: &[u8], n: usize, deterministic: bool) -> Result<Act>;
+    fn act(&mut self, vectors: &[f32], images: &[u8], n: usize, deterministic: bool)
+        -> Result<Act>;
     /// Store one step of environment `env` for the next update.
     fn record(&mut self, env: usize, step: &StepRecord) -> Result<()>;
     /// Close environment `env`'s run of steps; `next_*` is the observation after its last step,

@@ -185,15 +185,25 @@ pub(crate) mod tests {
         assert_eq!((r.value, r.iteration, r.env_steps), (0.7, 10, 1000));
         assert_eq!((r.train_s, r.sample_s, r.other), (20.0, 15.0, 0.5));
         let f = best_frac_tmax(&evals).unwrap();
-        assert_eq!((f.value, f.iteration, f.train_s, f.other), (0.3, 15, 30.0, 0.7));
+        assert_eq!(
+            (f.value, f.iteration, f.train_s, f.other),
+            (0.3, 15, 30.0, 0.7)
+        );
         assert!(best_return(&[]).is_none());
     }
 
     #[test]
     fn summary_round_trips_through_json() {
         let evals = vec![eval(0, 0.1, 1.0), eval(5, 0.2, 0.9)];
-        let its = vec![crate::metrics::tests::iter_row(1, 0, 2), crate::metrics::tests::iter_row(2, 1, 2)];
-        let m = Machine { hostname: "h".into(), cores: 2, cpu_model: "c".into() };
+        let its = vec![
+            crate::metrics::tests::iter_row(1, 0, 2),
+            crate::metrics::tests::iter_row(2, 1, 2),
+        ];
+        let m = Machine {
+            hostname: "h".into(),
+            cores: 2,
+            cpu_model: "c".into(),
+        };
         let s = Summary::from_rows("ficl", "smoke", 1, m, "budget: iterations", &its, &evals);
         assert_eq!(s.totals.iterations, 2);
         assert_eq!(s.totals.env_steps, 200);
