@@ -1,4 +1,55 @@
-//! ficl-experiment: everything between the command line and the learning parts.
+//! ficl-experiment: everything between the command line and the learning parts — the outer
+//! loop, evaluation, run directories, metrics files, comparisons across methods × seeds and
+//! the report. With the CLI, the only crate that touches the filesystem (DESIGN.md).
+//!
+//! A run, as `ficl train` drives it:
+//!
+//! ```text
+//! load::load_experiment(path, --set…)   → ExperimentConfig (base chain, overrides, validated)
+//! scenario::build_run(config, name)     → RunSetup { curriculum, teacher, PpoStudent, drone envs }
+//! runner::run(setup, Start::Fresh(out)) → run directory: config.toml, iterations.csv, eval.csv,
+//!                                         checkpoints/{best_return,best_frac_tmax,last}.ckpt,
+//!                                         summary.json
+//! ```
+//! and `compare::compare` runs every method × seed of a compare config, then
+//! `report::build_report` writes `report.md` and the PNG figures from the CSVs alone.
+//!
+//! Configs are TOML value trees until the last moment, so inheritance and `--set` work on any
+//! table of any crate:
+//!
+//! ```
+//! use ficl_experiment::load::{apply_set, parse_tree};
+//! use ficl_experiment::config::ExperimentConfig;
+//!
+//! let mut tree: toml::Table = toml::from_str(r#"
+//!     [run]
+//!     method = "ficl"
+//!     [curriculum]
+//!     difficulties = ["near", "far"]
+//!     fidelities = ["LF1", "HF"]
+//! "#).unwrap();
+//! apply_set(&mut tree, "run.budget.iterations=20").unwrap();
+//! apply_set(&mut tree, "ppo.learning_rate=1e-4").unwrap();
+//! let config: ExperimentConfig = parse_tree(tree).unwrap();
+//! config.validate().unwrap();
+//! assert_eq!(config.run.budget.iterations, Some(20));
+//! assert_eq!(config.ppo.learning_rate, 1e-4);
+//! ```
+//!
+//! Modules, in the order a run uses them:
+//! - [`config`]: `ExperimentConfig` (`[run]` + the other crates' tables), `CompareConfig`.
+//! - [`load`]: files, `base` inheritance, `--set`, errors naming the field.
+//! - [`student`]: the `Student` seam the loop trains; [`ppo_student`]: ficl-agent's PPO behind it.
+//! - [`scenario`]: the drone environments, teacher and student built from a config.
+//! - [`runner`]: the outer loop, evaluation, budgets, resume, Ctrl-C.
+//! - [`run_dir`]: directory layout and atomic writes; [`checkpoint`]: run checkpoints.
+//! - [`metrics`]: `iterations.csv`, `eval.csv`, `generalisation.csv` columns.
+//! - [`summary`]: convergence points (SPEC §5) → `summary.json`.
+//! - [`eval`]: the generalisation matrix (`ficl eval`).
+//! - [`compare`]: methods × seeds.
+//! - [`stats`], [`report`], [`plots`], [`machine`]: mean ± 95% CI, `report.md`, PNG figures, and
+//!   the machine stamp every figure carries.
+
 pub mod checkpoint;
 pub mod compare;
 pub mod config;
@@ -15,3 +66,8 @@ pub mod scenario;
 pub mod stats;
 pub mod student;
 pub mod summary;
+
+pub use config::{CompareConfig, ExperimentConfig, RunConfig};
+pub use runner::{run, RunOptions, RunOutcome, RunSetup, Start};
+pub use student::Student;
+pub use summary::Summary;
