@@ -29,6 +29,8 @@ pub struct Renderer {
     columns: Vec<(u32, u32, f32)>,
     /// Per-frame index of the primitives in view, for primary rays.
     bins: ViewBins,
+    /// Image u coordinate per internal column.
+    us: Vec<f32>,
     /// Lazily traced sun visibility of the ground, kept while the scene is unchanged.
     shadows: GroundShadows,
 }
@@ -73,28 +75,54 @@ impl Renderer {
             profile.draw_distance,
             (iw * 2).max(4),
         );
+        let mut far = f32::INFINITY;
         if profile.shadows && profile.shading == Shading::Lit {
             self.shadows.prepare(scene, profile.max_detail);
+            // Angular size of an internal pixel at the image centre.
+            let r = basis.right;
+            far = self
+                .shadows
+                .far_distance(2.0 * (r.x * r.x + r.y * r.y).sqrt() / (iw as f32 * ss as f32));
         }
         let bins = &self.bins;
         let shadows = &mut self.shadows;
-        if (ih, iw) == (height, width) {
-            for i in 0..ih {
-                for j in 0..iw {
-                    let c = pixel(scene, profile, bins, shadows, &basis, i, j, ih, iw, ss);
-                    let k = (i * iw + j) * 3;
-                    out[k..k + 3].copy_from_slice(&quantize(c));
+        let full = (ih, iw) == (height, width);
+        if !full {
+            self.internal.clear();
+            self.internal.reserve(ih * iw);
+        }
+        // Image coordinates per column, computed once per frame.
+        self.us.clear();
+        self.us
+            .extend((0..iw).map(|j| 2.0 * (j as f32 + 0.5) / iw as f32 - 1.0));
+        for i in 0..ih {
+            let v = 1.0 - 2.0 * (i as f32 + 0.5) / ih as f32;
+            let row = basis.forward + basis.up * v;
+            let k = bins.row(basis.forward, basis.up, v);
+            for (j, &u) in self.us.iter().enumerate() {
+                let c = if ss == 1 {
+                    let d = (row + basis.right * u).normalized();
+                    let bin = k.map(|k| bins.bin(u, k));
+                    shade_with(
+                        scene,
+                        profile,
+                        basis.origin,
+                        d,
+                        Some((bins, bin, far, &mut *shadows)),
+                    )
+                } else {
+                    supersampled(scene, profile, bins, far, shadows, &basis, i, j, ih, iw, ss)
+                };
+                if full {
+                    let o = (i * iw + j) * 3;
+                    out[o..o + 3].copy_from_slice(&quantize(c));
+                } else {
+                    self.internal.push(c);
                 }
             }
-            return;
         }
-        self.internal.clear();
-        self.internal.reserve(ih * iw);
-        for i in 0..ih {
-            for j in 0..iw {
-                let c = pixel(scene, profile, bins, shadows, &basis, i, j, ih, iw, ss);
-                self.internal.push(c);
-            }
+        if full {
+            return;
         }
         // Source columns per output column, computed once per frame (no division per pixel).
         let bilinear = profile.upsample == Upsample::Bilinear;
@@ -148,10 +176,11 @@ fn quantize(c: [f32; 3]) -> [u8; 3] {
 /// Colour of internal pixel (i, j), averaging `ss × ss` sub-pixel rays.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn pixel(
+fn supersampled(
     scene: &Scene,
     profile: &FidelityProfile,
     bins: &ViewBins,
+    far: f32,
     shadows: &mut GroundShadows,
     b: &Basis,
     i: usize,
@@ -160,12 +189,6 @@ fn pixel(
     w: usize,
     ss: usize,
 ) -> [f32; 3] {
-    if ss == 1 {
-        let v = 1.0 - 2.0 * (i as f32 + 0.5) / h as f32;
-        let u = 2.0 * (j as f32 + 0.5) / w as f32 - 1.0;
-        let d = (b.forward + b.right * u + b.up * v).normalized();
-        return shade_with(scene, profile, b.origin, d, Some((bins, &mut *shadows)));
-    }
     let mut acc = [0.0f32; 3];
     let inv = 1.0 / ss as f32;
     for a in 0..ss {
@@ -173,7 +196,13 @@ fn pixel(
         for c in 0..ss {
             let u = 2.0 * (j as f32 + (c as f32 + 0.5) * inv) / w as f32 - 1.0;
             let d = (b.forward + b.right * u + b.up * v).normalized();
-            let s = shade_with(scene, profile, b.origin, d, Some((bins, &mut *shadows)));
+            let s = shade_with(
+                scene,
+                profile,
+                b.origin,
+                d,
+                Some((bins, None, far, &mut *shadows)),
+            );
             acc = [acc[0] + s[0], acc[1] + s[1], acc[2] + s[2]];
         }
     }
@@ -206,7 +235,7 @@ fn shade_with(
     profile: &FidelityProfile,
     o: V3,
     d: V3,
-    mut view: Option<(&ViewBins, &mut GroundShadows)>,
+    mut view: Option<(&ViewBins, Option<usize>, f32, &mut GroundShadows)>,
 ) -> [f32; 3] {
     let env = &scene.environment;
     let above = o.z - env.ground_z;
@@ -219,7 +248,8 @@ fn shade_with(
     let draw = profile.draw_distance.max(1e-3);
     let t_max = t_ground.min(draw);
     let hit = match &view {
-        Some((b, _)) => b.trace(scene, d, t_max, profile.max_detail),
+        Some((b, Some(bin), _, _)) => b.trace_bin(scene, d, t_max, *bin),
+        Some((b, None, _, _)) => b.trace(scene, d, t_max, profile.max_detail),
         None => scene.trace(o, d, t_max, profile.max_detail, false),
     };
     let mut on_ground = false;
@@ -268,9 +298,9 @@ fn shade_with(
             let sun = scene.sun();
             let mut diffuse = n.dot(sun).max(0.0);
             if profile.shadows && diffuse > 0.0 && on_ground && view.is_some() {
-                if let Some((_, cache)) = view.as_mut() {
+                if let Some((_, _, far, cache)) = view.as_mut() {
                     let p = o + d * t;
-                    diffuse *= cache.light(scene, p.x, p.y, SHADOW_BIAS);
+                    diffuse *= cache.light(scene, p.x, p.y, SHADOW_BIAS, t > *far);
                 }
             } else if profile.shadows && diffuse > 0.0 {
                 let p = o + d * t + n * SHADOW_BIAS;

@@ -4,14 +4,16 @@
 //! the point. The map stores, per texel of a regular grid over the scene's extent, whether a
 //! shadow ray from the texel centre reaches the sky; texels are traced the first time a frame
 //! needs them and kept until the scene is rebuilt (told apart by its generation id) or the
-//! detail level changes. Lookups interpolate the four nearest texels bilinearly, which gives
-//! shadows slightly soft edges. Points outside the map trace their own shadow ray.
+//! detail level changes. Near the camera, lookups interpolate the four nearest texels
+//! bilinearly, which gives shadows slightly soft edges; where a pixel covers more than a texel,
+//! the nearest texel alone is used, so a frame traces at most about one shadow ray per new
+//! ground pixel. Points outside the map trace their own shadow ray.
 
 use crate::math::{floor_i32, V3};
 use crate::scene::Scene;
 
 /// Texel edge in world units.
-const TEXEL: f32 = 0.25;
+const TEXEL: f32 = 0.5;
 /// Margin around the scene extent covered by the map (shadows fall beyond objects' footprints).
 const MARGIN: f32 = 24.0;
 /// Most texels per axis (bounds memory: at most 2048² bytes).
@@ -64,7 +66,8 @@ impl GroundShadows {
     /// Fraction of sunlight reaching ground point (x, y) (0 shadowed, 1 lit), from shadow rays
     /// starting `bias` above the plane. Call [`GroundShadows::prepare`] for the scene first.
     #[inline]
-    pub(crate) fn light(&mut self, scene: &Scene, x: f32, y: f32, bias: f32) -> f32 {
+    /// `far`: the pixel covers more than a texel (use the nearest texel only).
+    pub(crate) fn light(&mut self, scene: &Scene, x: f32, y: f32, bias: f32, far: bool) -> f32 {
         let z = self.ground_z;
         let [nx, ny] = self.size;
         let fx = (x - self.origin[0]) * self.inv_texel - 0.5;
@@ -78,24 +81,129 @@ impl GroundShadows {
         let (tx, ty) = (fx - ix as f32, fy - iy as f32);
         let (ix, iy) = (ix as usize, iy as usize);
         let k = iy * nx + ix;
+        if far {
+            let kk = k + usize::from(tx >= 0.5) + if ty >= 0.5 { nx } else { 0 };
+            return if self.texel_lit(scene, kk, bias) {
+                1.0
+            } else {
+                0.0
+            };
+        }
         let mut v = [0.0f32; 4];
         for (n, kk) in [k, k + 1, k + nx, k + nx + 1].into_iter().enumerate() {
-            let mut s = self.state[kk];
-            if s == UNKNOWN {
-                let (cx, cy) = (kk % nx, kk / nx);
-                let p = V3::new(
-                    self.origin[0] + (cx as f32 + 0.5) * self.texel,
-                    self.origin[1] + (cy as f32 + 0.5) * self.texel,
-                    z + bias,
-                );
-                let hit = scene.trace(p, scene.sun(), f32::INFINITY, self.detail, true);
-                s = if hit.is_some() { DARK } else { LIT };
-                self.state[kk] = s;
-            }
-            v[n] = if s == LIT { 1.0 } else { 0.0 };
+            v[n] = if self.texel_lit(scene, kk, bias) {
+                1.0
+            } else {
+                0.0
+            };
         }
         let top = v[0] + (v[1] - v[0]) * tx;
         let bottom = v[2] + (v[3] - v[2]) * tx;
         top + (bottom - top) * ty
+    }
+
+    /// Whether texel `k` sees the sun, tracing it on first use.
+    #[inline]
+    fn texel_lit(&mut self, scene: &Scene, k: usize, bias: f32) -> bool {
+        let mut s = self.state[k];
+        if s == UNKNOWN {
+            let nx = self.size[0];
+            let p = V3::new(
+                self.origin[0] + ((k % nx) as f32 + 0.5) * self.texel,
+                self.origin[1] + ((k / nx) as f32 + 0.5) * self.texel,
+                self.ground_z + bias,
+            );
+            let hit = scene.trace(p, scene.sun(), f32::INFINITY, self.detail, true);
+            s = if hit.is_some() { DARK } else { LIT };
+            self.state[k] = s;
+        }
+        s == LIT
+    }
+
+    /// Distance beyond which a pixel of angular size `pixel` (radians, about) covers more than a
+    /// texel.
+    #[inline]
+    pub(crate) fn far_distance(&self, pixel: f32) -> f32 {
+        if pixel > 0.0 {
+            self.texel / pixel
+        } else {
+            f32::INFINITY
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::primitive::{Material, Primitive, Shape};
+    use crate::scene::Environment;
+
+    fn scene(sun: [f32; 3]) -> Scene {
+        let mut s = Scene::new(
+            Environment {
+                ground_z: -1.0,
+                sun_direction: sun,
+                ..Environment::default()
+            },
+            4.0,
+        );
+        // A roof 4 × 4 m at z ∈ [3, 4] over the origin.
+        s.push(Primitive::always(
+            Shape::Box {
+                min: [-2.0, -2.0, 3.0],
+                max: [2.0, 2.0, 4.0],
+            },
+            Material::plain([0.5; 3]),
+        ));
+        s.build();
+        s
+    }
+
+    #[test]
+    fn the_map_is_dark_under_an_object_lit_elsewhere_and_soft_at_the_edge() {
+        let s = scene([0.0, 0.0, 1.0]);
+        let mut m = GroundShadows::default();
+        m.prepare(&s, 2);
+        assert_eq!(m.light(&s, 0.0, 0.0, 0.02, false), 0.0);
+        assert_eq!(m.light(&s, 0.0, 0.0, 0.02, true), 0.0);
+        assert_eq!(m.light(&s, 10.0, 0.0, 0.02, false), 1.0);
+        // Texel centres lie at multiples of 0.5 offset by 0.25 from the map origin; at the
+        // roof's edge x = 2 the light ramps from 0 to 1 within one texel.
+        let edge = m.light(&s, 2.0, 0.0, 0.02, false);
+        assert!((0.0..=1.0).contains(&edge));
+        let mut prev = 0.0;
+        for k in 0..=20 {
+            let l = m.light(&s, 1.5 + k as f32 * 0.05, 0.0, 0.02, false);
+            assert!(
+                l >= prev - 1e-6,
+                "light must not decrease leaving the shadow"
+            );
+            prev = l;
+        }
+        assert_eq!(prev, 1.0);
+        // Outside the map: traced directly.
+        assert_eq!(m.light(&s, 5000.0, 0.0, 0.02, false), 1.0);
+    }
+
+    #[test]
+    fn the_map_follows_the_sun_and_is_cleared_when_the_scene_is_rebuilt() {
+        // Sun from +x at 45°: the shadow falls towards −x, around x ∈ [−6.5, −2.5] at z = −1.
+        let mut s = scene([1.0, 0.0, 1.0]);
+        let mut m = GroundShadows::default();
+        m.prepare(&s, 2);
+        assert_eq!(m.light(&s, -4.5, 0.0, 0.02, false), 0.0);
+        assert_eq!(m.light(&s, 0.0, 0.0, 0.02, false), 1.0);
+        // Rebuilt with the roof moved away: the cached shadow must not survive.
+        s.clear();
+        s.push(Primitive::always(
+            Shape::Sphere {
+                center: [50.0, 50.0, 0.0],
+                radius: 1.0,
+            },
+            Material::plain([0.5; 3]),
+        ));
+        s.build();
+        m.prepare(&s, 2);
+        assert_eq!(m.light(&s, -4.5, 0.0, 0.02, false), 1.0);
     }
 }

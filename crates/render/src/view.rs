@@ -54,6 +54,8 @@ pub(crate) struct ViewBins {
     /// Tangent range covered: bins span `[−s_max, s_max]`, `scale` bins per tangent unit.
     s_max: f32,
     scale: f32,
+    /// Length of the camera's (horizontal) right vector.
+    right_len: f32,
     bins: usize,
     start: Vec<u32>,
     entries: Vec<Entry>,
@@ -80,7 +82,7 @@ impl ViewBins {
         self.active = false;
         self.origin = origin;
         let fl = (forward.x * forward.x + forward.y * forward.y).sqrt();
-        if !(fl > 1e-3) || !origin.is_finite() {
+        if fl.is_nan() || fl <= 1e-3 || !origin.is_finite() {
             return;
         }
         let fwd = [forward.x / fl, forward.y / fl];
@@ -90,7 +92,7 @@ impl ViewBins {
         let dh = |v: f32| (forward.x + v * up.x) * fwd[0] + (forward.y + v * up.y) * fwd[1];
         let den = fmin(dh(-1.0), dh(1.0));
         let rl = (right.x * right.x + right.y * right.y).sqrt();
-        if !(den > 0.05) || !rl.is_finite() {
+        if den.is_nan() || den <= 0.05 || !rl.is_finite() {
             return;
         }
         let s_max = rl / den * 1.001 + 1e-4;
@@ -100,6 +102,7 @@ impl ViewBins {
         self.right = rgt;
         self.s_max = s_max;
         self.scale = scale;
+        self.right_len = rl;
         self.bins = bins;
         self.visible.clear();
         self.counts.clear();
@@ -205,16 +208,36 @@ impl ViewBins {
     /// is not covered.
     #[inline]
     pub(crate) fn trace(&self, scene: &Scene, d: V3, t_max: f32, detail: u8) -> Option<Hit> {
-        let o = self.origin;
-        if !self.active {
-            return scene.trace(o, d, t_max, detail, false);
-        }
         let dh = d.x * self.fwd[0] + d.y * self.fwd[1];
-        if !(dh > 1e-4) {
-            return scene.trace(o, d, t_max, detail, false);
+        if !self.active || dh.is_nan() || dh <= 1e-4 {
+            return scene.trace(self.origin, d, t_max, detail, false);
         }
         let s = (d.x * self.right[0] + d.y * self.right[1]) / dh;
         let b = ((s + self.s_max) * self.scale).clamp(0.0, (self.bins - 1) as f32) as usize;
+        self.trace_bin(scene, d, t_max, b)
+    }
+
+    /// Per-row factor for [`ViewBins::bin`]: rays `forward + u right + v up` of image row `v`
+    /// have tangent `s = u · k`. `None` when the frame is not binned.
+    #[inline]
+    pub(crate) fn row(&self, forward: V3, up: V3, v: f32) -> Option<f32> {
+        if !self.active {
+            return None;
+        }
+        let den = (forward.x + v * up.x) * self.fwd[0] + (forward.y + v * up.y) * self.fwd[1];
+        (den > 1e-4).then(|| self.right_len / den)
+    }
+
+    /// Bin of the ray at image coordinate `u` in a row with factor `k` (from [`ViewBins::row`]).
+    #[inline]
+    pub(crate) fn bin(&self, u: f32, k: f32) -> usize {
+        ((u * k + self.s_max) * self.scale).clamp(0.0, (self.bins - 1) as f32) as usize
+    }
+
+    /// [`ViewBins::trace`] for a ray whose bin `b` is known (the frame must be binned).
+    #[inline]
+    pub(crate) fn trace_bin(&self, scene: &Scene, d: V3, t_max: f32, b: usize) -> Option<Hit> {
+        let o = self.origin;
         // Nothing lies above or below the primitives' height range.
         let (zlo, zhi) = scene.z_range();
         let mut limit = t_max;
@@ -223,7 +246,7 @@ impl ViewBins {
         } else if d.z < -1e-9 {
             limit = fmin(limit, (zlo - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
         }
-        if !(limit > 0.0) {
+        if limit.is_nan() || limit <= 0.0 {
             return None;
         }
         let a = d.x * d.x + d.y * d.y;
@@ -263,5 +286,121 @@ impl ViewBins {
             }
         }
         best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::math::hash32;
+    use crate::primitive::{Material, Primitive, Shape};
+    use crate::scene::Environment;
+
+    /// A random forest-like scene: cones, cylinders, spheres and boxes over 200 × 200 m.
+    fn scene() -> Scene {
+        let mut s = Scene::new(Environment::default(), 8.0);
+        let mut k = 7u32;
+        let mut r = |m: u32| {
+            k = hash32(k);
+            (k % m) as f32
+        };
+        for i in 0..400 {
+            let (x, y) = (r(2000) * 0.1 - 100.0, r(2000) * 0.1 - 100.0);
+            let size = 0.3 + r(30) * 0.1;
+            let shape = match i % 4 {
+                0 => Shape::Cone {
+                    base: [x, y, r(30) * 0.1],
+                    radius: size,
+                    height: 2.0 + r(50) * 0.1,
+                },
+                1 => Shape::Cylinder {
+                    base: [x, y, -1.0],
+                    radius: size * 0.3,
+                    height: 1.0 + r(40) * 0.1,
+                },
+                2 => Shape::Sphere {
+                    center: [x, y, r(60) * 0.1],
+                    radius: size,
+                },
+                _ => Shape::Box {
+                    min: [x, y, -1.0],
+                    max: [x + size, y + 2.0 * size, -1.0 + size],
+                },
+            };
+            let mut p = Primitive::always(shape, Material::plain([0.5; 3]));
+            p.detail = ((i % 3) as u8, 2);
+            s.push(p);
+        }
+        s.build();
+        s
+    }
+
+    #[test]
+    fn binned_primary_rays_find_the_same_nearest_hit_as_the_grid() {
+        let s = scene();
+        let mut bins = ViewBins::default();
+        let mut checked = 0;
+        for c in 0..40u32 {
+            let h = hash32(c + 99);
+            let cam = Camera {
+                position: [
+                    (h % 1000) as f32 * 0.2 - 100.0,
+                    ((h >> 10) % 1000) as f32 * 0.2 - 100.0,
+                    ((h >> 20) % 60) as f32 * 0.1 - 1.0,
+                ],
+                yaw: c as f32 * 0.7,
+                pitch: ((c % 9) as f32 - 4.0) * 0.3, // up to ±1.2 rad
+                fov_x_deg: 60.0,
+            };
+            let b = cam.basis(24, 24);
+            let detail = (c % 3) as u8;
+            let reach = 40.0 + (c % 5) as f32 * 60.0;
+            bins.build(&s, b.origin, b.forward, b.right, b.up, detail, reach, 12);
+            for i in 0..24 {
+                let v = 1.0 - 2.0 * (i as f32 + 0.5) / 24.0;
+                let k = bins.row(b.forward, b.up, v);
+                for j in 0..24 {
+                    let u = 2.0 * (j as f32 + 0.5) / 24.0 - 1.0;
+                    let d = (b.forward + b.up * v + b.right * u).normalized();
+                    let grid = s.trace(b.origin, d, reach, detail, false);
+                    let via = match k {
+                        Some(k) => bins.trace_bin(&s, d, reach, bins.bin(u, k)),
+                        None => bins.trace(&s, d, reach, detail),
+                    };
+                    assert_eq!(
+                        grid.map(|h| h.primitive),
+                        via.map(|h| h.primitive),
+                        "camera {c}, pixel ({i}, {j})"
+                    );
+                    if let (Some(g), Some(v)) = (grid, via) {
+                        assert!((g.t - v.t).abs() < 1e-4);
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 1000, "too few hits to compare ({checked})");
+    }
+
+    #[test]
+    fn frames_looking_straight_up_or_down_fall_back_to_the_grid() {
+        let s = scene();
+        let mut bins = ViewBins::default();
+        let cam = Camera {
+            position: [0.0, 0.0, 0.5],
+            yaw: 0.3,
+            pitch: -std::f32::consts::FRAC_PI_2,
+            fov_x_deg: 60.0,
+        };
+        let b = cam.basis(8, 8);
+        bins.build(&s, b.origin, b.forward, b.right, b.up, 2, 300.0, 8);
+        assert!(!bins.active);
+        assert!(bins.row(b.forward, b.up, 0.0).is_none());
+        let d = (b.forward + b.right * 0.5).normalized();
+        assert_eq!(
+            bins.trace(&s, d, 300.0, 2).map(|h| h.primitive),
+            s.trace(b.origin, d, 300.0, 2, false).map(|h| h.primitive)
+        );
     }
 }

@@ -2,7 +2,9 @@
 //! fidelity level, on one thread, over a fixed flight from the start towards the worker.
 //!
 //! The poses sweep position, yaw and pitch the way an episode does, so the figure includes sky,
-//! forest and close-ups. Scene building (once per episode) is timed separately.
+//! forest and close-ups. The flight is an episode of `--episode` frames, repeated with a camera
+//! reset in between (inside the timed loop), so per-episode caches the renderer fills lazily
+//! (the ground shadow map) are paid for as in training. Scene building alone is also timed.
 
 use std::time::Instant;
 
@@ -18,6 +20,10 @@ pub struct BenchRenderArgs {
     /// Frames rendered per fidelity level.
     #[arg(long, default_value_t = 2000)]
     frames: usize,
+    /// Frames per episode: the flight from the start to the worker takes this many frames, and
+    /// the camera is reset (new episode, same forest) between episodes.
+    #[arg(long, default_value_t = 300)]
+    episode: usize,
     /// Difficulty level whose goal the flight heads to (near, mid, far).
     #[arg(long, default_value = "near")]
     difficulty: String,
@@ -56,6 +62,9 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
     if args.frames == 0 {
         anyhow::bail!("--frames must be ≥ 1");
     }
+    if args.episode == 0 {
+        anyhow::bail!("--episode must be ≥ 1");
+    }
     let render = crate::render_cmd::load_render_config(args.config.as_deref())?;
     let drone = DroneConfig::default();
     let difficulty = drone
@@ -72,8 +81,8 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
     let mut camera = ForestCamera::new(&render, n, n, &FIDELITY_NAMES)?;
     let mut image = vec![0u8; n * n * 3];
     println!(
-        "render bench: {n}×{n}, {} frames per level, difficulty {}, seed {}, 1 thread",
-        args.frames, args.difficulty, args.seed
+        "render bench: {n}×{n}, {} frames per level in episodes of {}, difficulty {}, seed {}, 1 thread",
+        args.frames, args.episode, args.difficulty, args.seed
     );
     println!(
         "{:<5} {:>10} {:>10} {:>12} {:>8} {:>10}",
@@ -100,16 +109,19 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
         }
         let reset_ms = t.elapsed().as_secs_f64() * 1e3 / resets as f64;
         camera.reset(params.scene_seed, goal, fidelity);
-        // Warm-up: first-frame allocations and caches.
+        // Warm-up: first-frame allocations.
         for k in 0..args.frames.min(50) {
-            let (p, pitch, yaw) = pose(k, args.frames, goal);
+            let (p, pitch, yaw) = pose(k, args.episode, goal);
             camera.render(p, pitch, yaw, &mut image);
         }
         let mut checksum = 0u64;
         let cpu0 = thread_cpu_ns();
         let t = Instant::now();
         for k in 0..args.frames {
-            let (p, pitch, yaw) = pose(k, args.frames, goal);
+            if k % args.episode == 0 {
+                camera.reset(params.scene_seed, goal, fidelity);
+            }
+            let (p, pitch, yaw) = pose(k % args.episode, args.episode, goal);
             camera.render(p, pitch, yaw, &mut image);
             checksum = checksum.wrapping_add(image[(k * 7919) % image.len()] as u64);
         }
