@@ -59,7 +59,8 @@ pub struct Curve {
     pub hi: Vec<f64>,
 }
 
-/// One panel of stacked areas: `layers[k].1[j]` is layer k's height at `x[j]`.
+/// One panel of stacked areas: `layers[k].1[j]` is layer k's height at `x[j]`. A label has
+/// the same colour in every panel of a figure.
 #[derive(Clone, Debug, Default)]
 pub struct Stack {
     pub label: String,
@@ -193,6 +194,22 @@ pub fn line_with_bands(
     Ok(())
 }
 
+/// A colour index per label, shared by all panels (first appearance order), so a task has the
+/// same colour in every method's panel.
+fn shared_colors<'a>(labels: impl Iterator<Item = &'a String>) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for l in labels {
+        if !names.contains(l) {
+            names.push(l.clone());
+        }
+    }
+    names
+}
+
+fn color_of(names: &[String], label: &str) -> RGBColor {
+    color(names.iter().position(|n| n == label).unwrap_or(0))
+}
+
 fn panel_grid(n: usize) -> (usize, usize) {
     match n {
         0 | 1 => (1, 1),
@@ -210,6 +227,7 @@ pub fn stacked_areas(path: &Path, title: &str, footer: &[String], panels: &[Stac
     let root = BitMapBackend::new(path, (440 * cols as u32 + 40, 380 * rows as u32 + 90))
         .into_drawing_area();
     let plot = frame(&root, title, footer)?;
+    let names = shared_colors(panels.iter().flat_map(|p| p.layers.iter().map(|l| &l.0)));
     for (area, panel) in plot.split_evenly((rows, cols)).iter().zip(panels) {
         let x1 = panel
             .x
@@ -234,12 +252,12 @@ pub fn stacked_areas(path: &Path, title: &str, footer: &[String], panels: &[Stac
             .draw()
             .map_err(err)?;
         let mut lower = vec![0.0; panel.x.len()];
-        for (k, (name, heights)) in panel.layers.iter().enumerate() {
+        for (name, heights) in &panel.layers {
             let upper: Vec<f64> = lower.iter().zip(heights).map(|(l, h)| l + h).collect();
             let mut poly: Vec<(f64, f64)> =
                 panel.x.iter().copied().zip(upper.iter().copied()).collect();
             poly.extend(panel.x.iter().copied().zip(lower.iter().copied()).rev());
-            let col = color(k);
+            let col = color_of(&names, name);
             chart
                 .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.85).filled())))
                 .map_err(err)?
@@ -280,6 +298,7 @@ pub fn scatter_panels(
             .flat_map(|p| p.series.iter().flat_map(|s| s.1.iter().map(|q| q.1))),
     );
     let y0 = y0.max(0.0).min(y1 * 0.5);
+    let names = shared_colors(panels.iter().flat_map(|p| p.series.iter().map(|s| &s.0)));
     for (area, panel) in plot.split_evenly((rows, cols)).iter().zip(panels) {
         let (x0, x1) = range(panel.series.iter().flat_map(|s| s.1.iter().map(|q| q.0)));
         let mut chart = ChartBuilder::on(area)
@@ -297,8 +316,8 @@ pub fn scatter_panels(
             .axis_desc_style((FONT, 13))
             .draw()
             .map_err(err)?;
-        for (k, (name, pts)) in panel.series.iter().enumerate() {
-            let col = color(k);
+        for (name, pts) in &panel.series {
+            let col = color_of(&names, name);
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, col.filled())))
                 .map_err(err)?
