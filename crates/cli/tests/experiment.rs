@@ -153,6 +153,40 @@ fn compare_smoke_end_to_end_then_report_rebuilds() {
     assert!(err.contains("already holds runs"), "{err}");
 }
 
+#[test]
+fn compare_with_two_jobs_runs_every_cell() {
+    let tmp = tempfile::tempdir().unwrap();
+    run_ok(
+        ficl()
+            .args([
+                "compare",
+                "--no-progress",
+                "--jobs",
+                "2",
+                "--seeds",
+                "1",
+                "--config",
+            ])
+            .arg(smoke())
+            .arg("--out")
+            .arg(tmp.path()),
+    );
+    let runs = run_dirs(&tmp.path().join("smoke/runs"));
+    let names: Vec<String> = runs
+        .iter()
+        .map(|r| r.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+    for m in [
+        "ficl__smoke__seed1__",
+        "hf-tscl__smoke__seed1__",
+        "hf-noncl__smoke__seed1__",
+    ] {
+        assert!(names.iter().any(|n| n.starts_with(m)), "{m} in {names:?}");
+    }
+    assert!(tmp.path().join("smoke/report.md").is_file());
+}
+
 fn train_smoke(out: &Path, extra: &[&str]) -> PathBuf {
     let mut cmd = ficl();
     cmd.args(["train", "--no-progress", "--method", "ficl", "--config"])

@@ -309,6 +309,52 @@ mod tests {
     }
 
     #[test]
+    fn compare_overrides_apply_to_every_method_before_set() {
+        let dir = tempfile::tempdir().unwrap();
+        let cur = "[curriculum]\ndifficulties = [\"far\"]\nfidelities = [\"HF\"]\n";
+        write(
+            dir.path(),
+            "a.toml",
+            &format!("[run]\nmethod = \"a\"\nseed = 7\n{cur}"),
+        );
+        write(
+            dir.path(),
+            "b.toml",
+            &format!("[run]\nmethod = \"b\"\n{cur}"),
+        );
+        let c = write(
+            dir.path(),
+            "c.toml",
+            "[compare]\nname = \"x\"\nmethods = [\"a.toml\", \"b.toml\"]\n[override.run]\nbudget = { iterations = 3 }\nnum_envs = 2\n",
+        );
+        let setup = load_compare(&c, &["run.num_envs=4".into()]).unwrap();
+        assert_eq!(setup.config.compare.seeds, vec![1, 2, 3]);
+        let a = setup.method("a").unwrap();
+        assert_eq!(
+            (a.run.seed, a.run.num_envs, a.run.budget.iterations),
+            (7, 4, Some(3))
+        );
+        assert_eq!(setup.method("b").unwrap().run.num_envs, 4);
+        assert!(setup
+            .method("z")
+            .unwrap_err()
+            .to_string()
+            .contains("has a, b"));
+        // Two methods with one label are refused.
+        let d = write(dir.path(), "d.toml", "[compare]\nname = \"x\"\nmethods = [\"a.toml\", \"a.toml\"]\n[override.run]\nbudget = { iterations = 3 }\n");
+        assert!(format!("{:#}", load_compare(&d, &[]).unwrap_err()).contains("labels must differ"));
+        // A run config is not a compare config, and the other way round.
+        assert!(format!(
+            "{:#}",
+            load_compare(&dir.path().join("a.toml"), &[]).unwrap_err()
+        )
+        .contains("no [compare] table"));
+        assert!(
+            format!("{:#}", load_experiment(&c, &[]).unwrap_err()).contains("is a compare config")
+        );
+    }
+
+    #[test]
     fn missing_file_is_a_clear_error() {
         let err = format!(
             "{:#}",
