@@ -312,8 +312,9 @@ fn ctrl_c_flushes_logs_and_checkpoint_and_the_run_resumes() {
         );
         std::thread::sleep(Duration::from_millis(50));
     };
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+    // SIGINT, as Ctrl-C sends it (through sh's builtin `kill`: no extra package needed).
+    let status = Command::new("sh")
+        .args(["-c", &format!("kill -INT {}", child.id())])
         .status()
         .unwrap();
     assert!(status.success());
