@@ -2,9 +2,13 @@
 //! `FidelityProfile` says, and writes the caller's RGB u8 buffer, resizing if the profile renders
 //! at a lower internal resolution.
 //!
-//! It owns only scratch buffers, reused between frames: after the first frame of a given size,
-//! rendering allocates nothing. It is single-threaded; parallelism comes from rendering several
-//! environments at once, each with its own `Renderer`.
+//! It owns only scratch buffers and caches, reused between frames: the per-frame view bins of
+//! primary rays and the ground shadow map of the current scene (cleared when the scene is
+//! rebuilt). After the first frames of a given size and scene extent, rendering allocates
+//! nothing. It is single-threaded; parallelism comes from rendering several environments at
+//! once, each with its own `Renderer`. The image depends only on the scene, camera and profile,
+//! never on which frames were rendered before (the shadow map stores values that do not depend
+//! on the order they were filled in).
 
 use crate::camera::{Basis, Camera};
 use crate::math::{mix, value_noise, V3};
