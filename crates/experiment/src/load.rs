@@ -355,6 +355,59 @@ mod tests {
     }
 
     #[test]
+    fn every_shipped_config_loads_and_validates() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        for name in [
+            "ficl.toml",
+            "hf-tscl.toml",
+            "hf-noncl.toml",
+            "paper/ficl.toml",
+            "paper/hf-tscl.toml",
+            "paper/hf-noncl.toml",
+        ] {
+            let cfg =
+                load_experiment(&root.join(name), &[]).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+            assert!(cfg.run.budget.train_seconds.is_some(), "{name}");
+        }
+        let paper = load_experiment(&root.join("paper/ficl.toml"), &[]).unwrap();
+        assert_eq!(
+            (paper.drone.image.height, paper.run.method.as_str()),
+            (256, "ficl")
+        );
+        assert_eq!(paper.curriculum.fidelities.len(), 3);
+        for name in ["compare.toml", "smoke.toml", "paper/compare.toml"] {
+            let setup =
+                load_compare(&root.join(name), &[]).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+            let labels: Vec<&str> = setup
+                .methods
+                .iter()
+                .map(|(_, c)| c.run.method.as_str())
+                .collect();
+            assert_eq!(labels, ["ficl", "hf-tscl", "hf-noncl"], "{name}");
+        }
+        // The three methods differ only in [run].method, [curriculum] and [teacher].
+        let f = load_experiment(&root.join("ficl.toml"), &[]).unwrap();
+        let h = load_experiment(&root.join("hf-noncl.toml"), &[]).unwrap();
+        assert_eq!(
+            toml::to_string(&f.drone).unwrap(),
+            toml::to_string(&h.drone).unwrap()
+        );
+        assert_eq!(
+            toml::to_string(&f.render).unwrap(),
+            toml::to_string(&h.render).unwrap()
+        );
+        assert_eq!(
+            toml::to_string(&f.network).unwrap(),
+            toml::to_string(&h.network).unwrap()
+        );
+        assert_eq!(
+            toml::to_string(&f.ppo).unwrap(),
+            toml::to_string(&h.ppo).unwrap()
+        );
+        assert_eq!(f.run.budget, h.run.budget);
+    }
+
+    #[test]
     fn missing_file_is_a_clear_error() {
         let err = format!(
             "{:#}",
