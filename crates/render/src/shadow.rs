@@ -4,16 +4,17 @@
 //! the point. The map stores, per texel of a regular grid over the scene's extent, whether a
 //! shadow ray from the texel centre reaches the sky; texels are traced the first time a frame
 //! needs them and kept until the scene is rebuilt (told apart by its generation id) or the
-//! detail level changes. Near the camera, lookups interpolate the four nearest texels
-//! bilinearly, which gives shadows slightly soft edges; where a pixel covers more than a texel,
-//! the nearest texel alone is used, so a frame traces at most about one shadow ray per new
-//! ground pixel. Points outside the map trace their own shadow ray.
+//! detail level changes. Near the camera, a point takes the value of the four texels around it
+//! when they agree and traces its own shadow ray when they do not (a shadow edge), so edges are
+//! as sharp as with a ray per pixel; only shadows thinner than a texel can be missed. Where a
+//! pixel covers more than a texel, the nearest texel alone is used, so a frame traces at most
+//! about one shadow ray per new ground pixel. Points outside the map trace their own ray.
 
 use crate::math::{floor_i32, V3};
 use crate::scene::Scene;
 
 /// Texel edge in world units.
-const TEXEL: f32 = 0.5;
+const TEXEL: f32 = 0.25;
 /// Margin around the scene extent covered by the map (shadows fall beyond objects' footprints).
 const MARGIN: f32 = 24.0;
 /// Most texels per axis (bounds memory: at most 2048² bytes).
@@ -63,7 +64,7 @@ impl GroundShadows {
         self.state.resize(nx * ny, UNKNOWN);
     }
 
-    /// Fraction of sunlight reaching ground point (x, y) (0 shadowed, 1 lit), from shadow rays
+    /// Sunlight reaching ground point (x, y): 0 shadowed, 1 lit, from shadow rays
     /// starting `bias` above the plane. Call [`GroundShadows::prepare`] for the scene first.
     #[inline]
     /// `far`: the pixel covers more than a texel (use the nearest texel only).
@@ -89,17 +90,23 @@ impl GroundShadows {
                 0.0
             };
         }
-        let mut v = [0.0f32; 4];
-        for (n, kk) in [k, k + 1, k + nx, k + nx + 1].into_iter().enumerate() {
-            v[n] = if self.texel_lit(scene, kk, bias) {
-                1.0
-            } else {
-                0.0
-            };
+        // Where the four texels around the point agree, so does the point (up to features
+        // thinner than a texel); where they differ, the point is on a shadow edge and traces its
+        // own ray, so edges stay as sharp as with a shadow ray per pixel.
+        let a = self.texel_lit(scene, k, bias);
+        if a == self.texel_lit(scene, k + 1, bias)
+            && a == self.texel_lit(scene, k + nx, bias)
+            && a == self.texel_lit(scene, k + nx + 1, bias)
+        {
+            return if a { 1.0 } else { 0.0 };
         }
-        let top = v[0] + (v[1] - v[0]) * tx;
-        let bottom = v[2] + (v[3] - v[2]) * tx;
-        top + (bottom - top) * ty
+        let p = V3::new(x, y, z + bias);
+        let hit = scene.trace(p, scene.sun(), f32::INFINITY, self.detail, true);
+        if hit.is_some() {
+            0.0
+        } else {
+            1.0
+        }
     }
 
     /// Whether texel `k` sees the sun, tracing it on first use.
@@ -160,7 +167,7 @@ mod tests {
     }
 
     #[test]
-    fn the_map_is_dark_under_an_object_lit_elsewhere_and_soft_at_the_edge() {
+    fn the_map_is_dark_under_an_object_lit_elsewhere_and_sharp_at_the_edge() {
         let s = scene([0.0, 0.0, 1.0]);
         let mut m = GroundShadows::default();
         m.prepare(&s, 2);
