@@ -22,8 +22,9 @@
 //! Performance comes from a per-frame index of the primitives in front of the camera for primary
 //! rays (bins over the horizontal view tangent, near to far, see `view.rs`), a two-level uniform
 //! 2D grid over the ground plane (cells, and blocks of 8 × 8 cells with their height ranges)
-//! traversed with a DDA for shadow rays, a lazily filled ground shadow map kept while the scene
-//! is unchanged (`shadow.rs`), tight bounding circles tested before each exact intersection, the
+//! traversed with a DDA (generic rays), an orthographic index of the primitives as seen from the
+//! sun for shadow rays (`sun.rs`, built with the scene), a lazily filled ground shadow map kept
+//! while the scene is unchanged (`shadow.rs`), tight bounding circles tested before each exact intersection, the
 //! ray's clipping to the primitives' height range, draw distance, and reduced internal
 //! resolution at low fidelity. Rendering allocates nothing after the first frame of a given
 //! size (the shadow map: after the first frame of a scene). `ficl bench render` measures it.
@@ -35,6 +36,7 @@ pub mod profile;
 pub mod render;
 pub mod scene;
 mod shadow;
+mod sun;
 mod view;
 
 pub use camera::Camera;

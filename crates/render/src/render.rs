@@ -308,10 +308,7 @@ fn shade_with(
                 }
             } else if profile.shadows && diffuse > 0.0 {
                 let p = o + d * t + n * SHADOW_BIAS;
-                if scene
-                    .trace(p, sun, f32::INFINITY, profile.max_detail, true)
-                    .is_some()
-                {
+                if scene.in_shadow(p, profile.max_detail) {
                     diffuse = 0.0;
                 }
             }

@@ -7,6 +7,7 @@
 
 use crate::math::{floor_i32, fmax, fmin, V3};
 use crate::primitive::{intersect, Part, Primitive, Shape};
+use crate::sun::SunGrid;
 use serde::{Deserialize, Serialize};
 
 /// Everything that is not a primitive: sky colours, the infinite ground plane and the sun.
@@ -88,6 +89,8 @@ pub struct Scene {
     block_z: Vec<(f32, f32)>,
     z_range: (f32, f32),
     sun: V3,
+    /// Index of the primitives seen from the sun, for shadow rays.
+    sun_grid: SunGrid,
     built: bool,
     /// Unique id of the last `build` (0: never built), so caches can tell scenes apart.
     generation: u64,
@@ -126,6 +129,7 @@ impl Scene {
             cell_z: Vec::new(),
             blocks: [0; 2],
             block_z: Vec::new(),
+            sun_grid: SunGrid::default(),
             z_range: (0.0, 0.0),
             sun: V3::new(0.0, 0.0, 1.0),
             built: false,
@@ -189,6 +193,7 @@ impl Scene {
     /// (Re)builds the grid over the current primitives, reusing its buffers.
     pub fn build(&mut self) {
         self.sun = V3::from_array(self.environment.sun_direction).normalized();
+        self.sun_grid.build(&self.primitives, self.sun);
         self.cell_start.clear();
         self.cell_items.clear();
         self.items.clear();
@@ -302,6 +307,18 @@ impl Scene {
             o,
             [o[0] + nx as f32 * self.cell, o[1] + ny as f32 * self.cell],
         ))
+    }
+
+    /// Whether the ray from `p` towards the sun ([`Scene::sun`]) hits a primitive drawn at
+    /// `detail`: the same answer as an any-hit [`Scene::trace`] along the sun, from an index of
+    /// the primitives as seen from the sun.
+    #[inline]
+    pub fn in_shadow(&self, p: V3, detail: u8) -> bool {
+        debug_assert!(
+            self.built,
+            "Scene::build must be called after pushing primitives"
+        );
+        self.built && self.sun_grid.blocked(&self.primitives, p, detail)
     }
 
     /// Nearest primitive hit along `o + t d` (d unit length) with `t < t_max`, among primitives

@@ -76,8 +76,8 @@ impl GroundShadows {
         let (ix, iy) = (floor_i32(fx), floor_i32(fy));
         if ix < 0 || iy < 0 || ix + 1 >= nx as i32 || iy + 1 >= ny as i32 {
             let p = V3::new(x, y, z + bias);
-            let hit = scene.trace(p, scene.sun(), f32::INFINITY, self.detail, true);
-            return if hit.is_some() { 0.0 } else { 1.0 };
+            let blocked = scene.in_shadow(p, self.detail);
+            return if blocked { 0.0 } else { 1.0 };
         }
         let (tx, ty) = (fx - ix as f32, fy - iy as f32);
         let (ix, iy) = (ix as usize, iy as usize);
@@ -101,8 +101,8 @@ impl GroundShadows {
             return if a { 1.0 } else { 0.0 };
         }
         let p = V3::new(x, y, z + bias);
-        let hit = scene.trace(p, scene.sun(), f32::INFINITY, self.detail, true);
-        if hit.is_some() {
+        let blocked = scene.in_shadow(p, self.detail);
+        if blocked {
             0.0
         } else {
             1.0
@@ -120,8 +120,8 @@ impl GroundShadows {
                 self.origin[1] + ((k / nx) as f32 + 0.5) * self.texel,
                 self.ground_z + bias,
             );
-            let hit = scene.trace(p, scene.sun(), f32::INFINITY, self.detail, true);
-            s = if hit.is_some() { DARK } else { LIT };
+            let blocked = scene.in_shadow(p, self.detail);
+            s = if blocked { DARK } else { LIT };
             self.state[k] = s;
         }
         s == LIT
