@@ -57,6 +57,8 @@ pub struct Curve {
     pub mean: Vec<f64>,
     pub lo: Vec<f64>,
     pub hi: Vec<f64>,
+    /// The measured points behind the curve (every seed's evaluations), drawn as small dots.
+    pub raw: Vec<(f64, f64)>,
 }
 
 /// One panel of stacked areas: `layers[k].1[j]` is layer k's height at `x[j]`. A label has
@@ -142,11 +144,13 @@ pub fn line_with_bands(
     let root = BitMapBackend::new(path, (960, 600)).into_drawing_area();
     let plot = frame(&root, title, footer)?;
     let (x0, x1) = range(curves.iter().flat_map(|c| c.x.iter().copied()));
-    let (y0, y1) = range(
-        curves
-            .iter()
-            .flat_map(|c| c.lo.iter().chain(&c.hi).chain(&c.mean).copied()),
-    );
+    let (y0, y1) = range(curves.iter().flat_map(|c| {
+        c.lo.iter()
+            .chain(&c.hi)
+            .chain(&c.mean)
+            .copied()
+            .chain(c.raw.iter().map(|p| p.1))
+    }));
     let mut chart = ChartBuilder::on(&plot)
         .margin(12)
         .x_label_area_size(44)
@@ -176,6 +180,13 @@ pub fn line_with_bands(
             .map_err(err)?
             .label(c.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+        chart
+            .draw_series(
+                c.raw
+                    .iter()
+                    .map(|&p| Circle::new(p, 2, col.mix(0.6).filled())),
+            )
+            .map_err(err)?;
         if pts.len() == 1 {
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
@@ -447,6 +458,7 @@ mod tests {
             hi: mean.iter().map(|m| m + 0.3).collect(),
             x: x.clone(),
             mean,
+            raw: vec![(3.0, 2.0), (5.0, 2.5)],
         };
         let p = dir.join("a.png");
         line_with_bands(&p, "eval return", "s", "return", &foot, &[curve]).unwrap();

@@ -210,6 +210,7 @@ pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curv
         .collect();
     let mut curve = Curve {
         label: format!("{label} (n={})", series.len()),
+        raw: series.iter().flatten().copied().collect(),
         ..Curve::default()
     };
     if series.is_empty() {
@@ -219,13 +220,21 @@ pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curv
         .iter()
         .map(|s| s[s.len() - 1].0)
         .fold(f64::INFINITY, f64::min);
+    // The grid: 60 even steps plus every evaluation time, so each measured point is on it.
     let steps = if end > 0.0 { 60 } else { 0 };
-    for k in 0..=steps {
-        let x = if steps == 0 {
-            0.0
-        } else {
-            end * k as f64 / steps as f64
-        };
+    let mut grid: Vec<f64> = (0..=steps)
+        .map(|k| {
+            if steps == 0 {
+                0.0
+            } else {
+                end * k as f64 / steps as f64
+            }
+        })
+        .chain(series.iter().flatten().map(|p| p.0).filter(|&x| x <= end))
+        .collect();
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    for x in grid {
         let ys: Vec<f64> = series.iter().map(|s| interpolate(s, x)).collect();
         if let Some(m) = MeanCi::of(&ys) {
             let (lo, hi) = m.bounds();
@@ -410,7 +419,7 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         .collect();
     plots::line_with_bands(
         &dir.join("eval_return.png"),
-        "Target task: evaluation mean return vs training seconds (mean, 95% CI)",
+        "Target task: evaluation mean return vs training seconds (mean, 95% CI; dots: runs)",
         "cumulative training seconds (sampling + updates)",
         "mean episodic return",
         &footer,
@@ -665,7 +674,10 @@ mod tests {
         let a = RunData::load(&fake_run(dir.path(), "ficl", 1, 0.6, 1.0)).unwrap();
         let b = RunData::load(&fake_run(dir.path(), "ficl", 2, 0.8, 2.0)).unwrap();
         let c = band("ficl", &[&a, &b], |e| e.mean_return);
-        // Grid ends at the shorter run's last eval (6 s); there a = 0.6, b(6 s) = 0.4.
+        // Grid ends at the shorter run's last eval (6 s); there a = 0.6, b(6 s) = 0.4. The grid
+        // holds every evaluation time: a's 2 s evaluation (0.2) with b(2 s) = 0.1333.
+        let k = c.x.iter().position(|&x| x == 2.0).unwrap();
+        assert!((c.mean[k] - (0.2 + 0.8 / 6.0) / 2.0).abs() < 1e-12);
         assert_eq!(*c.x.last().unwrap(), 6.0);
         assert!((c.mean.last().unwrap() - 0.5).abs() < 1e-12);
         assert_eq!(c.label, "ficl (n=2)");
