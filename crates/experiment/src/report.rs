@@ -459,18 +459,22 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     writeln!(md, "![teacher probabilities](teacher_probs.png)\n")?;
     writeln!(md, "![cost per step](cost_per_step.png)\n")?;
 
+    let mut gen_md = String::new();
     let heats: Vec<Heat> = groups
         .iter()
-        .filter_map(|(m, rs)| generalisation_heat(m, rs, &mut md))
+        .filter_map(|(m, rs)| generalisation_heat(m, rs, &mut gen_md))
         .collect();
     if !heats.is_empty() {
         plots::heatmaps(
             &dir.join("generalisation.png"),
-            "Generalisation: best_return checkpoint, mean return per task",
+            "Generalisation: checkpoint evaluated on every task, mean return",
             &footer,
             &heats,
         )?;
-        writeln!(md, "![generalisation](generalisation.png)\n")?;
+        writeln!(md, "## Generalisation matrix\n")?;
+        writeln!(md, "Written by `ficl eval` into each run's `generalisation.csv`: the checkpoint's deterministic policy on every difficulty × fidelity, mean over seeds.")?;
+        md.push_str(&gen_md);
+        writeln!(md, "\n![generalisation](generalisation.png)\n")?;
     }
     let path = dir.join("report.md");
     crate::run_dir::write_atomic(&path, md.as_bytes())?;
@@ -548,13 +552,13 @@ fn generalisation_heat(method: &str, runs: &[&RunData], md: &mut String) -> Opti
     };
     let _ = writeln!(
         md,
-        "\n### Generalisation matrix: {method} (checkpoint {}, n={})\n",
+        "\n### {method} (checkpoint {}, n={})\n",
         rows[0].checkpoint,
         runs.len()
     );
     let _ = writeln!(
         md,
-        "Mean return (mean fraction of Tmax) of the checkpoint per difficulty × fidelity.\n"
+        "Mean return (mean fraction of Tmax) per difficulty × fidelity.\n"
     );
     let _ = writeln!(md, "| difficulty | {} |", fids.join(" | "));
     let _ = writeln!(md, "| --- |{}", " --- |".repeat(fids.len()));
@@ -681,6 +685,38 @@ mod tests {
         assert_eq!(*c.x.last().unwrap(), 6.0);
         assert!((c.mean.last().unwrap() - 0.5).abs() < 1e-12);
         assert_eq!(c.label, "ficl (n=2)");
+    }
+
+    #[test]
+    fn generalisation_rows_become_a_table_and_a_heatmap() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = fake_run(dir.path(), "ficl", 1, 0.5, 1.0);
+        let row = |d: &str, f: &str, task: usize, ret: f64| GenRow {
+            checkpoint: "best_return".into(),
+            task,
+            difficulty: d.into(),
+            fidelity: f.into(),
+            episodes: 4,
+            mean_return: ret,
+            std_return: 0.0,
+            mean_frac_tmax: 0.5,
+            success_rate: 0.25,
+        };
+        let rows = [
+            row("near", "LF", 0, 0.1),
+            row("far", "LF", 1, 0.2),
+            row("near", "HF", 2, 0.3),
+        ];
+        crate::metrics::write_generalisation(&run.join(GENERALISATION_FILE), &rows).unwrap();
+        let md = std::fs::read_to_string(build_report(dir.path(), &[]).unwrap()).unwrap();
+        assert!(md.contains("## Generalisation matrix"), "{md}");
+        assert!(md.contains("| difficulty | LF | HF |"), "{md}");
+        assert!(
+            md.contains("| near | 0.1000 (0.500) | 0.3000 (0.500) |"),
+            "{md}"
+        );
+        assert!(md.contains("| far | 0.2000 (0.500) | n/a (n/a) |"), "{md}");
+        assert!(dir.path().join("generalisation.png").is_file());
     }
 
     #[test]
