@@ -144,13 +144,13 @@ pub fn line_with_bands(
     let root = BitMapBackend::new(path, (960, 600)).into_drawing_area();
     let plot = frame(&root, title, footer)?;
     let (x0, x1) = range(curves.iter().flat_map(|c| c.x.iter().copied()));
-    let (y0, y1) = range(curves.iter().flat_map(|c| {
-        c.lo.iter()
-            .chain(&c.hi)
-            .chain(&c.mean)
-            .copied()
-            .chain(c.raw.iter().map(|p| p.1))
-    }));
+    // The y range follows the means and the measured points; a band wider than that (few
+    // seeds: t(0.975, 1) = 12.7) is clipped at the plot's edge rather than flattening the curves.
+    let (y0, y1) = range(
+        curves
+            .iter()
+            .flat_map(|c| c.mean.iter().copied().chain(c.raw.iter().map(|p| p.1))),
+    );
     let mut chart = ChartBuilder::on(&plot)
         .margin(12)
         .x_label_area_size(44)
@@ -171,7 +171,7 @@ pub fn line_with_bands(
             let mut poly: Vec<(f64, f64)> = c.x.iter().copied().zip(c.hi.iter().copied()).collect();
             poly.extend(c.x.iter().copied().zip(c.lo.iter().copied()).rev());
             chart
-                .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.18))))
+                .draw_series(std::iter::once(Polygon::new(poly, col.mix(0.12))))
                 .map_err(err)?;
         }
         let pts: Vec<(f64, f64)> = c.x.iter().copied().zip(c.mean.iter().copied()).collect();
