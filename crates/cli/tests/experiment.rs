@@ -187,6 +187,39 @@ fn compare_with_two_jobs_runs_every_cell() {
     assert!(tmp.path().join("smoke/report.md").is_file());
 }
 
+#[test]
+fn compare_resume_keeps_finished_runs_and_adds_missing_ones() {
+    let tmp = tempfile::tempdir().unwrap();
+    let compare = |extra: &[&str]| {
+        let mut cmd = ficl();
+        cmd.args(["compare", "--no-progress", "--config"])
+            .arg(smoke())
+            .arg("--out")
+            .arg(tmp.path())
+            .args(extra);
+        run_ok(&mut cmd);
+    };
+    compare(&["--seeds", "1"]);
+    let first = run_dirs(&tmp.path().join("smoke/runs"));
+    assert_eq!(first.len(), 3);
+    let before: Vec<String> = first
+        .iter()
+        .map(|r| std::fs::read_to_string(r.join("iterations.csv")).unwrap())
+        .collect();
+    compare(&["--seeds", "2", "--resume"]);
+    let all = run_dirs(&tmp.path().join("smoke/runs"));
+    assert_eq!(all.len(), 6, "seed 2 added: {all:?}");
+    for (r, text) in first.iter().zip(&before) {
+        assert_eq!(
+            &std::fs::read_to_string(r.join("iterations.csv")).unwrap(),
+            text,
+            "kept"
+        );
+    }
+    let report = std::fs::read_to_string(tmp.path().join("smoke/report.md")).unwrap();
+    assert!(report.contains("| ficl | 2 |"), "{report}");
+}
+
 fn train_smoke(out: &Path, extra: &[&str]) -> PathBuf {
     let mut cmd = ficl();
     cmd.args(["train", "--no-progress", "--method", "ficl", "--config"])
