@@ -176,7 +176,7 @@ pub fn table(rows: &[GenRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::runner::tests::{LineEnv, NudgeStudent};
+    use crate::test_support::{LineEnv, NudgeStudent};
     use ficl_core::curriculum::CurriculumConfig;
     use ficl_core::Task;
 

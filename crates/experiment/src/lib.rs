@@ -66,6 +66,8 @@ pub mod scenario;
 pub mod stats;
 pub mod student;
 pub mod summary;
+#[cfg(test)]
+pub(crate) mod test_support;
 
 pub use config::{CompareConfig, ExperimentConfig, RunConfig};
 pub use runner::{run, RunOptions, RunOutcome, RunSetup, Start};
