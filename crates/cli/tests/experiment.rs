@@ -313,6 +313,63 @@ fn resume_continues_the_iteration_count_without_duplicates() {
     assert!(err.contains("only for run.budget"), "{err}");
 }
 
+const NO_ANNEAL: &str = "ppo.anneal_lr=false";
+
+#[test]
+fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
+    // Episodes are drawn from (seed, iteration), the agent's and the teacher's state are in the
+    // checkpoint, and fixed costs remove the clock: stopping at iteration 2 and resuming to 4
+    // must write the same logs as running to 4 at once. (Learning-rate annealing is off: it
+    // follows the budget, which is what differs between the two legs.)
+    let a = tempfile::tempdir().unwrap();
+    let whole = train_smoke(
+        a.path(),
+        &[
+            "--seed",
+            "6",
+            "--set",
+            FIXED,
+            "--set",
+            NO_ANNEAL,
+            "--set",
+            "run.budget.iterations=4",
+        ],
+    );
+    let b = tempfile::tempdir().unwrap();
+    let split = train_smoke(
+        b.path(),
+        &[
+            "--seed",
+            "6",
+            "--set",
+            FIXED,
+            "--set",
+            NO_ANNEAL,
+            "--set",
+            "run.budget.iterations=2",
+        ],
+    );
+    run_ok(
+        ficl()
+            .args(["train", "--no-progress", "--resume"])
+            .arg(&split)
+            .args(["--set", "run.budget.iterations=4"]),
+    );
+    for f in ["iterations.csv", "eval.csv"] {
+        let x = std::fs::read_to_string(whole.join(f)).unwrap();
+        let y = std::fs::read_to_string(split.join(f)).unwrap();
+        for (k, (lx, ly)) in x.lines().zip(y.lines()).enumerate() {
+            assert_eq!(
+                lx,
+                ly,
+                "{f} line {}: resumed run differs from uninterrupted",
+                k + 1
+            );
+        }
+        assert_eq!(x.lines().count(), y.lines().count(), "{f}: row count");
+    }
+}
+
 #[test]
 fn ctrl_c_flushes_logs_and_checkpoint_and_the_run_resumes() {
     let tmp = tempfile::tempdir().unwrap();

@@ -188,6 +188,18 @@ impl<E: Env> VecEnv<E> {
         })
     }
 
+    /// Re-seed every environment's RNG: environment `i` gets ChaCha8 seeded with `seed`, stream
+    /// `i`, exactly as [`VecEnv::new`] does. A runner that re-seeds from (run seed, iteration)
+    /// before each iteration's [`VecEnv::reset_all`] makes every iteration's episodes a function
+    /// of the seed and the iteration alone, so a resumed run replays them bit for bit.
+    pub fn reseed(&mut self, seed: u64) {
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(i as u64);
+            slot.rng = rng;
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.slots.len()
     }

@@ -28,7 +28,10 @@
 //! keeps the last good parameters). `summary.json` is written in every case.
 //!
 //! With `run.fixed_cost` every time is modelled from step counts instead of measured, which
-//! makes `iterations.csv` and `eval.csv` reproducible bit for bit.
+//! makes `iterations.csv` and `eval.csv` reproducible bit for bit. The training environments
+//! are re-seeded from (run seed, iteration) at the start of every iteration, so a resumed run
+//! draws the same episodes as an uninterrupted one and, with fixed costs, writes the same logs
+//! (learning-rate annealing follows the budget, so it must not change between the legs).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -393,7 +396,8 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
         rng.set_word_pos(pos);
     }
 
-    // Training environments: a fresh stream per (seed, start iteration).
+    // Training environments: re-seeded from (seed, iteration) before every iteration, so a
+    // resumed run draws the same episodes as an uninterrupted one.
     let mut vec = VecEnv::new(
         make_envs(rc.num_envs as usize)?,
         threads,
@@ -514,6 +518,7 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
             // Rollout: whole episodes of `task`.
             let t0 = Instant::now();
             vec.set_auto_reset(AutoReset::On);
+            vec.reseed(derive_seed(rc.seed, STREAM_TRAIN_ENVS, i));
             vec.reset_all(task)
                 .map_err(|e| anyhow!("iteration {i}: {e}"))?;
             let min_steps = rc.min_steps_per_iteration as u64;
