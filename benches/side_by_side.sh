@@ -80,7 +80,7 @@ EOF
         --batches "$BATCHES" | tee "$OUTDIR/torch.txt"
     echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)" >>"$OUTDIR/load.txt"
 fi
-LOAD="$(paste -sd';' "$OUTDIR/load.txt" 2>/dev/null || echo 'load not recorded')"
+LOAD="$(awk 'NR > 1 { printf "; " } { printf "%s", $0 }' "$OUTDIR/load.txt" 2>/dev/null || echo 'load not recorded')"
 THREADS="$(sed -n 's/.* threads=\([0-9]*\).*/\1/p' "$OUTDIR/torch.txt" | head -1)"
 
 # burn: the `default` row of the table: name MFLOP params infer_b1 infer_b16 train_b64.

@@ -192,6 +192,23 @@ def collect(agent, rng, envs, steps, size):
     return r, *random_obs(rng, envs, size)
 
 
+def mflop_per_frame(net, size):
+    """Convolution and linear FLOPs (2 per MAC) of one frame, counted as network.rs counts them."""
+    macs = [0]
+
+    def hook(m, _inp, out):
+        if isinstance(m, nn.Conv2d):
+            macs[0] += out.numel() * m.in_channels * m.kernel_size[0] * m.kernel_size[1]
+        else:
+            macs[0] += m.in_features * m.out_features
+    hs = [m.register_forward_hook(hook) for m in net.modules() if isinstance(m, (nn.Conv2d, nn.Linear))]
+    with torch.no_grad():
+        net(torch.zeros(1, 3, size, size), torch.zeros(1, OBS_LEN))
+    for h in hs:
+        h.remove()
+    return 2 * macs[0] / 1e6
+
+
 def med_ms(f, warm, reps):
     for _ in range(warm):
         f()
@@ -218,7 +235,7 @@ def main():
     agent = Agent(args.size, update_epochs=1)
     params = sum(p.numel() for p in agent.net.parameters())
     print(f"torch version={torch.__version__} threads={torch.get_num_threads()} size={args.size}")
-    print(f"torch params={params}")
+    print(f"torch params={params} mflop_per_frame={mflop_per_frame(agent.net, args.size):.2f}")
     if args.size == 64 and params != RUST_DEFAULT_PARAMS:
         raise SystemExit(f"parameter count {params} != Rust default network's {RUST_DEFAULT_PARAMS}")
     for b in (int(x) for x in args.batches.split(",")):
