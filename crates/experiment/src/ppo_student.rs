@@ -5,7 +5,7 @@
 //! normaliser statistics, sampling RNG). Nothing here knows the drone.
 
 use anyhow::{anyhow, Result};
-use ficl_agent::{Agent, NetworkConfig, ObsSpec, PpoConfig, Rollout, Transition};
+use ficl_agent::{Agent, NetworkConfig, ObsSpec, PpoConfig, Rollout};
 
 use crate::config::ExperimentConfig;
 use crate::metrics::UpdateMetrics;
@@ -78,23 +78,7 @@ impl Student for PpoStudent {
     }
 
     fn record(&mut self, env: usize, s: &StepRecord) -> Result<()> {
-        self.rollout
-            .push(
-                env,
-                &Transition {
-                    vector: s.vector,
-                    image: s.image,
-                    sample: s.sample,
-                    log_prob: s.log_prob,
-                    value: s.value,
-                    reward: s.reward,
-                    terminated: s.terminated,
-                    truncated: s.truncated,
-                    final_vector: s.final_vector,
-                    final_image: s.final_image,
-                },
-            )
-            .map_err(|e| anyhow!("{e}"))
+        self.rollout.push(env, s).map_err(|e| anyhow!("{e}"))
     }
 
     fn cut(&mut self, env: usize, next_vector: &[f32], next_image: &[u8]) -> Result<()> {

@@ -21,23 +21,9 @@ pub struct Act {
     pub values: Vec<f32>,
 }
 
-/// One environment step as the student must store it.
-#[derive(Clone, Copy, Debug)]
-pub struct StepRecord<'a> {
-    /// The observation the action was chosen from.
-    pub vector: &'a [f32],
-    pub image: &'a [u8],
-    /// This environment's row of `Act::samples`, `log_probs`, `values`.
-    pub sample: &'a [f32],
-    pub log_prob: f32,
-    pub value: f32,
-    pub reward: f32,
-    pub terminated: bool,
-    pub truncated: bool,
-    /// The episode's final observation when `truncated` (for bootstrapping); else may be empty.
-    pub final_vector: &'a [f32],
-    pub final_image: &'a [u8],
-}
+/// One environment step as the student must store it: the agent's own transition type, so the
+/// seam adds no copy of it (the experiment depends on ficl-agent anyway).
+pub use ficl_agent::Transition as StepRecord;
 
 /// A learner the outer loop can train, evaluate and checkpoint.
 pub trait Student {
