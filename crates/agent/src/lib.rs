@@ -34,6 +34,7 @@
 //! Modules, in the order a step of learning uses them:
 //! - [`config`]: the `[network]` and `[ppo]` tables, with validation.
 //! - [`init`]: orthogonal initialisation.
+//! - [`conv`]: channels-last convolution as im2col + matmul from tensor ops (fast on flex).
 //! - [`network`]: residual CNN encoder, trunks, heads; FLOPs per frame.
 //! - [`distribution`]: the Gaussian policy, clipping or tanh squashing.
 //! - [`agent`]: [`Agent`], batched acting.
@@ -48,6 +49,7 @@ pub mod agent;
 pub mod bench;
 pub mod checkpoint;
 pub mod config;
+pub mod conv;
 pub mod distribution;
 pub mod error;
 pub mod gae;

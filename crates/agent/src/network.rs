@@ -2,13 +2,14 @@
 //!
 //! Built from a [`NetworkConfig`] (config → init, every size in the config), orthogonally
 //! initialised as CleanRL (gain √2 for hidden layers, 0.01 for the policy head, 1.0 for the value
-//! head, zero biases). The image arrives as RGB `u8` HWC and is scaled to `[0, 1]` NCHW here,
-//! once per batch; the vector arrives already normalised (see [`crate::normalize`]). This file
+//! head, zero biases). The image arrives as RGB `u8` HWC and is scaled to `[0, 1]` here, once
+//! per batch, staying channels-last (NHWC) through the encoder: its convolutions are
+//! [`ConvNhwc`] (im2col + matmul, see [`crate::conv`]), which burn's flex CPU backend runs several
+//! times faster than its NCHW `Conv2d`, so no layout change is ever paid. The vector arrives already normalised (see [`crate::normalize`]). This file
 //! also counts FLOPs per frame from the config alone ([`flops_per_frame`]); it knows nothing of
 //! PPO or of how actions are sampled.
 
 use burn::module::Param;
-use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
 use burn::nn::{Initializer, Linear, LinearConfig, PaddingConfig2d};
 use burn::prelude::*;
@@ -18,6 +19,7 @@ use rand::Rng;
 use ficl_core::env::ObsSpec;
 
 use crate::config::{Activation, Downsample, EncoderConfig, NetworkConfig};
+use crate::conv::{conv_out_size as out_size, ConvNhwc};
 use crate::error::AgentError;
 use crate::init::orthogonal;
 
@@ -46,25 +48,17 @@ fn ortho_conv(
     pad: usize,
     rng: &mut impl Rng,
     device: &Device,
-) -> Conv2d {
-    let mut c = Conv2dConfig::new([cin, cout], [k, k])
-        .with_stride([stride, stride])
-        .with_padding(PaddingConfig2d::Explicit(pad, pad, pad, pad))
-        .with_initializer(Initializer::Zeros)
-        .init(device);
+) -> ConvNhwc {
+    // Orthogonal over the flattened OIHW filter, as CleanRL initialises `nn.Conv2d`.
     let w = orthogonal(cout, cin * k * k, SQRT_2, rng);
-    c.weight = Param::from_tensor(Tensor::from_data(
-        TensorData::new(w, [cout, cin, k, k]),
-        device,
-    ));
-    c
+    ConvNhwc::from_oihw(&w, &vec![0.0; cout], [cout, cin, k], stride, pad, device)
 }
 
 /// `x + conv(relu(conv(relu(x))))` (IMPALA's residual block).
 #[derive(Module, Debug)]
 pub struct ResBlock {
-    c1: Conv2d,
-    c2: Conv2d,
+    c1: ConvNhwc,
+    c2: ConvNhwc,
 }
 
 impl ResBlock {
@@ -76,7 +70,7 @@ impl ResBlock {
 
 #[derive(Module, Debug)]
 pub struct Stage {
-    conv: Conv2d,
+    conv: ConvNhwc,
     pool: Option<MaxPool2d>,
     blocks: Vec<ResBlock>,
 }
@@ -85,7 +79,8 @@ impl Stage {
     fn forward(&self, x: Tensor<4>) -> Tensor<4> {
         let mut x = self.conv.forward(x);
         if let Some(p) = &self.pool {
-            x = p.forward(x);
+            // burn's max-pool is NCHW; only the IMPALA layout pays these two permutes.
+            x = p.forward(x.permute([0, 3, 1, 2])).permute([0, 2, 3, 1]);
         }
         for b in &self.blocks {
             x = b.forward(x);
@@ -94,10 +89,11 @@ impl Stage {
     }
 }
 
-/// The residual CNN: optional strided stem, stages, ReLU, flatten, linear + ReLU.
+/// The residual CNN on NHWC images: optional strided stem, stages, ReLU, flatten (h, w, c
+/// order), linear + ReLU.
 #[derive(Module, Debug)]
 pub struct Encoder {
-    stem: Option<Conv2d>,
+    stem: Option<ConvNhwc>,
     stages: Vec<Stage>,
     fc: Linear,
 }
@@ -160,11 +156,6 @@ pub struct ActorCritic {
     /// 0: tanh, 1: relu (a plain integer: module fields must be modules or parameters).
     #[module(skip)]
     activation: usize,
-}
-
-/// Spatial size after a convolution or pool.
-fn out_size(x: usize, k: usize, s: usize, p: usize) -> Option<usize> {
-    (x + 2 * p).checked_sub(k).map(|d| d / s + 1)
 }
 
 /// Per layer of the encoder: (input h, w, output h, w, cin, cout, k) — for FLOP counting and
@@ -385,24 +376,17 @@ impl ActorCritic {
     }
 }
 
-/// RGB `u8` HWC images (`n·h·w·3` bytes) → `[n, 3, h, w]` in `[0, 1]`, built in one pass.
+/// RGB `u8` HWC images (`n·h·w·3` bytes) → `[n, h, w, 3]` (NHWC) in `[0, 1]`: the byte order
+/// is kept, so this is one scaling pass.
 pub fn images_to_tensor(
     images: &[u8],
     n: usize,
     (h, w): (usize, usize),
     device: &Device,
 ) -> Tensor<4> {
-    let hw = h * w;
-    let mut out = vec![0.0f32; n * 3 * hw];
-    for (i, img) in images.chunks_exact(hw * 3).enumerate().take(n) {
-        let base = i * 3 * hw;
-        for (p, px) in img.chunks_exact(3).enumerate() {
-            out[base + p] = px[0] as f32 / 255.0;
-            out[base + hw + p] = px[1] as f32 / 255.0;
-            out[base + 2 * hw + p] = px[2] as f32 / 255.0;
-        }
-    }
-    Tensor::from_data(TensorData::new(out, [n, 3, h, w]), device)
+    let len = n * h * w * 3;
+    let out: Vec<f32> = images[..len].iter().map(|&b| b as f32 / 255.0).collect();
+    Tensor::from_data(TensorData::new(out, [n, h, w, 3]), device)
 }
 
 #[cfg(test)]
@@ -439,15 +423,15 @@ mod tests {
     }
 
     #[test]
-    fn image_conversion_is_nchw_in_unit_range() {
+    fn image_conversion_is_nhwc_in_unit_range() {
         let dev = Device::flex();
         // Two 1×2 images: pixels (r,g,b).
         let img = [255u8, 0, 51, 0, 255, 102, 10, 20, 30, 40, 50, 60];
         let t = images_to_tensor(&img, 2, (1, 2), &dev);
-        assert_eq!(t.dims(), [2, 3, 1, 2]);
+        assert_eq!(t.dims(), [2, 1, 2, 3]);
         let v = t.into_data().try_to_vec::<f32>().unwrap();
         let want = [
-            1.0, 0.0, 0.0, 1.0, 0.2, 0.4, 10.0, 40.0, 20.0, 50.0, 30.0, 60.0,
+            1.0, 0.0, 0.2, 0.0, 1.0, 0.4, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0,
         ];
         for (k, (a, b)) in v.iter().zip(want).enumerate() {
             let b = if k >= 6 { b / 255.0 } else { b };

@@ -1,0 +1,331 @@
+//! Channels-last (NHWC) 2D convolution as im2col + one matrix multiply, built only from burn
+//! tensor ops, so it runs and differentiates on every backend (flex, cuda, wgpu) with no
+//! backend-specific code.
+//!
+//! Why: on burn 0.22.1's flex CPU backend the stock `Conv2d` backward goes through generic
+//! `conv_transpose2d` and a batch-as-channels weight-gradient convolution on NCHW tensors; a PPO
+//! step of the default network took ~4× PyTorch's. Here a convolution is:
+//! one row gather (`select`) of the `[n·h·w + 1, c]` input rows (the extra row is zeros, for
+//! taps in the padding) into the im2col matrix (rows = output pixels, columns ordered
+//! (ky, kx, c)) → `matmul` with a `[k·k·c_in, c_out]` weight → bias. A patchify layer (kernel =
+//! stride, no padding) needs no gather at all: one reshape and one permute. Autodiff of these
+//! ops is the backward pass (a row scatter-add and two matmuls), and burn's matmul is a tuned
+//! gemm on every backend. Measured on the 2-core machine (`ficl bench agent`): the PPO
+//! minibatch step fell from 36–43 ms to 25–30 ms. A first version built im2col from k·k
+//! strided slices and a concat; their backward (k·k zero-filled, copied and summed
+//! input-sized buffers) ate the gain. Tests compare outputs and gradients with burn's `Conv2d`.
+
+use burn::module::Param;
+use burn::prelude::*;
+use burn::tensor::ops::PadMode;
+
+/// A 2D convolution on `[n, h, w, c]` tensors (square kernel, equal stride and padding on
+/// both axes, zero padding, no dilation or groups: all our encoder needs).
+#[derive(Module, Debug)]
+pub struct ConvNhwc {
+    /// `[kernel·kernel·c_in, c_out]`, rows ordered (ky, kx, c_in).
+    pub weight: Param<Tensor<2>>,
+    /// `[c_out]`.
+    pub bias: Param<Tensor<1>>,
+    #[module(skip)]
+    kernel: usize,
+    #[module(skip)]
+    stride: usize,
+    #[module(skip)]
+    padding: usize,
+}
+
+/// Output size of a convolution along one axis; `None` when the kernel does not fit.
+pub fn conv_out_size(x: usize, kernel: usize, stride: usize, padding: usize) -> Option<usize> {
+    (x + 2 * padding)
+        .checked_sub(kernel)
+        .map(|d| d / stride + 1)
+}
+
+impl ConvNhwc {
+    /// A convolution from an OIHW weight (`[c_out, c_in, k, k]`, row-major, the layout of
+    /// burn's `Conv2d` and PyTorch) and a bias of `c_out` values.
+    pub fn from_oihw(
+        weight_oihw: &[f32],
+        bias: &[f32],
+        [c_out, c_in, kernel]: [usize; 3],
+        stride: usize,
+        padding: usize,
+        device: &Device,
+    ) -> Self {
+        assert_eq!(weight_oihw.len(), c_out * c_in * kernel * kernel);
+        assert_eq!(bias.len(), c_out);
+        assert!(kernel >= 1 && stride >= 1);
+        let rows = kernel * kernel * c_in;
+        let mut w = vec![0.0f32; rows * c_out];
+        for o in 0..c_out {
+            for c in 0..c_in {
+                for ky in 0..kernel {
+                    for kx in 0..kernel {
+                        let src = ((o * c_in + c) * kernel + ky) * kernel + kx;
+                        let row = (ky * kernel + kx) * c_in + c;
+                        w[row * c_out + o] = weight_oihw[src];
+                    }
+                }
+            }
+        }
+        Self {
+            weight: Param::from_tensor(Tensor::from_data(
+                TensorData::new(w, [rows, c_out]),
+                device,
+            )),
+            bias: Param::from_tensor(Tensor::from_data(
+                TensorData::new(bias.to_vec(), [c_out]),
+                device,
+            )),
+            kernel,
+            stride,
+            padding,
+        }
+    }
+
+    /// Output channels.
+    pub fn channels_out(&self) -> usize {
+        self.weight.dims()[1]
+    }
+
+    /// `[n, h, w, c_in]` → `[n, oh, ow, c_out]`. Panics if the kernel does not fit the input
+    /// (the network checks sizes from the config before building layers).
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let [n, h, w, c] = x.dims();
+        let (k, s, p) = (self.kernel, self.stride, self.padding);
+        let (oh, ow) = match (conv_out_size(h, k, s, p), conv_out_size(w, k, s, p)) {
+            (Some(a), Some(b)) => (a, b),
+            _ => panic!("ConvNhwc: kernel {k} does not fit a {h}×{w} input with padding {p}"),
+        };
+        let cols = if k == s && p == 0 {
+            // Non-overlapping patches: im2col is a pure rearrangement.
+            let x = if oh * k != h || ow * k != w {
+                x.slice([0..n, 0..oh * k, 0..ow * k, 0..c])
+            } else {
+                x
+            };
+            x.reshape([n, oh, k, ow, k, c])
+                .permute([0, 1, 3, 2, 4, 5])
+                .reshape([n * oh * ow, k * k * c])
+        } else {
+            // One row gather builds the whole im2col matrix: rows of the `[n·h·w + 1, c]` input
+            // (the extra row is zeros, for taps that fall in the padding), in (n, oy, ox, ky, kx)
+            // order. Its backward is one row scatter-add, where k·k strided slices would cost
+            // k·k zero-filled, copied and summed input-sized buffers (measured: the largest cost
+            // of the first version of this layer).
+            let rows = x
+                .reshape([n * h * w, c])
+                .pad([(0, 1), (0, 0)], PadMode::Constant(0.0));
+            let index = im2col_rows(n, (h, w), (oh, ow), k, s, p);
+            let index = Tensor::<1, Int>::from_data(
+                TensorData::new(index, [n * oh * ow * k * k]),
+                &rows.device(),
+            );
+            rows.select(0, index).reshape([n * oh * ow, k * k * c])
+        };
+        let y = cols.matmul(self.weight.val()) + self.bias.val().unsqueeze::<2>();
+        y.reshape([n, oh, ow, self.channels_out()])
+    }
+}
+
+/// Row indices into the `[n·h·w + 1, c]` row matrix of an NHWC input for each output pixel
+/// and tap, in (n, oy, ox, ky, kx) order; taps in the zero padding point at the last row.
+fn im2col_rows(
+    n: usize,
+    (h, w): (usize, usize),
+    (oh, ow): (usize, usize),
+    k: usize,
+    s: usize,
+    p: usize,
+) -> Vec<i64> {
+    let zero_row = (n * h * w) as i64;
+    let mut index = Vec::with_capacity(n * oh * ow * k * k);
+    for b in 0..n {
+        for oy in 0..oh {
+            for ox in 0..ow {
+                for ky in 0..k {
+                    // Unsigned arithmetic: a tap in the top/left padding wraps above `h`/`w`.
+                    let iy = (oy * s + ky).wrapping_sub(p);
+                    for kx in 0..k {
+                        let ix = (ox * s + kx).wrapping_sub(p);
+                        index.push(if iy < h && ix < w {
+                            ((b * h + iy) * w + ix) as i64
+                        } else {
+                            zero_row
+                        });
+                    }
+                }
+            }
+        }
+    }
+    index
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::nn::conv::Conv2dConfig;
+    use burn::nn::PaddingConfig2d;
+    use rand::{Rng, SeedableRng};
+
+    /// Max |a − b| over two equal-length vectors.
+    fn max_abs_diff(a: &[f32], b: &[f32]) -> f32 {
+        assert_eq!(a.len(), b.len());
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f32::max)
+    }
+
+    fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+        t.into_data().try_to_vec::<f32>().unwrap()
+    }
+
+    /// Our layer and burn's `Conv2d` with the same weights, on the same random input: outputs,
+    /// input gradients and parameter gradients of `sum(y · g)` for a random `g` agree within
+    /// 1e-4 (f32, sums of up to 288 products of O(1) terms).
+    fn compare_with_burn(
+        n: usize,
+        hw: (usize, usize),
+        cin: usize,
+        cout: usize,
+        k: usize,
+        s: usize,
+        p: usize,
+    ) {
+        let dev = Device::flex().autodiff();
+        let mut rng = rand::rngs::StdRng::seed_from_u64((k * 100 + s * 10 + p) as u64);
+        let w: Vec<f32> = (0..cout * cin * k * k)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        let b: Vec<f32> = (0..cout).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let (h, wd) = hw;
+        let x: Vec<f32> = (0..n * cin * h * wd)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+
+        let mut reference = Conv2dConfig::new([cin, cout], [k, k])
+            .with_stride([s, s])
+            .with_padding(PaddingConfig2d::Explicit(p, p, p, p))
+            .init(&dev);
+        reference.weight = Param::from_tensor(Tensor::from_data(
+            TensorData::new(w.clone(), [cout, cin, k, k]),
+            &dev,
+        ));
+        reference.bias = Some(Param::from_tensor(Tensor::from_data(
+            TensorData::new(b.clone(), [cout]),
+            &dev,
+        )));
+        let ours = ConvNhwc::from_oihw(&w, &b, [cout, cin, k], s, p, &dev);
+
+        let x_nchw =
+            Tensor::<4>::from_data(TensorData::new(x, [n, cin, h, wd]), &dev).require_grad();
+        let x_nhwc = Tensor::<4>::from_data(x_nchw.clone().permute([0, 2, 3, 1]).into_data(), &dev)
+            .require_grad();
+        let y_ref = reference.forward(x_nchw.clone()); // NCHW
+        let y_ours = ours.forward(x_nhwc.clone()); // NHWC
+        let [_, _, oh, ow] = y_ref.dims();
+        assert_eq!(y_ours.dims(), [n, oh, ow, cout]);
+        let g: Vec<f32> = (0..n * cout * oh * ow)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        let g_nchw = Tensor::<4>::from_data(TensorData::new(g, [n, cout, oh, ow]), &dev);
+        let g_nhwc = g_nchw.clone().permute([0, 2, 3, 1]);
+
+        let out_diff = max_abs_diff(
+            &to_vec(y_ref.clone().permute([0, 2, 3, 1])),
+            &to_vec(y_ours.clone()),
+        );
+        assert!(out_diff < 1e-4, "forward differs by {out_diff}");
+
+        let grads_ref = (y_ref * g_nchw).sum().backward();
+        let grads_ours = (y_ours * g_nhwc).sum().backward();
+        let gx_ref = x_nchw.grad(&grads_ref).unwrap().permute([0, 2, 3, 1]);
+        let gx_ours = x_nhwc.grad(&grads_ours).unwrap();
+        let d = max_abs_diff(&to_vec(gx_ref), &to_vec(gx_ours));
+        assert!(d < 1e-4, "input gradient differs by {d}");
+
+        let gw_ref = to_vec(reference.weight.val().grad(&grads_ref).unwrap());
+        let gw_ours = to_vec(ours.weight.val().grad(&grads_ours).unwrap());
+        // Bring the reference's OIHW gradient into our (ky, kx, c) × o layout.
+        let mut gw_ref_ours = vec![0.0; gw_ref.len()];
+        for o in 0..cout {
+            for c in 0..cin {
+                for ky in 0..k {
+                    for kx in 0..k {
+                        gw_ref_ours[((ky * k + kx) * cin + c) * cout + o] =
+                            gw_ref[((o * cin + c) * k + ky) * k + kx];
+                    }
+                }
+            }
+        }
+        let d = max_abs_diff(&gw_ref_ours, &gw_ours);
+        let scale = gw_ref.iter().fold(1.0f32, |m, v| m.max(v.abs()));
+        assert!(
+            d < 1e-4 * scale.max(1.0),
+            "weight gradient differs by {d} (scale {scale})"
+        );
+        let gb_ref = to_vec(
+            reference
+                .bias
+                .as_ref()
+                .unwrap()
+                .val()
+                .grad(&grads_ref)
+                .unwrap(),
+        );
+        let gb_ours = to_vec(ours.bias.val().grad(&grads_ours).unwrap());
+        let d = max_abs_diff(&gb_ref, &gb_ours);
+        assert!(d < 1e-3, "bias gradient differs by {d}");
+    }
+
+    #[test]
+    fn patchify_stem_matches_burn_conv2d() {
+        compare_with_burn(3, (16, 16), 3, 16, 4, 4, 0);
+    }
+
+    #[test]
+    fn patchify_with_a_ragged_edge_matches_burn_conv2d() {
+        compare_with_burn(2, (10, 9), 3, 4, 4, 4, 0);
+    }
+
+    #[test]
+    fn strided_3x3_matches_burn_conv2d() {
+        compare_with_burn(2, (16, 16), 16, 32, 3, 2, 1);
+        compare_with_burn(2, (7, 9), 5, 6, 3, 2, 1);
+    }
+
+    #[test]
+    fn same_3x3_matches_burn_conv2d() {
+        compare_with_burn(3, (8, 8), 32, 32, 3, 1, 1);
+        compare_with_burn(1, (5, 6), 4, 3, 3, 1, 1);
+    }
+
+    #[test]
+    fn im2col_rows_of_a_padded_3x3_on_2x2() {
+        // One 2×2 image, 3×3 kernel, stride 1, padding 1: output pixel (0, 0) sees the
+        // padding row above and column left (index 4 = zero row), then pixels 0, 1, 2, 3.
+        let idx = im2col_rows(1, (2, 2), (2, 2), 3, 1, 1);
+        assert_eq!(idx.len(), 4 * 9);
+        assert_eq!(&idx[..9], &[4, 4, 4, 4, 0, 1, 4, 2, 3]);
+        // Output pixel (1, 1): rows 0..2 and columns 0..2 inside, the rest padding.
+        assert_eq!(&idx[27..], &[0, 1, 4, 2, 3, 4, 4, 4, 4]);
+    }
+
+    #[test]
+    fn hand_computed_1x1_and_3x3() {
+        let dev = Device::flex();
+        // 1×1 conv, 2 → 1 channels: y = 2·x0 − x1 + 0.5.
+        let c = ConvNhwc::from_oihw(&[2.0, -1.0], &[0.5], [1, 2, 1], 1, 0, &dev);
+        let x = Tensor::<4>::from_data(
+            TensorData::new(vec![1.0, 3.0, 4.0, 2.0], [1, 1, 2, 2]),
+            &dev,
+        );
+        assert_eq!(to_vec(c.forward(x)), vec![-0.5, 6.5]);
+        // 3×3 box filter with zero padding on a 2×2 image of ones: every output sees all 4.
+        let c = ConvNhwc::from_oihw(&[1.0; 9], &[0.0], [1, 1, 3], 1, 1, &dev);
+        let x = Tensor::<4>::ones([1, 2, 2, 1], &dev);
+        assert_eq!(to_vec(c.forward(x)), vec![4.0; 4]);
+    }
+}
