@@ -21,8 +21,8 @@
 #   4. prints a table of both and the ratio burn/torch for inference at batch 1 and 16, the PPO
 #      training step at minibatch 64 and end-to-end learner throughput (torch/burn there, so
 #      that > 1 always means burn is slower). Issue 7's goal: inference and training ratios
-#      <= 1.5. Inference at run.num_envs (configs/base.toml; 8 at the time of writing) is printed
-#      for PyTorch only: `ficl bench agent` times batches 1 and 16.
+#      <= 1.5, also at run.num_envs (configs/base.toml; 8 at the time of writing), which
+#      `ficl bench agent --batch N` times besides 1 and 16.
 #
 # Both programs measure the same things (see the docstring of torch_default_net.py and
 # crates/agent/src/bench.rs): `act` on raw observations (normalise, u8->f32, forward, sample,
@@ -74,7 +74,7 @@ EOF
         >"$OUTDIR/load.txt"
     echo "== $(cat "$OUTDIR/load.txt")"
     echo "== target/release/ficl bench agent --size $SIZE --reps $REPS --skip-impala"
-    target/release/ficl bench agent --size "$SIZE" --reps "$REPS" --skip-impala | tee "$OUTDIR/burn.txt"
+    target/release/ficl bench agent --size "$SIZE" --reps "$REPS" --batch "$NUM_ENVS" --skip-impala | tee "$OUTDIR/burn.txt"
     echo "== $PYTHON benches/torch_default_net.py --size $SIZE --reps $REPS --threads $THREADS --batches $BATCHES"
     "$PYTHON" benches/torch_default_net.py --size "$SIZE" --reps "$REPS" --threads "$THREADS" \
         --batches "$BATCHES" | tee "$OUTDIR/torch.txt"
@@ -83,8 +83,15 @@ fi
 LOAD="$(awk 'NR > 1 { printf "; " } { printf "%s", $0 }' "$OUTDIR/load.txt" 2>/dev/null || echo 'load not recorded')"
 THREADS="$(sed -n 's/.* threads=\([0-9]*\).*/\1/p' "$OUTDIR/torch.txt" | head -1)"
 
-# burn: the `default` row of the table: name MFLOP params infer_b1 infer_b16 train_b64.
-read -r _ _ B_PARAMS B_B1 B_B16 B_TRAIN < <(grep -E '^default ' "$OUTDIR/burn.txt") || true
+# burn: the `default` row of the table: name MFLOP params infer_b1 [infer_bN] infer_b16 train_b64
+# (outputs saved before the bN column existed have 6 fields).
+B_BN=""
+read -r -a B_ROW < <(grep -E '^default ' "$OUTDIR/burn.txt") || true
+if [[ "${#B_ROW[@]}" -ge 7 ]]; then
+    B_PARAMS="${B_ROW[2]}" B_B1="${B_ROW[3]}" B_BN="${B_ROW[4]}" B_B16="${B_ROW[5]}" B_TRAIN="${B_ROW[6]}"
+else
+    B_PARAMS="${B_ROW[2]:-}" B_B1="${B_ROW[3]:-}" B_B16="${B_ROW[4]:-}" B_TRAIN="${B_ROW[5]:-}"
+fi
 B_LEARN="$(sed -n 's/^learner: \([0-9.]*\) samples\/s$/\1/p' "$OUTDIR/burn.txt")"
 tv() { sed -n "s/.*[ ]$1=\([0-9.]*\).*/\1/p" "$OUTDIR/torch.txt" | head -1; }
 T_PARAMS="$(tv params)"
@@ -112,7 +119,11 @@ echo "== $LOAD"
 row "measurement" "burn" "torch" "ratio" ""
 row "infer b1 (ms)" "$(f2 "$B_B1")" "$(f2 "$T_B1")" "$(ratio "$B_B1" "$T_B1")" "burn/torch"
 if [[ "$BATCHES" == *",$NUM_ENVS,"* ]]; then
-    row "infer b$NUM_ENVS = run.num_envs (ms)" "n/a" "$(f2 "$T_BN")" "n/a" "(ficl bench agent times b1, b16)"
+    if [[ -n "$B_BN" ]]; then
+        row "infer b$NUM_ENVS = run.num_envs (ms)" "$(f2 "$B_BN")" "$(f2 "$T_BN")" "$(ratio "$B_BN" "$T_BN")" "burn/torch"
+    else
+        row "infer b$NUM_ENVS = run.num_envs (ms)" "n/a" "$(f2 "$T_BN")" "n/a" "(not in these burn outputs)"
+    fi
 fi
 row "infer b16 (ms)" "$(f2 "$B_B16")" "$(f2 "$T_B16")" "$(ratio "$B_B16" "$T_B16")" "burn/torch"
 row "train step b64 (ms)" "$(f2 "$B_TRAIN")" "$(f2 "$T_TRAIN")" "$(ratio "$B_TRAIN" "$T_TRAIN")" "burn/torch"

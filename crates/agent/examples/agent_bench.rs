@@ -20,7 +20,7 @@ fn main() {
         vector_len: 8,
         image: Some((size, size)),
     };
-    let t = time_network(&net, spec, 4, 12).unwrap();
+    let t = time_network(&net, spec, 4, 12, 8).unwrap();
     println!("{t:?}");
     if net_arg != "impala" {
         let l = learner_throughput(&net, &ppo, spec, 4, 16, 64, 2).unwrap();

@@ -90,20 +90,25 @@ fn collect(
 pub struct NetworkTimings {
     pub mflop_per_frame: f64,
     pub params: usize,
-    /// Median ms of one `act` call at batch 1 and 16.
+    /// Median ms of one `act` call at batch 1, at `envs_batch` (the number of environments a
+    /// training run acts for at once) and at 16.
     pub infer_b1_ms: f64,
+    pub envs_batch: usize,
+    pub infer_envs_ms: f64,
     pub infer_b16_ms: f64,
     /// ms per PPO minibatch step of 64 samples (forward, backward, clip, Adam), measured as an
     /// update of 8 minibatches of 64 divided by 8.
     pub train_b64_ms: f64,
 }
 
-/// Time `network` on observations `spec` (`reps` repetitions of each measurement).
+/// Time `network` on observations `spec` (`reps` repetitions of each measurement); inference
+/// is also timed at batch `envs_batch`.
 pub fn time_network(
     network: &NetworkConfig,
     spec: ObsSpec,
     action_dim: usize,
     reps: usize,
+    envs_batch: usize,
 ) -> Result<NetworkTimings, AgentError> {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let ppo = PpoConfig {
@@ -114,6 +119,9 @@ pub fn time_network(
     let mut agent = Agent::new(network, &ppo, spec, action_dim, 0)?;
     let (v1, i1) = random_obs(spec, 1, &mut rng);
     let infer_b1_ms = median_ms(3, reps * 4, || agent.act(&v1, &i1, 1, false).map(|_| ()))?;
+    let eb = envs_batch.max(1);
+    let (ve, ie) = random_obs(spec, eb, &mut rng);
+    let infer_envs_ms = median_ms(2, reps * 2, || agent.act(&ve, &ie, eb, false).map(|_| ()))?;
     let (v16, i16) = random_obs(spec, 16, &mut rng);
     let infer_b16_ms = median_ms(2, reps, || agent.act(&v16, &i16, 16, false).map(|_| ()))?;
     let r = collect(&mut agent, spec, 16, 32, &mut rng)?; // 512 samples = 8 minibatches of 64
@@ -126,6 +134,8 @@ pub fn time_network(
         mflop_per_frame: agent.flops_per_frame() as f64 / 1e6,
         params: agent.num_params(),
         infer_b1_ms,
+        envs_batch: eb,
+        infer_envs_ms,
         infer_b16_ms,
         train_b64_ms: update_ms / mbs as f64,
     })

@@ -20,6 +20,8 @@ fn bench_agent_prints_figures_and_summary_lines() {
     );
     let lines: Vec<&str> = stdout.lines().collect();
     assert!(lines.iter().any(|l| l.starts_with("default ")), "{stdout}");
+    // The run.num_envs batch (8 by default) is timed besides 1 and 16.
+    assert!(lines.iter().any(|l| l.contains("infer b8 ms")), "{stdout}");
     let n = lines.len();
     assert!(
         lines[n - 2].starts_with("learner: ") && lines[n - 2].ends_with(" samples/s"),

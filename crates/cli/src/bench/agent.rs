@@ -1,4 +1,5 @@
-//! `ficl bench agent`: the student's cost on the CPU — inference ms at batch 1 and 16 and PPO
+//! `ficl bench agent`: the student's cost on the CPU — inference ms at batch 1, at the number
+//! of environments of a default run (`--batch`, 8 as in configs/base.toml) and at 16, and PPO
 //! train ms per minibatch of 64 for the default and the IMPALA networks (beside their MFLOP per
 //! frame), then end-to-end learner throughput of the default network: batched rollout inference
 //! and PPO updates with the default `[ppo]` table, on random images (no renderer, no physics).
@@ -19,6 +20,9 @@ pub struct BenchAgentArgs {
     /// Repetitions per timing (medians are reported).
     #[arg(long, default_value_t = 12)]
     reps: usize,
+    /// Inference batch timed besides 1 and 16: `run.num_envs` of the default config.
+    #[arg(long, default_value_t = 8)]
+    batch: usize,
     /// Environments acting in one batch during the learner run.
     #[arg(long, default_value_t = 16)]
     envs: usize,
@@ -45,8 +49,14 @@ pub fn run(args: BenchAgentArgs) -> Result<()> {
         args.size, args.reps
     );
     println!(
-        "{:<8} {:>11} {:>9} {:>12} {:>13} {:>13}",
-        "network", "MFLOP/frame", "params", "infer b1 ms", "infer b16 ms", "train b64 ms"
+        "{:<8} {:>11} {:>9} {:>12} {:>12} {:>13} {:>13}",
+        "network",
+        "MFLOP/frame",
+        "params",
+        "infer b1 ms",
+        format!("infer b{} ms", args.batch.max(1)),
+        "infer b16 ms",
+        "train b64 ms"
     );
     let mut nets = vec![("default", NetworkConfig::default())];
     if !args.skip_impala {
@@ -54,11 +64,17 @@ pub fn run(args: BenchAgentArgs) -> Result<()> {
     }
     let mut default_train = 0.0;
     for (name, net) in &nets {
-        let t =
-            time_network(net, spec, ACTION_LEN, args.reps).map_err(|e| anyhow!("{name}: {e}"))?;
+        let t = time_network(net, spec, ACTION_LEN, args.reps, args.batch)
+            .map_err(|e| anyhow!("{name}: {e}"))?;
         println!(
-            "{:<8} {:>11.2} {:>9} {:>12.2} {:>13.2} {:>13.1}",
-            name, t.mflop_per_frame, t.params, t.infer_b1_ms, t.infer_b16_ms, t.train_b64_ms
+            "{:<8} {:>11.2} {:>9} {:>12.2} {:>12.2} {:>13.2} {:>13.1}",
+            name,
+            t.mflop_per_frame,
+            t.params,
+            t.infer_b1_ms,
+            t.infer_envs_ms,
+            t.infer_b16_ms,
+            t.train_b64_ms
         );
         if *name == "default" {
             default_train = t.train_b64_ms;
