@@ -243,17 +243,7 @@ impl Agent {
         n: usize,
         device: &Device,
     ) -> (Option<Tensor<4>>, Option<Tensor<2>>) {
-        let img = self
-            .spec
-            .image
-            .map(|hw| images_to_tensor(images, n, hw, device));
-        let vec = (self.spec.vector_len > 0).then(|| {
-            Tensor::from_data(
-                TensorData::new(norm_vectors, [n, self.spec.vector_len]),
-                device,
-            )
-        });
-        (img, vec)
+        model_inputs(self.spec, norm_vectors, images, n, device)
     }
 
     /// Means (`n · action_dim`) and values (`n`) from the inference network, one sync.
@@ -336,4 +326,19 @@ impl Agent {
         }
         Ok(out)
     }
+}
+
+/// The network's inputs for `n` observations of shape `spec`: images as NHWC in `[0, 1]`,
+/// already-normalised vectors as `[n, vector_len]` (each `None` when the part is absent).
+pub(crate) fn model_inputs(
+    spec: ObsSpec,
+    norm_vectors: Vec<f32>,
+    images: &[u8],
+    n: usize,
+    device: &Device,
+) -> (Option<Tensor<4>>, Option<Tensor<2>>) {
+    let img = spec.image.map(|hw| images_to_tensor(images, n, hw, device));
+    let vec = (spec.vector_len > 0)
+        .then(|| Tensor::from_data(TensorData::new(norm_vectors, [n, spec.vector_len]), device));
+    (img, vec)
 }

@@ -261,6 +261,13 @@ pub struct PpoConfig {
     pub obs_clip: f32,
     /// Adam ε (default: 1e-5, as CleanRL).
     pub adam_eps: f32,
+    /// Each minibatch is split into this many near-equal shards whose forward and backward
+    /// passes run on threads of their own; their gradients are summed, weighted by shard size,
+    /// which equals the whole minibatch's gradient up to float rounding (default: 2). Why: on
+    /// the CPU, burn's per-op threading barely scales our small layers, while two independent
+    /// shards use two cores fully. Results depend on this value (summation order), never on the
+    /// machine. 1 runs the minibatch as one pass on the calling thread.
+    pub minibatch_shards: usize,
 }
 
 impl Default for PpoConfig {
@@ -284,6 +291,7 @@ impl Default for PpoConfig {
             normalize_obs: true,
             obs_clip: 10.0,
             adam_eps: 1e-5,
+            minibatch_shards: 2,
         }
     }
 }
@@ -340,6 +348,12 @@ impl PpoConfig {
         }
         if self.minibatch_size == 0 {
             return err("ppo.minibatch_size must be >= 1 (got 0)".into());
+        }
+        if self.minibatch_shards == 0 || self.minibatch_shards > self.minibatch_size {
+            return err(format!(
+                "ppo.minibatch_shards must be in [1, ppo.minibatch_size = {}] (got {})",
+                self.minibatch_size, self.minibatch_shards
+            ));
         }
         Ok(())
     }
@@ -402,6 +416,14 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("ppo.minibatch_size"));
+        let p = PpoConfig {
+            minibatch_shards: 0,
+            ..Default::default()
+        };
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "ppo.minibatch_shards must be in [1, ppo.minibatch_size = 64] (got 0)"
+        );
         let p = PpoConfig {
             target_kl: Some(-1.0),
             ..Default::default()

@@ -6,18 +6,28 @@
 //! optional target-KL stop. A NaN/inf in the loss or a gradient abandons the update and restores
 //! the parameters, optimiser and statistics it started from. The loss itself is
 //! [`ppo_loss`], a pure function of tensors, tested against hand-computed values.
+//!
+//! A minibatch's forward and backward run as `ppo.minibatch_shards` shards on the rayon pool
+//! (gradients summed, weighted by shard size; tested equal to the whole minibatch's): the one
+//! place the learner uses both CPU cores well (`ficl bench agent`: the PPO step at 64 samples
+//! fell from 20–25 ms to 13–14 ms on 2 cores).
 
-use burn::module::{Module, ModuleVisitor, Param};
+use std::ops::Range;
+
+use burn::module::{Module, ModuleMapper, ModuleVisitor, Param};
 use burn::optim::GradientsParams;
 use burn::prelude::*;
 use rand::Rng;
+use rayon::prelude::*;
 
-use crate::agent::Agent;
+use crate::agent::{model_inputs, Agent};
 use crate::config::{ActionBound, PpoConfig};
 use crate::distribution::{tanh_log_det, HALF_LN_2PI};
 use crate::error::AgentError;
 use crate::gae::gae;
+use crate::network::ActorCritic;
 use crate::rollout::Rollout;
+use ficl_core::env::ObsSpec;
 
 /// CleanRL's logged quantities for one update. Losses, entropy, KLs and clip fraction are
 /// means over every minibatch step taken (CleanRL logs the last minibatch's; the mean is
@@ -214,7 +224,153 @@ fn normalize_advantages(adv: &mut [f32]) {
         .for_each(|a| *a = ((*a as f64 - m) / s) as f32);
 }
 
+/// One minibatch on the host, sample-major: normalised vectors, raw images, Gaussian samples,
+/// stored log-probs (squash correction removed), values, advantages (normalised) and returns.
+struct HostMinibatch {
+    vectors: Vec<f32>,
+    images: Vec<u8>,
+    samples: Vec<f32>,
+    old_log_probs: Vec<f32>,
+    old_values: Vec<f32>,
+    advantages: Vec<f32>,
+    returns: Vec<f32>,
+}
+
+impl HostMinibatch {
+    fn len(&self) -> usize {
+        self.old_log_probs.len()
+    }
+
+    /// Samples `r` as a minibatch of their own.
+    fn shard(&self, r: Range<usize>) -> HostMinibatch {
+        let b = self.len();
+        let per = |len: usize| len / b.max(1);
+        let rows = |v: &[f32], w: usize| v[r.start * w..r.end * w].to_vec();
+        HostMinibatch {
+            vectors: rows(&self.vectors, per(self.vectors.len())),
+            images: {
+                let w = per(self.images.len());
+                self.images[r.start * w..r.end * w].to_vec()
+            },
+            samples: rows(&self.samples, per(self.samples.len())),
+            old_log_probs: rows(&self.old_log_probs, 1),
+            old_values: rows(&self.old_values, 1),
+            advantages: rows(&self.advantages, 1),
+            returns: rows(&self.returns, 1),
+        }
+    }
+}
+
+/// Forward, PPO loss scaled by `weight` and backward of `model` on `mb`: the parameter
+/// gradients and the (unscaled) loss statistics, in the order of [`stat`].
+fn shard_pass(
+    model: &ActorCritic,
+    mb: &HostMinibatch,
+    weight: f32,
+    spec: ObsSpec,
+    cfg: &PpoConfig,
+    dev: &Device,
+) -> (GradientsParams, Vec<f32>) {
+    let b = mb.len();
+    let ad = mb.samples.len() / b.max(1);
+    let t1 = |v: &[f32]| Tensor::<1>::from_data(TensorData::new(v.to_vec(), [b]), dev);
+    let tensors = Minibatch {
+        samples: Tensor::from_data(TensorData::new(mb.samples.clone(), [b, ad]), dev),
+        old_log_probs: t1(&mb.old_log_probs),
+        old_values: t1(&mb.old_values),
+        advantages: t1(&mb.advantages),
+        returns: t1(&mb.returns),
+    };
+    let (img, vec) = model_inputs(spec, mb.vectors.clone(), &mb.images, b, dev);
+    let (mean, value) = model.forward(img, vec);
+    let (loss, stats) = ppo_loss(mean, value, model.log_std.val(), tensors, cfg);
+    let s = stats.into_data().try_to_vec::<f32>().unwrap_or_default();
+    let loss = if weight == 1.0 {
+        loss
+    } else {
+        loss.mul_scalar(weight)
+    };
+    (GradientsParams::from_grads(loss.backward(), model), s)
+}
+
+/// The same parameters as fresh autodiff leaves (same ids and data, new graph nodes), so that
+/// a shard's graph shares no node with another's and burn keeps them in separate graphs, each
+/// behind its own lock, instead of merging them into one.
+struct FreshLeaves;
+
+impl ModuleMapper for FreshLeaves {
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        param.map(|t| t.detach().require_grad())
+    }
+}
+
+/// Adds every gradient of `from` into `into` (parameters of `model`).
+struct GradSum<'a> {
+    into: &'a mut GradientsParams,
+    from: &'a mut GradientsParams,
+}
+
+impl ModuleVisitor for GradSum<'_> {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        if let Some(g) = self.from.remove::<D>(param.id) {
+            let sum = match self.into.remove::<D>(param.id) {
+                Some(acc) => acc + g,
+                None => g,
+            };
+            self.into.register::<D>(param.id, sum);
+        }
+    }
+}
+
 impl Agent {
+    /// Gradients of the minibatch's mean PPO loss and its statistics. With
+    /// `ppo.minibatch_shards` > 1 the minibatch is split into near-equal shards whose passes run
+    /// on scoped threads, each on its own copy of the parameter leaves; shard gradients and
+    /// statistics are summed with weights `shard size / minibatch size`, which makes them the
+    /// whole minibatch's (every loss term and statistic is a mean over samples).
+    fn minibatch_gradients(
+        &self,
+        mb: &HostMinibatch,
+        cfg: &PpoConfig,
+    ) -> (GradientsParams, Vec<f32>) {
+        let b = mb.len();
+        let shards = cfg.minibatch_shards.clamp(1, b.max(1));
+        if shards == 1 {
+            return shard_pass(&self.model, mb, 1.0, self.spec, cfg, &self.device);
+        }
+        let parts: Vec<HostMinibatch> = (0..shards)
+            .map(|k| mb.shard(k * b / shards..(k + 1) * b / shards))
+            .collect();
+        let models: Vec<ActorCritic> = parts
+            .iter()
+            .map(|_| self.model.clone().map(&mut FreshLeaves))
+            .collect();
+        let (spec, dev) = (self.spec, &self.device);
+        let results: Vec<(GradientsParams, Vec<f32>, f32)> = parts
+            .par_iter()
+            .zip(models)
+            .map(|(part, model)| {
+                let weight = part.len() as f32 / b as f32;
+                let (g, s) = shard_pass(&model, part, weight, spec, cfg, dev);
+                (g, s, weight)
+            })
+            .collect();
+        let mut grads = GradientsParams::new();
+        let mut stats = vec![0.0f32; 7];
+        for (mut g, s, w) in results {
+            self.model.visit(&mut GradSum {
+                into: &mut grads,
+                from: &mut g,
+            });
+            for (acc, v) in stats
+                .iter_mut()
+                .zip(s.iter().chain(std::iter::repeat(&f32::NAN)))
+            {
+                *acc += w * v;
+            }
+        }
+        (grads, stats)
+    }
     /// One PPO update on `rollout`. `progress` is the fraction of the training budget used
     /// before this update, in `[0, 1]`; with `anneal_lr` the learning rate is
     /// `learning_rate · (1 − progress)`.
@@ -353,19 +509,16 @@ impl Agent {
                 if cfg.norm_adv {
                     normalize_advantages(&mut mb_adv);
                 }
-                let dev = &self.device;
-                let t1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [b]), dev);
-                let mb = Minibatch {
-                    samples: Tensor::from_data(TensorData::new(mb_u, [b, ad]), dev),
-                    old_log_probs: t1(mb_lp),
-                    old_values: t1(mb_v),
-                    advantages: t1(mb_adv),
-                    returns: t1(mb_ret),
+                let host = HostMinibatch {
+                    vectors: mb_vec,
+                    images: mb_img,
+                    samples: mb_u,
+                    old_log_probs: mb_lp,
+                    old_values: mb_v,
+                    advantages: mb_adv,
+                    returns: mb_ret,
                 };
-                let (img, vec) = self.inputs(mb_vec, &mb_img, b, dev);
-                let (mean, value) = self.model.forward(img, vec);
-                let (loss, stats) = ppo_loss(mean, value, self.model.log_std.val(), mb, &cfg);
-                let s = stats.into_data().try_to_vec::<f32>().unwrap_or_default();
+                let (mut grads, s) = self.minibatch_gradients(&host, &cfg);
                 if let Some(k) = s.iter().position(|x| !x.is_finite()) {
                     let names = [
                         "total loss",
@@ -381,7 +534,6 @@ impl Agent {
                         format!("{} (epoch {epoch}, minibatch {m})", names[k]),
                     ));
                 }
-                let mut grads = GradientsParams::from_grads(loss.backward(), &self.model);
                 let norm = match global_grad_norm(&grads, &self.model) {
                     Ok(v) => v,
                     Err(p) => {
@@ -462,6 +614,86 @@ mod tests {
 
     fn t1(v: &[f32], dev: &Device) -> Tensor<1> {
         Tensor::from_data(TensorData::new(v.to_vec(), [v.len()]), dev)
+    }
+
+    /// Every parameter gradient, in visiting order, flattened.
+    struct CollectGrads<'a> {
+        grads: &'a GradientsParams,
+        out: Vec<Vec<f32>>,
+    }
+
+    impl ModuleVisitor for CollectGrads<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            let g = self
+                .grads
+                .get::<D>(param.id)
+                .expect("every parameter has a gradient");
+            self.out.push(g.into_data().try_to_vec::<f32>().unwrap());
+        }
+    }
+
+    #[test]
+    fn sharded_minibatch_gradients_equal_the_whole_minibatch() {
+        use crate::config::NetworkConfig;
+        use rand::SeedableRng;
+        let spec = ObsSpec {
+            vector_len: 3,
+            image: Some((16, 16)),
+        };
+        let (b, ad) = (13, 2); // 13 does not split evenly: shards of 4/4/5 or 6/7.
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        let mut f = |len: usize, lo: f32, hi: f32| -> Vec<f32> {
+            (0..len).map(|_| rng.random_range(lo..hi)).collect()
+        };
+        let mb = HostMinibatch {
+            vectors: f(b * 3, -1.0, 1.0),
+            images: f(b * 16 * 16 * 3, 0.0, 255.0)
+                .iter()
+                .map(|&x| x as u8)
+                .collect(),
+            samples: f(b * ad, -1.0, 1.0),
+            old_log_probs: f(b, -3.0, -1.0),
+            old_values: f(b, -1.0, 1.0),
+            advantages: f(b, -2.0, 2.0),
+            returns: f(b, -1.0, 1.0),
+        };
+        let grads_and_stats = |shards: usize| {
+            let ppo = PpoConfig {
+                minibatch_shards: shards,
+                ..Default::default()
+            };
+            let agent = Agent::new(&NetworkConfig::default(), &ppo, spec, ad, 5).unwrap();
+            let (g, s) = agent.minibatch_gradients(&mb, &ppo);
+            let mut c = CollectGrads {
+                grads: &g,
+                out: Vec::new(),
+            };
+            agent.model.visit(&mut c);
+            (c.out, s)
+        };
+        let (whole, s1) = grads_and_stats(1);
+        assert!(whole.len() >= 10, "{} parameters", whole.len());
+        for shards in [2, 3] {
+            let (sharded, s) = grads_and_stats(shards);
+            assert_eq!(sharded.len(), whole.len());
+            for (k, (a, b)) in whole.iter().zip(&sharded).enumerate() {
+                let scale = a.iter().fold(1e-3f32, |m, v| m.max(v.abs()));
+                let d = a
+                    .iter()
+                    .zip(b)
+                    .fold(0.0f32, |m, (x, y)| m.max((x - y).abs()));
+                assert!(
+                    d <= 1e-4 * scale,
+                    "{shards} shards, parameter {k}: {d} (scale {scale})"
+                );
+            }
+            for (k, (a, b)) in s1.iter().zip(&s).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-5 * a.abs().max(1.0),
+                    "stat {k}: {a} vs {b}"
+                );
+            }
+        }
     }
 
     #[test]
