@@ -13,6 +13,7 @@ use burn::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use ficl_core::env::ObsSpec;
@@ -53,6 +54,10 @@ impl ComputeDevice {
         }
     }
 }
+
+/// Largest batch one inference pass takes; larger ones run in chunks of this size in
+/// parallel (see `Agent::forward_infer`). 8 = `run.num_envs` of the default config.
+pub const INFER_CHUNK: usize = 8;
 
 /// The student's two config tables, for callers that keep them together.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -246,13 +251,43 @@ impl Agent {
         model_inputs(self.spec, norm_vectors, images, n, device)
     }
 
-    /// Means (`n · action_dim`) and values (`n`) from the inference network, one sync.
+    /// Means (`n · action_dim`) and values (`n`) from the inference network. Batches larger
+    /// than [`INFER_CHUNK`] run as chunks of that size on the rayon pool. Why: flex hands
+    /// products above ~7M multiply-adds to gemm's internal threading, which scales badly on
+    /// our skinny conv shapes; measured on 2 cores, one batch of 16 took 2.1–2.5 ms where a
+    /// batch of 8 took 0.7 ms. The chunking depends on `n` only, so results stay deterministic.
     pub(crate) fn forward_infer(
         &self,
         vectors: &[f32],
         images: &[u8],
         n: usize,
     ) -> (Vec<f32>, Vec<f32>) {
+        if n <= INFER_CHUNK {
+            return self.forward_infer_one(vectors, images, n);
+        }
+        let (vl, il) = (self.spec.vector_len, self.spec.image_len());
+        let chunks: Vec<(Vec<f32>, Vec<f32>)> = (0..n.div_ceil(INFER_CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let (lo, hi) = (c * INFER_CHUNK, ((c + 1) * INFER_CHUNK).min(n));
+                self.forward_infer_one(
+                    &vectors[lo * vl..hi * vl],
+                    &images[lo * il..hi * il],
+                    hi - lo,
+                )
+            })
+            .collect();
+        let mut means = Vec::with_capacity(n * self.action_dim);
+        let mut values = Vec::with_capacity(n);
+        for (m, v) in chunks {
+            means.extend(m);
+            values.extend(v);
+        }
+        (means, values)
+    }
+
+    /// [`Self::forward_infer`] as one batch, one sync.
+    fn forward_infer_one(&self, vectors: &[f32], images: &[u8], n: usize) -> (Vec<f32>, Vec<f32>) {
         let a = self.action_dim;
         let (img, vec) = self.inputs(self.normalized(vectors), images, n, &self.infer_device);
         let (mean, value) = self.infer.forward(img, vec);
@@ -341,4 +376,39 @@ pub(crate) fn model_inputs(
     let vec = (spec.vector_len > 0)
         .then(|| Tensor::from_data(TensorData::new(norm_vectors, [n, spec.vector_len]), device));
     (img, vec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunked_inference_equals_one_pass() {
+        let spec = ObsSpec {
+            vector_len: 3,
+            image: Some((16, 16)),
+        };
+        let agent = Agent::new(&NetworkConfig::default(), &PpoConfig::default(), spec, 2, 1)
+            .expect("agent");
+        let n = 2 * INFER_CHUNK + 3; // two full chunks and a ragged one
+        let vectors: Vec<f32> = (0..n * 3).map(|i| (i as f32 * 0.37).sin()).collect();
+        let images: Vec<u8> = (0..n * spec.image_len())
+            .map(|i| (i * 31 % 251) as u8)
+            .collect();
+        let (m_chunked, v_chunked) = agent.forward_infer(&vectors, &images, n);
+        let (m_one, v_one) = agent.forward_infer_one(&vectors, &images, n);
+        assert_eq!((m_chunked.len(), v_chunked.len()), (n * 2, n));
+        for (a, b) in m_chunked
+            .iter()
+            .zip(&m_one)
+            .chain(v_chunked.iter().zip(&v_one))
+        {
+            assert!((a - b).abs() <= 1e-5 * a.abs().max(1.0), "{a} vs {b}");
+        }
+        // The rows really differ, so a chunk mix-up would show.
+        assert!(
+            v_one.windows(2).any(|w| (w[0] - w[1]).abs() > 1e-4),
+            "{v_one:?}"
+        );
+    }
 }
