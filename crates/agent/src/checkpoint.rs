@@ -27,7 +27,9 @@ use crate::error::AgentError;
 use crate::normalize::{RewardScaler, RunningMeanStd};
 
 const MAGIC: &[u8; 8] = b"FICLAGT1";
-const FORMAT: u32 = 1;
+/// 1: NCHW `Conv2d` weights `[c_out, c_in, k, k]`. 2: `ConvNhwc` weights `[k·k·c_in, c_out]` and
+/// the encoder's NHWC flatten order: a format-1 network cannot be loaded into the new layers.
+const FORMAT: u32 = 2;
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -325,8 +327,14 @@ fn split(bytes: &[u8]) -> Result<(Header, Reader<'_>), AgentError> {
         toml::from_str(text).map_err(|e| AgentError::Checkpoint(format!("header: {e}")))?;
     if header.format != FORMAT {
         return Err(AgentError::Checkpoint(format!(
-            "format version {} is not supported (expected {FORMAT})",
-            header.format
+            "format version {} is not supported (expected {FORMAT}{})",
+            header.format,
+            if header.format == 1 {
+                "; version 1 stored NCHW convolution weights, which this build's \
+                 channels-last layers cannot use: retrain, or use a build before the change"
+            } else {
+                ""
+            }
         )));
     }
     Ok((header, r))
