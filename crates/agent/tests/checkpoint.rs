@@ -1,4 +1,4 @@
-//! Agent API tests: save → load → identical actions, shape-mismatch errors, the NaN guard of
+//! Agent API tests: save → load → identical actions, shape-mismatch and old-format errors, the NaN guard of
 //! `update`, and that acting and learning agree on log-probs (PPO's first ratio is 1) for both
 //! action bounds.
 
@@ -191,4 +191,25 @@ fn first_ratio_is_one_for_clip_and_tanh() {
         assert_eq!(m.minibatches, 4);
         assert!(m.explained_variance.is_finite());
     }
+}
+
+#[test]
+fn a_format_1_checkpoint_is_refused_with_the_reason() {
+    let agent = Agent::new(&small_net(), &PpoConfig::default(), spec(), 2, 3).unwrap();
+    let mut bytes = agent.to_bytes().unwrap();
+    // The header is TOML text near the start; rewrite its version in place (same length).
+    let pos = bytes
+        .windows(10)
+        .position(|w| w == b"format = 2")
+        .expect("format line in the header");
+    bytes[pos + 9] = b'1';
+    let err = Agent::from_bytes(&bytes)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("format version 1 is not supported (expected 2"),
+        "{err}"
+    );
+    assert!(err.contains("NCHW"), "{err}");
 }
