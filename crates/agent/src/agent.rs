@@ -254,7 +254,7 @@ impl Agent {
     /// Means (`n · action_dim`) and values (`n`) from the inference network. Batches larger
     /// than [`INFER_CHUNK`] run as chunks of that size on the rayon pool. Why: flex hands
     /// products above ~7M multiply-adds to gemm's internal threading, which scales badly on
-    /// our skinny conv shapes; measured on 2 cores, one batch of 16 took 2.1–2.5 ms where a
+    /// our skinny conv shapes; measured on 2 cores, one batch of 16 took 1.6–2.5 ms where a
     /// batch of 8 took 0.7 ms. The chunking depends on `n` only, so results stay deterministic.
     pub(crate) fn forward_infer(
         &self,
@@ -342,24 +342,13 @@ impl Agent {
         })
     }
 
-    /// `V(obs)` for `n` observations, in chunks of at most 256 (one forward pass each).
+    /// `V(obs)` for `n` observations (batched as [`Self::forward_infer`] batches).
     pub fn values(&self, vectors: &[f32], images: &[u8], n: usize) -> Result<Vec<f32>, AgentError> {
         self.check_batch(vectors, images, n)?;
-        const CHUNK: usize = 256;
-        let (vl, il) = (self.spec.vector_len, self.spec.image_len());
-        let mut out = Vec::with_capacity(n);
-        let mut i = 0;
-        while i < n {
-            let m = CHUNK.min(n - i);
-            let (_, v) = self.forward_infer(
-                &vectors[i * vl..(i + m) * vl],
-                &images[i * il..(i + m) * il],
-                m,
-            );
-            out.extend(v);
-            i += m;
+        if n == 0 {
+            return Ok(Vec::new());
         }
-        Ok(out)
+        Ok(self.forward_infer(vectors, images, n).1)
     }
 }
 

@@ -11,7 +11,7 @@
 //! stride, no padding) needs no gather at all: one reshape and one permute. Autodiff of these
 //! ops is the backward pass (a row scatter-add and two matmuls), and burn's matmul is a tuned
 //! gemm on every backend. Measured on the 2-core machine (`ficl bench agent`): the PPO
-//! minibatch step fell from 38–42 ms to 22–30 ms. A first version built im2col from k·k
+//! minibatch step fell from 38–42 ms to 20–30 ms. A first version built im2col from k·k
 //! strided slices and a concat; their backward (k·k zero-filled, copied and summed
 //! input-sized buffers) ate the gain. Tests compare outputs and gradients with burn's `Conv2d`.
 

@@ -10,7 +10,7 @@
 //! A minibatch's forward and backward run as `ppo.minibatch_shards` shards on the rayon pool
 //! (gradients summed, weighted by shard size; tested equal to the whole minibatch's): the one
 //! place the learner uses both CPU cores well (`ficl bench agent`: the PPO step at 64 samples
-//! fell from 20–25 ms to 13–14 ms on 2 cores).
+//! fell from 20–30 ms to 12–15 ms on 2 cores).
 
 use std::ops::Range;
 
@@ -226,6 +226,7 @@ fn normalize_advantages(adv: &mut [f32]) {
 
 /// One minibatch on the host, sample-major: normalised vectors, raw images, Gaussian samples,
 /// stored log-probs (squash correction removed), values, advantages (normalised) and returns.
+#[derive(Clone)]
 struct HostMinibatch {
     vectors: Vec<f32>,
     images: Vec<u8>,
@@ -261,11 +262,12 @@ impl HostMinibatch {
     }
 }
 
-/// Forward, PPO loss scaled by `weight` and backward of `model` on `mb`: the parameter
-/// gradients and the (unscaled) loss statistics, in the order of [`stat`].
+/// Forward, PPO loss scaled by `weight` and backward of `model` on `mb` (moved into the
+/// tensors, not copied): the parameter gradients and the (unscaled) loss statistics, in the
+/// order of [`stat`].
 fn shard_pass(
     model: &ActorCritic,
-    mb: &HostMinibatch,
+    mb: HostMinibatch,
     weight: f32,
     spec: ObsSpec,
     cfg: &PpoConfig,
@@ -273,15 +275,15 @@ fn shard_pass(
 ) -> (GradientsParams, Vec<f32>) {
     let b = mb.len();
     let ad = mb.samples.len() / b.max(1);
-    let t1 = |v: &[f32]| Tensor::<1>::from_data(TensorData::new(v.to_vec(), [b]), dev);
+    let t1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [b]), dev);
     let tensors = Minibatch {
-        samples: Tensor::from_data(TensorData::new(mb.samples.clone(), [b, ad]), dev),
-        old_log_probs: t1(&mb.old_log_probs),
-        old_values: t1(&mb.old_values),
-        advantages: t1(&mb.advantages),
-        returns: t1(&mb.returns),
+        samples: Tensor::from_data(TensorData::new(mb.samples, [b, ad]), dev),
+        old_log_probs: t1(mb.old_log_probs),
+        old_values: t1(mb.old_values),
+        advantages: t1(mb.advantages),
+        returns: t1(mb.returns),
     };
-    let (img, vec) = model_inputs(spec, mb.vectors.clone(), &mb.images, b, dev);
+    let (img, vec) = model_inputs(spec, mb.vectors, &mb.images, b, dev);
     let (mean, value) = model.forward(img, vec);
     let (loss, stats) = ppo_loss(mean, value, model.log_std.val(), tensors, cfg);
     let s = stats.into_data().try_to_vec::<f32>().unwrap_or_default();
@@ -330,7 +332,7 @@ impl Agent {
     /// whole minibatch's (every loss term and statistic is a mean over samples).
     fn minibatch_gradients(
         &self,
-        mb: &HostMinibatch,
+        mb: HostMinibatch,
         cfg: &PpoConfig,
     ) -> (GradientsParams, Vec<f32>) {
         let b = mb.len();
@@ -347,7 +349,7 @@ impl Agent {
             .collect();
         let (spec, dev) = (self.spec, &self.device);
         let results: Vec<(GradientsParams, Vec<f32>, f32)> = parts
-            .par_iter()
+            .into_par_iter()
             .zip(models)
             .map(|(part, model)| {
                 let weight = part.len() as f32 / b as f32;
@@ -362,6 +364,8 @@ impl Agent {
                 into: &mut grads,
                 from: &mut g,
             });
+            // A shard whose statistics could not be read (empty) poisons them with NaN, which
+            // the caller reports as a non-finite loss.
             for (acc, v) in stats
                 .iter_mut()
                 .zip(s.iter().chain(std::iter::repeat(&f32::NAN)))
@@ -371,6 +375,7 @@ impl Agent {
         }
         (grads, stats)
     }
+
     /// One PPO update on `rollout`. `progress` is the fraction of the training budget used
     /// before this update, in `[0, 1]`; with `anneal_lr` the learning rate is
     /// `learning_rate · (1 − progress)`.
@@ -518,7 +523,7 @@ impl Agent {
                     advantages: mb_adv,
                     returns: mb_ret,
                 };
-                let (mut grads, s) = self.minibatch_gradients(&host, &cfg);
+                let (mut grads, s) = self.minibatch_gradients(host, &cfg);
                 if let Some(k) = s.iter().position(|x| !x.is_finite()) {
                     let names = [
                         "total loss",
@@ -663,7 +668,7 @@ mod tests {
                 ..Default::default()
             };
             let agent = Agent::new(&NetworkConfig::default(), &ppo, spec, ad, 5).unwrap();
-            let (g, s) = agent.minibatch_gradients(&mb, &ppo);
+            let (g, s) = agent.minibatch_gradients(mb.clone(), &ppo);
             let mut c = CollectGrads {
                 grads: &g,
                 out: Vec::new(),
@@ -705,7 +710,7 @@ mod tests {
         let lp0 = -HALF_LN_2PI;
         let lp1 = -0.5 - HALF_LN_2PI;
         let old = [lp0 - 1.5f32.ln(), lp1 - 0.6f32.ln()];
-        let mb = Minibatch {
+        let toy = || Minibatch {
             samples: Tensor::from_data(TensorData::new(vec![0.0f32, 1.0], [2, 1]), &dev),
             old_log_probs: t1(&old, &dev),
             old_values: t1(&[0.0, 1.0], &dev),
@@ -725,7 +730,7 @@ mod tests {
             mean.clone(),
             value.clone(),
             Tensor::zeros([1], &dev),
-            mb,
+            toy(),
             &cfg,
         );
         let s = stats.into_data().try_to_vec::<f32>().unwrap();
@@ -751,18 +756,11 @@ mod tests {
         assert!((s[stat::OLD_KL] - 0.052_680_3).abs() < 1e-5);
         assert_eq!(s[stat::CLIPFRAC], 1.0);
         // Without value clipping: ½ · mean(0.25, 0.25) = 0.125.
-        let mb = Minibatch {
-            samples: Tensor::from_data(TensorData::new(vec![0.0f32, 1.0], [2, 1]), &dev),
-            old_log_probs: t1(&old, &dev),
-            old_values: t1(&[0.0, 1.0], &dev),
-            advantages: t1(&[2.0, -1.0], &dev),
-            returns: t1(&[1.0, 0.0], &dev),
-        };
         let cfg = PpoConfig {
             clip_vloss: false,
             ..cfg
         };
-        let (_, stats) = ppo_loss(mean, value, Tensor::zeros([1], &dev), mb, &cfg);
+        let (_, stats) = ppo_loss(mean, value, Tensor::zeros([1], &dev), toy(), &cfg);
         let s = stats.into_data().try_to_vec::<f32>().unwrap();
         assert!((s[stat::V] - 0.125).abs() < 1e-5);
     }
