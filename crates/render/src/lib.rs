@@ -37,6 +37,8 @@ pub mod render;
 pub mod scene;
 mod shadow;
 mod sun;
+#[cfg(test)]
+mod test_scenes;
 mod view;
 
 pub use camera::Camera;

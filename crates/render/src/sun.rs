@@ -166,8 +166,8 @@ impl SunGrid {
 #[cfg(test)]
 mod tests {
     use crate::math::{hash32, V3};
-    use crate::primitive::{Material, Primitive, Shape};
     use crate::scene::{Environment, Scene};
+    use crate::test_scenes::push_random_shapes;
 
     #[test]
     fn sun_grid_agrees_with_any_hit_grid_traces() {
@@ -183,37 +183,11 @@ mod tests {
                 6.0,
             );
             let mut k = 11u32 + n as u32;
+            push_random_shapes(&mut s, 300, 50.0, 0.0, 0.2, &mut k);
             let mut r = |m: u32| {
                 k = hash32(k);
                 (k % m) as f32
             };
-            for i in 0..300 {
-                let (x, y) = (r(1000) * 0.1 - 50.0, r(1000) * 0.1 - 50.0);
-                let size = 0.2 + r(30) * 0.1;
-                let shape = match i % 4 {
-                    0 => Shape::Cone {
-                        base: [x, y, r(30) * 0.1],
-                        radius: size,
-                        height: 2.0 + r(50) * 0.1,
-                    },
-                    1 => Shape::Cylinder {
-                        base: [x, y, 0.0],
-                        radius: size * 0.3,
-                        height: 1.0 + r(40) * 0.1,
-                    },
-                    2 => Shape::Sphere {
-                        center: [x, y, r(60) * 0.1],
-                        radius: size,
-                    },
-                    _ => Shape::Box {
-                        min: [x, y, 0.0],
-                        max: [x + size, y + 2.0 * size, size],
-                    },
-                };
-                let mut p = Primitive::always(shape, Material::plain([0.5; 3]));
-                p.detail = ((i % 3) as u8, 2);
-                s.push(p);
-            }
             s.build();
             let (mut shadowed, mut lit) = (0, 0);
             for i in 0..4000 {

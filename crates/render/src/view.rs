@@ -294,44 +294,13 @@ mod tests {
     use super::*;
     use crate::camera::Camera;
     use crate::math::hash32;
-    use crate::primitive::{Material, Primitive, Shape};
     use crate::scene::Environment;
+    use crate::test_scenes::push_random_shapes;
 
     /// A random forest-like scene: cones, cylinders, spheres and boxes over 200 × 200 m.
     fn scene() -> Scene {
         let mut s = Scene::new(Environment::default(), 8.0);
-        let mut k = 7u32;
-        let mut r = |m: u32| {
-            k = hash32(k);
-            (k % m) as f32
-        };
-        for i in 0..400 {
-            let (x, y) = (r(2000) * 0.1 - 100.0, r(2000) * 0.1 - 100.0);
-            let size = 0.3 + r(30) * 0.1;
-            let shape = match i % 4 {
-                0 => Shape::Cone {
-                    base: [x, y, r(30) * 0.1],
-                    radius: size,
-                    height: 2.0 + r(50) * 0.1,
-                },
-                1 => Shape::Cylinder {
-                    base: [x, y, -1.0],
-                    radius: size * 0.3,
-                    height: 1.0 + r(40) * 0.1,
-                },
-                2 => Shape::Sphere {
-                    center: [x, y, r(60) * 0.1],
-                    radius: size,
-                },
-                _ => Shape::Box {
-                    min: [x, y, -1.0],
-                    max: [x + size, y + 2.0 * size, -1.0 + size],
-                },
-            };
-            let mut p = Primitive::always(shape, Material::plain([0.5; 3]));
-            p.detail = ((i % 3) as u8, 2);
-            s.push(p);
-        }
+        push_random_shapes(&mut s, 400, 100.0, -1.0, 0.3, &mut 7);
         s.build();
         s
     }
