@@ -321,34 +321,17 @@ fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
     // checkpoint, and fixed costs remove the clock: stopping at iteration 2 and resuming to 4
     // must write the same logs as running to 4 at once. (Learning-rate annealing is off: it
     // follows the budget, which is what differs between the two legs.)
-    let a = tempfile::tempdir().unwrap();
-    let whole = train_smoke(
-        a.path(),
-        &[
-            "--seed",
-            "6",
-            "--set",
-            FIXED,
-            "--set",
-            NO_ANNEAL,
-            "--set",
-            "run.budget.iterations=4",
-        ],
-    );
-    let b = tempfile::tempdir().unwrap();
-    let split = train_smoke(
-        b.path(),
-        &[
-            "--seed",
-            "6",
-            "--set",
-            FIXED,
-            "--set",
-            NO_ANNEAL,
-            "--set",
-            "run.budget.iterations=2",
-        ],
-    );
+    let fixed_run = |dir: &Path, budget: &str| {
+        train_smoke(
+            dir,
+            &[
+                "--seed", "6", "--set", FIXED, "--set", NO_ANNEAL, "--set", budget,
+            ],
+        )
+    };
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let whole = fixed_run(a.path(), "run.budget.iterations=4");
+    let split = fixed_run(b.path(), "run.budget.iterations=2");
     run_ok(
         ficl()
             .args(["train", "--no-progress", "--resume"])
