@@ -30,19 +30,22 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
 #[test]
 fn gallery_has_three_columns_two_rows_and_shows_the_vest_close_up() {
     let dir = temp_dir("gallery");
+    let render_to = |out: &Path| {
+        let o = ficl(&[
+            "render",
+            "--difficulty",
+            "near",
+            "--seed",
+            "3",
+            "--size",
+            "64",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
     let out = dir.join("gallery.png");
-    let o = ficl(&[
-        "render",
-        "--difficulty",
-        "near",
-        "--seed",
-        "3",
-        "--size",
-        "64",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    render_to(&out);
     let (w, h, rgb) = read_png(&out);
     // 3 tiles of 64 with 2-pixel gaps; 2 rows.
     assert_eq!((w, h), (3 * 64 + 2 * 2, 2 * 64 + 2));
@@ -60,18 +63,7 @@ fn gallery_has_three_columns_two_rows_and_shows_the_vest_close_up() {
     }
     // Same arguments, same bytes.
     let again = dir.join("again.png");
-    let o = ficl(&[
-        "render",
-        "--difficulty",
-        "near",
-        "--seed",
-        "3",
-        "--size",
-        "64",
-        "--out",
-        again.to_str().unwrap(),
-    ]);
-    assert!(o.status.success());
+    render_to(&again);
     assert_eq!(read_png(&out).2, read_png(&again).2);
     std::fs::remove_dir_all(&dir).ok();
 }
