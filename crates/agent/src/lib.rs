@@ -46,6 +46,7 @@
 //! - [`bench`]: timings for `ficl bench agent`.
 
 pub mod agent;
+mod backend_checks;
 pub mod bench;
 pub mod checkpoint;
 pub mod config;
