@@ -17,7 +17,6 @@
 
 use burn::module::Param;
 use burn::prelude::*;
-use burn::tensor::ops::PadMode;
 
 /// A 2D convolution on `[n, h, w, c]` tensors (square kernel, equal stride and padding on
 /// both axes, zero padding, no dilation or groups: all our encoder needs).
@@ -114,9 +113,13 @@ impl ConvNhwc {
             // order. Its backward is one row scatter-add, where k·k strided slices would cost
             // k·k zero-filled, copied and summed input-sized buffers (measured: the largest cost
             // of the first version of this layer).
-            let rows = x
-                .reshape([n * h * w, c])
-                .pad([(0, 1), (0, 0)], PadMode::Constant(0.0));
+            // `cat` with one zero row, not `pad`: burn's generic pad fills a host buffer
+            // element by element and then slice-assigns into it (measured ≈ 2.5% of a step).
+            let device = x.device();
+            let rows = Tensor::cat(
+                vec![x.reshape([n * h * w, c]), Tensor::zeros([1, c], &device)],
+                0,
+            );
             let index = im2col_rows(n, (h, w), (oh, ow), k, s, p);
             let index = Tensor::<1, Int>::from_data(
                 TensorData::new(index, [n * oh * ow * k * k]),
