@@ -114,7 +114,8 @@ impl ConvNhwc {
             // k·k zero-filled, copied and summed input-sized buffers (measured: the largest cost
             // of the first version of this layer).
             // `cat` with one zero row, not `pad`: burn's generic pad fills a host buffer
-            // element by element and then slice-assigns into it (measured ≈ 2.5% of a step).
+            // element by element and then slice-assigns into it (2.0% + 0.5% of the samples
+            // in a `perf` profile of `ficl bench agent`).
             let device = x.device();
             let rows = Tensor::cat(
                 vec![x.reshape([n * h * w, c]), Tensor::zeros([1, c], &device)],

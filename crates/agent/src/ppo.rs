@@ -226,7 +226,8 @@ fn normalize_advantages(adv: &mut [f32]) {
 
 /// One minibatch on the host, sample-major: normalised vectors, raw images, Gaussian samples,
 /// stored log-probs (squash correction removed), values, advantages (normalised) and returns.
-#[derive(Clone)]
+// Clone only for tests: in `update` each minibatch is built once and moved into its tensors.
+#[cfg_attr(test, derive(Clone))]
 struct HostMinibatch {
     vectors: Vec<f32>,
     images: Vec<u8>,
