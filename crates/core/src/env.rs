@@ -61,6 +61,12 @@ pub enum EnvError {
     /// `step` was called before the first `reset` or after the episode ended.
     #[error("step called without an episode in progress (call reset first)")]
     NotReset,
+    /// The environment cannot save or restore an episode in progress.
+    #[error("this environment does not support saving an episode in progress")]
+    SnapshotUnsupported,
+    /// `restore_episode` was given bytes that `save_episode` of this environment did not write.
+    #[error("episode snapshot is malformed (expected {expected} bytes, got {got})")]
+    BadSnapshot { expected: usize, got: usize },
 }
 
 /// An episodic environment with caller-owned observation buffers.
@@ -98,6 +104,23 @@ pub trait Env: Send {
     fn time_limit(&self) -> u32;
     /// Whether the current (or just ended) episode reached its goal.
     fn goal_reached(&self) -> bool;
+    /// The episode in progress as bytes, so that a checkpoint can continue it exactly (a
+    /// runner whose episodes span its checkpoints needs this to resume bit for bit). The
+    /// default: not supported.
+    fn save_episode(&self) -> Result<Vec<u8>, EnvError> {
+        Err(EnvError::SnapshotUnsupported)
+    }
+    /// Continues an episode written by [`Env::save_episode`] (of an environment built with the
+    /// same config), writing its current observation: afterwards the environment behaves as the
+    /// one that was saved.
+    fn restore_episode(
+        &mut self,
+        _bytes: &[u8],
+        _vector: &mut [f32],
+        _image: &mut [u8],
+    ) -> Result<(), EnvError> {
+        Err(EnvError::SnapshotUnsupported)
+    }
 }
 
 /// Check an action for length and finiteness: the shared first line of every `Env::step`.

@@ -294,7 +294,76 @@ impl Env for DroneEnv {
     fn goal_reached(&self) -> bool {
         self.reached
     }
+
+    fn save_episode(&self) -> Result<Vec<u8>, EnvError> {
+        if !self.in_progress {
+            return Err(EnvError::NotReset);
+        }
+        let mut b = Vec::with_capacity(SNAPSHOT_LEN);
+        let p = &self.params;
+        for v in [p.difficulty as u64, p.fidelity as u64, p.scene_seed] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        let s = &self.state;
+        let floats = p
+            .goal
+            .iter()
+            .chain(&p.offset)
+            .chain(&s.position)
+            .chain(&s.velocity);
+        for v in floats.chain([&s.pitch, &s.yaw, &self.distance]) {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        b.extend_from_slice(&(self.task.0 as u64).to_le_bytes());
+        b.extend_from_slice(&self.t.to_le_bytes());
+        debug_assert_eq!(b.len(), SNAPSHOT_LEN);
+        Ok(b)
+    }
+
+    fn restore_episode(
+        &mut self,
+        bytes: &[u8],
+        vector: &mut [f32],
+        image: &mut [u8],
+    ) -> Result<(), EnvError> {
+        if bytes.len() != SNAPSHOT_LEN {
+            return Err(EnvError::BadSnapshot {
+                expected: SNAPSHOT_LEN,
+                got: bytes.len(),
+            });
+        }
+        let word = |k: usize| u64::from_le_bytes(bytes[8 * k..8 * k + 8].try_into().unwrap());
+        let float = |k: usize| f64::from_bits(word(k));
+        let task = TaskId(word(18) as usize);
+        let params = EpisodeParams {
+            difficulty: word(0) as usize,
+            fidelity: word(1) as usize,
+            scene_seed: word(2),
+            goal: [float(3), float(4), float(5)],
+            offset: [float(6), float(7), float(8)],
+        };
+        if self.task_levels(task) != Some((params.difficulty, params.fidelity)) {
+            return Err(EnvError::UnknownTask(task));
+        }
+        // Rebuild the episode (and its scene, from the seed), then move to the saved point.
+        self.reset_with(task, params, vector, image);
+        self.state = DroneState {
+            position: [float(9), float(10), float(11)],
+            velocity: [float(12), float(13), float(14)],
+            pitch: float(15),
+            yaw: float(16),
+        };
+        self.yaw_cs = self.state.yaw_cos_sin();
+        self.distance = float(17);
+        self.t = u32::from_le_bytes(bytes[8 * 19..8 * 19 + 4].try_into().unwrap());
+        self.write_obs(vector, image);
+        Ok(())
+    }
 }
+
+/// Bytes of a [`DroneEnv`] episode snapshot: 3 words of episode ids and seed, 15 floats
+/// (goal, offset, position, velocity, pitch, yaw, distance), the task id and the step count.
+const SNAPSHOT_LEN: usize = 8 * 19 + 4;
 
 #[cfg(test)]
 mod tests {
@@ -500,6 +569,44 @@ mod tests {
         img.fill(1);
         e.step(&[0.0; 5], &mut v, &mut img).unwrap();
         assert!(img.iter().all(|&b| b == 0));
+    }
+
+    #[test]
+    fn a_restored_episode_continues_bit_for_bit() {
+        let tasks = tasks();
+        let factory = |_: usize| {
+            let cam = crate::ForestCamera::new(&crate::RenderConfig::default(), 8, 8, &["LF1"]);
+            Box::new(cam.unwrap()) as Box<dyn Camera>
+        };
+        let mut envs = DroneEnv::many(&DroneConfig::default(), &tasks, 2, Some(&factory)).unwrap();
+        let (mut v, mut img) = ([0.0f32; OBS_LEN], vec![0u8; 8 * 8 * 3]);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        envs[0]
+            .reset(TaskId(1), &mut rng, &mut v, &mut img)
+            .unwrap();
+        let action = |t: usize| [0.8, (t as f32 * 0.3).sin(), 0.1, 0.2, -0.4];
+        for t in 0..40 {
+            envs[0].step(&action(t), &mut v, &mut img).unwrap();
+        }
+        let bytes = envs[0].save_episode().unwrap();
+        let (mut v2, mut img2) = ([0.0f32; OBS_LEN], vec![0u8; 8 * 8 * 3]);
+        envs[1].restore_episode(&bytes, &mut v2, &mut img2).unwrap();
+        assert_eq!((v, &img), (v2, &img2), "the restored observation");
+        assert_eq!(envs[1].elapsed(), 40);
+        for t in 40..80 {
+            let a = envs[0].step(&action(t), &mut v, &mut img).unwrap();
+            let b = envs[1].step(&action(t), &mut v2, &mut img2).unwrap();
+            assert_eq!((a, v, &img), (b, v2, &img2), "step {t}");
+        }
+        assert_eq!(envs[0].time_limit(), envs[1].time_limit());
+        let err = envs[1].restore_episode(&bytes[1..], &mut v2, &mut img2);
+        assert_eq!(
+            err,
+            Err(EnvError::BadSnapshot {
+                expected: SNAPSHOT_LEN,
+                got: SNAPSHOT_LEN - 1
+            })
+        );
     }
 
     #[test]

@@ -117,10 +117,20 @@ pub struct RunConfig {
     /// Parallel environments of the VecEnv (also used for evaluation). Default 8.
     #[serde(default = "default_num_envs")]
     pub num_envs: i64,
-    /// An iteration ends at the first step where at least this many environment steps were
-    /// collected *and* every environment has finished at least one whole episode. Default 2048.
+    /// How an outer iteration is made (SPEC §8.1): `iteration` (the thesis schedule: one task per
+    /// iteration, whole episodes) or `episode` (every environment draws its own task at each
+    /// reset; an iteration is `rollout_steps` steps of every environment). Default `iteration`.
+    #[serde(default)]
+    pub schedule: Schedule,
+    /// Iteration schedule: once this many environment steps are collected, no new episode
+    /// starts, and the iteration ends when the last running one does (so it holds only whole
+    /// episodes, at least one per environment). Default 2048.
     #[serde(default = "default_min_steps")]
     pub min_steps_per_iteration: i64,
+    /// Episode schedule: steps every environment takes per outer iteration, so an iteration is
+    /// `num_envs · rollout_steps` samples. Default 128.
+    #[serde(default = "default_rollout_steps")]
+    pub rollout_steps: i64,
     /// Worker threads for stepping/rendering environments; 0 = one per core. Default 0.
     #[serde(default)]
     pub threads: i64,
@@ -136,6 +146,28 @@ pub struct RunConfig {
     pub device: ComputeDevice,
 }
 
+/// The values of `run.schedule`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Schedule {
+    /// One task per outer iteration, drawn by the teacher; the iteration holds whole episodes
+    /// of it (thesis §3.3, SPEC §3).
+    #[default]
+    Iteration,
+    /// Every environment draws its own task at each reset; an iteration is a fixed number of
+    /// steps, episodes run on across iterations (SPEC §8.1).
+    Episode,
+}
+
+impl Schedule {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Iteration => "iteration",
+            Self::Episode => "episode",
+        }
+    }
+}
+
 /// `[run.budget]`: the limits of a run; it stops when the first one is reached.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -147,6 +179,59 @@ pub struct Budget {
     /// Training seconds: sampling (simulation + rendering + inference) plus PPO updates,
     /// evaluation excluded. The natural budget for comparing methods on cost.
     pub train_seconds: Option<f64>,
+}
+
+/// How much of a run's budget is spent.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Spent {
+    pub iterations: u64,
+    pub env_steps: u64,
+    pub train_seconds: f64,
+}
+
+impl Budget {
+    /// The first limit reached, as the run's stop reason, or `None` while every limit is open.
+    pub fn exhausted(&self, spent: &Spent) -> Option<&'static str> {
+        if self
+            .iterations
+            .is_some_and(|n| spent.iterations >= n as u64)
+        {
+            Some("budget: iterations")
+        } else if self.env_steps.is_some_and(|n| spent.env_steps >= n as u64) {
+            Some("budget: env_steps")
+        } else if self.train_seconds.is_some_and(|t| spent.train_seconds >= t) {
+            Some("budget: train_seconds")
+        } else {
+            None
+        }
+    }
+
+    /// Fraction of the budget spent, in `[0, 1]`: that of the limit nearest to being reached.
+    pub fn fraction(&self, spent: &Spent) -> f64 {
+        let parts = [
+            self.iterations.map(|n| spent.iterations as f64 / n as f64),
+            self.env_steps.map(|n| spent.env_steps as f64 / n as f64),
+            self.train_seconds.map(|t| spent.train_seconds / t),
+        ];
+        parts
+            .into_iter()
+            .flatten()
+            .fold(0.0, f64::max)
+            .clamp(0.0, 1.0)
+    }
+
+    /// The limit a progress bar counts: iterations, else env steps, else training seconds, as
+    /// (length, position, unit).
+    pub fn progress(&self, spent: &Spent) -> (u64, u64, &'static str) {
+        if let Some(n) = self.iterations {
+            (n as u64, spent.iterations, "it")
+        } else if let Some(n) = self.env_steps {
+            (n as u64, spent.env_steps, "steps")
+        } else {
+            let t = self.train_seconds.unwrap_or(1.0);
+            (t.ceil() as u64, spent.train_seconds as u64, "train s")
+        }
+    }
 }
 
 /// `[run.fixed_cost]`: a modelled clock instead of the wall clock. With it, every logged time
@@ -178,6 +263,9 @@ fn default_num_envs() -> i64 {
 }
 fn default_min_steps() -> i64 {
     2048
+}
+fn default_rollout_steps() -> i64 {
+    128
 }
 fn default_true() -> bool {
     true
@@ -224,6 +312,7 @@ impl RunConfig {
         positive_int("run.eval_episodes", self.eval_episodes)?;
         positive_int("run.num_envs", self.num_envs)?;
         positive_int("run.min_steps_per_iteration", self.min_steps_per_iteration)?;
+        positive_int("run.rollout_steps", self.rollout_steps)?;
         if self.threads < 0 {
             bail!(
                 "run.threads must be >= 0 (0 = one per core) (got {})",
@@ -330,7 +419,9 @@ mod tests {
             eval_every_train_s: None,
             eval_episodes: 10,
             num_envs: 8,
+            schedule: Schedule::Iteration,
             min_steps_per_iteration: 2048,
+            rollout_steps: 128,
             threads: 0,
             fixed_cost: None,
             progress: true,
@@ -362,6 +453,44 @@ mod tests {
             ..Budget::default()
         };
         run(b).validate().unwrap();
+    }
+
+    #[test]
+    fn budget_spent_by_hand() {
+        let b = Budget {
+            iterations: Some(10),
+            env_steps: Some(1000),
+            train_seconds: None,
+        };
+        let spent = |iterations, env_steps| Spent {
+            iterations,
+            env_steps,
+            train_seconds: 99.0,
+        };
+        assert_eq!(b.fraction(&spent(2, 500)), 0.5);
+        assert_eq!(b.fraction(&spent(4, 100)), 0.4);
+        assert_eq!(b.exhausted(&spent(9, 999)), None);
+        assert_eq!(b.exhausted(&spent(9, 1000)), Some("budget: env_steps"));
+        assert_eq!(b.exhausted(&spent(10, 0)), Some("budget: iterations"));
+        assert_eq!(b.fraction(&spent(20, 0)), 1.0);
+        assert_eq!(b.progress(&spent(3, 7)), (10, 3, "it"));
+        let t = Budget {
+            train_seconds: Some(2.5),
+            ..Budget::default()
+        };
+        assert_eq!(t.exhausted(&spent(0, 0)), Some("budget: train_seconds"));
+        assert_eq!(t.progress(&spent(0, 0)), (3, 99, "train s"));
+    }
+
+    #[test]
+    fn schedule_names_its_values() {
+        let err = toml::from_str::<RunConfig>("method = \"x\"\nschedule = \"epsiode\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("`iteration`") && err.contains("`episode`"),
+            "{err}"
+        );
     }
 
     #[test]

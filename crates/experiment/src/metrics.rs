@@ -174,13 +174,7 @@ impl IterationRow {
     }
 
     fn parse(rec: &Record) -> Result<Self> {
-        let n = rec.header.iter().filter(|h| h.starts_with("q_")).count();
-        let q = (0..n)
-            .map(|i| rec.f64(&format!("q_{i}")))
-            .collect::<Result<_>>()?;
-        let p = (0..n)
-            .map(|i| rec.f64(&format!("p_{i}")))
-            .collect::<Result<_>>()?;
+        let (q, p) = rec.q_and_p()?;
         Ok(IterationRow {
             iteration: rec.u64("iteration")?,
             task: rec.u64("task")? as usize,
@@ -248,6 +242,78 @@ impl EvalRow {
     }
 }
 
+/// One row of `teacher.csv`: one observation of the teacher (one task's outcome in one
+/// iteration), with the teacher's Q-values and probabilities right after it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeacherRow {
+    pub iteration: u64,
+    /// Env steps of the run after this iteration.
+    pub cum_steps: u64,
+    pub task: usize,
+    pub difficulty: String,
+    pub fidelity: String,
+    /// Episodes of `task` that finished in this iteration (what `mean_return` averages).
+    pub episodes: u64,
+    pub mean_return: f64,
+    /// The task's sampling cost in this iteration, seconds per step (what the teacher saw).
+    pub cost_per_step: f64,
+    pub q: Vec<f64>,
+    pub p: Vec<f64>,
+}
+
+const TEACHER_FIXED: [&str; 8] = [
+    "iteration",
+    "cum_steps",
+    "task",
+    "difficulty",
+    "fidelity",
+    "episodes",
+    "mean_return",
+    "cost_per_step",
+];
+
+/// The documented columns of `teacher.csv` for a curriculum of `n_tasks` tasks, in order.
+pub fn teacher_columns(n_tasks: usize) -> Vec<String> {
+    let mut cols: Vec<String> = TEACHER_FIXED.iter().map(|s| s.to_string()).collect();
+    cols.extend((0..n_tasks).map(|i| format!("q_{i}")));
+    cols.extend((0..n_tasks).map(|i| format!("p_{i}")));
+    cols
+}
+
+impl TeacherRow {
+    fn record(&self) -> Vec<String> {
+        let mut r = vec![
+            self.iteration.to_string(),
+            self.cum_steps.to_string(),
+            self.task.to_string(),
+            self.difficulty.clone(),
+            self.fidelity.clone(),
+            self.episodes.to_string(),
+            f(self.mean_return),
+            f(self.cost_per_step),
+        ];
+        r.extend(self.q.iter().map(|&x| f(x)));
+        r.extend(self.p.iter().map(|&x| f(x)));
+        r
+    }
+
+    fn parse(rec: &Record) -> Result<Self> {
+        let (q, p) = rec.q_and_p()?;
+        Ok(TeacherRow {
+            iteration: rec.u64("iteration")?,
+            cum_steps: rec.u64("cum_steps")?,
+            task: rec.u64("task")? as usize,
+            difficulty: rec.str("difficulty")?.to_string(),
+            fidelity: rec.str("fidelity")?.to_string(),
+            episodes: rec.u64("episodes")?,
+            mean_return: rec.f64("mean_return")?,
+            cost_per_step: rec.f64("cost_per_step")?,
+            q,
+            p,
+        })
+    }
+}
+
 /// One parsed CSV line with its header, for typed access by column name.
 struct Record<'a> {
     header: &'a [String],
@@ -270,6 +336,14 @@ impl Record<'_> {
         let s = self.str(col)?;
         s.parse()
             .map_err(|_| anyhow!("line {}: column {col} is not a number ({s:?})", self.line))
+    }
+    /// The per-task tail `q_0 … q_{n−1}, p_0 … p_{n−1}`.
+    fn q_and_p(&self) -> Result<(Vec<f64>, Vec<f64>)> {
+        let n = self.header.iter().filter(|h| h.starts_with("q_")).count();
+        let column = |prefix: &str| -> Result<Vec<f64>> {
+            (0..n).map(|i| self.f64(&format!("{prefix}_{i}"))).collect()
+        };
+        Ok((column("q")?, column("p")?))
     }
     fn u64(&self, col: &str) -> Result<u64> {
         let s = self.str(col)?;
@@ -305,6 +379,11 @@ fn read_rows<T>(
 /// Reads `iterations.csv`.
 pub fn read_iterations(path: &Path) -> Result<Vec<IterationRow>> {
     Ok(read_rows(path, IterationRow::parse)?.1)
+}
+
+/// Reads `teacher.csv`.
+pub fn read_teacher(path: &Path) -> Result<Vec<TeacherRow>> {
+    Ok(read_rows(path, TeacherRow::parse)?.1)
 }
 
 /// Reads `eval.csv`.
@@ -378,6 +457,10 @@ impl CsvSink {
     }
 
     pub fn write_eval(&mut self, row: &EvalRow) -> Result<()> {
+        self.write(row.record())
+    }
+
+    pub fn write_teacher(&mut self, row: &TeacherRow) -> Result<()> {
         self.write(row.record())
     }
 }

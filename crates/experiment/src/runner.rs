@@ -796,6 +796,33 @@ mod tests {
         );
     }
 
+    /// The thesis (iteration) schedule's logs with fixed costs, captured before the episode
+    /// schedule was added: they must not move. `FICL_BLESS=1` rewrites the golden files (only
+    /// for an intended change of the iteration schedule; say why in the commit).
+    #[test]
+    fn iteration_schedule_matches_its_golden_logs() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = run(
+            setup(config(iterations(8), true), NudgeStudent::new(1)),
+            Start::Fresh(dir.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/iteration-schedule");
+        for f in ["iterations.csv", "eval.csv"] {
+            let got = std::fs::read_to_string(out.dir.join(f)).unwrap();
+            if std::env::var_os("FICL_BLESS").is_some() {
+                std::fs::create_dir_all(&golden).unwrap();
+                std::fs::write(golden.join(f), &got).unwrap();
+            }
+            let want = std::fs::read_to_string(golden.join(f)).unwrap();
+            assert_eq!(
+                got, want,
+                "{f} moved from tests/golden/iteration-schedule/{f}"
+            );
+        }
+    }
+
     #[test]
     fn fixed_costs_make_runs_identical() {
         let a = tempfile::tempdir().unwrap();

@@ -185,7 +185,9 @@ pub(crate) fn config(budget: Budget, fixed: bool) -> ExperimentConfig {
             eval_every_train_s: None,
             eval_episodes: 3,
             num_envs: 2,
+            schedule: crate::config::Schedule::Iteration,
             min_steps_per_iteration: 20,
+            rollout_steps: 16,
             threads: 1,
             fixed_cost: fixed.then_some(FixedCost {
                 sample_s_per_step: sample,
