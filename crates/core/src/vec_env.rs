@@ -5,26 +5,35 @@
 //! so an agent can batch them without copying. Each environment owns a ChaCha8 RNG seeded from
 //! `(seed, env index)` (stream = index), and every cross-environment step (collecting finished
 //! episodes, checking actions) runs sequentially in index order, so results are identical whatever
-//! the thread count. The runner's loop, one outer iteration:
+//! the thread count. A typical loop:
 //!
 //! ```text
 //! vec.reset_all(task)?;                      // every env starts a fresh episode of `task`
-//! while !vec.all_finished_once() {           // or any other stopping rule
+//! loop {                                     // until the caller's stopping rule
 //!     policy(vec.vectors(), vec.images(), &mut actions);
 //!     vec.step(&actions)?;                   // rewards(), terminated(), truncated(), active()
 //! }
 //! let episodes = vec.take_episodes();        // complete episodes only
 //! ```
 //!
-//! With [`AutoReset::On`] (default) a finished environment starts a new episode of the current
-//! task in the same `step` call (its final observation is kept in `final_vectors`/`final_images`
-//! for bootstrapping); with [`AutoReset::Off`] it idles (inactive) until `reset_all`, so each
-//! environment contributes exactly one episode per iteration. It knows nothing about what the
+//! Each environment has its own *next task*, the task of its next auto-reset: [`VecEnv::set_task`]
+//! sets it for all, [`VecEnv::set_env_task`] for one. With [`AutoReset::On`] (default) a finished
+//! environment starts a new episode of its next task in the same `step` call (its final
+//! observation is kept in `final_vectors`/`final_images` for bootstrapping); with
+//! [`AutoReset::Off`] it idles (inactive) until [`VecEnv::reset_all`] or [`VecEnv::reset_envs`].
+//! The second is how a caller picks each new episode's task *after* seeing which episodes ended
+//! (a curriculum that draws a task per episode): step, read the flags, then reset the finished
+//! ones, all on the calling thread in index order, so the draws do not depend on the thread count.
+//! With [`VecEnv::set_timing`] every call also records the seconds each environment took, so a
+//! caller can charge each task its own simulation cost. It knows nothing about what the
 //! environments simulate.
+
+use std::time::Instant;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::env::{check_action, Env, EnvError, ObsSpec};
 use crate::task::TaskId;
@@ -59,8 +68,24 @@ pub enum AutoReset {
     /// Start a new episode of the current task immediately (in the same `step` call).
     #[default]
     On,
-    /// Stay finished (inactive: its actions are ignored, reward 0) until `reset_all`.
+    /// Stay finished (inactive: its actions are ignored, reward 0) until `reset_all` or
+    /// `reset_envs`.
     Off,
+}
+
+/// One environment's episode in progress, as [`VecEnv::save_episodes`] writes it: enough to
+/// continue it exactly with [`VecEnv::restore_episodes`] (the RNG is not part of it: episodes
+/// draw randomness only at reset, and a caller that re-seeds before resetting needs no more).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeSnapshot {
+    /// Whether an episode is in progress (else the rest is empty and the env stays idle).
+    pub active: bool,
+    pub task: TaskId,
+    pub next_task: TaskId,
+    pub episode_return: f64,
+    pub length: u32,
+    /// [`Env::save_episode`] of the environment.
+    pub env: Vec<u8>,
 }
 
 /// Errors of a vectorised call, naming the environment.
@@ -82,6 +107,12 @@ pub enum VecEnvError {
     ThreadPool(&'static str),
     #[error("step called before reset_all")]
     NotReset,
+    #[error("environment index {env} is out of range (the VecEnv has {n} environments)")]
+    EnvIndex { env: usize, n: usize },
+    #[error("environment {env} is listed twice in one reset_envs call")]
+    DuplicateEnv { env: usize },
+    #[error("got {got} episode snapshots for {expected} environments")]
+    SnapshotCount { expected: usize, got: usize },
 }
 
 /// Per-environment bookkeeping, stepped on a worker thread.
@@ -91,6 +122,8 @@ struct Slot<E> {
     active: bool,
     /// Task of the episode in progress.
     task: TaskId,
+    /// Task of the next auto-reset.
+    next_task: TaskId,
     episode_return: f64,
     length: u32,
     finished_since_reset: u32,
@@ -99,6 +132,29 @@ struct Slot<E> {
     reward: f32,
     terminated: bool,
     truncated: bool,
+    /// Seconds spent in the last call that touched this env (with timing on).
+    seconds: f64,
+}
+
+impl<E: Env> Slot<E> {
+    /// Starts a fresh episode of `task`: the bookkeeping, then the env's own reset.
+    fn reset(
+        &mut self,
+        i: usize,
+        task: TaskId,
+        vector: &mut [f32],
+        image: &mut [u8],
+    ) -> Result<(), VecEnvError> {
+        self.active = true;
+        self.task = task;
+        self.next_task = task;
+        self.episode_return = 0.0;
+        self.length = 0;
+        self.just_finished = None;
+        self.env
+            .reset(task, &mut self.rng, vector, image)
+            .map_err(|source| VecEnvError::Env { env: i, source })
+    }
 }
 
 /// N environments of one type, stepped together.
@@ -118,6 +174,8 @@ pub struct VecEnv<E: Env> {
     terminated: Vec<bool>,
     truncated: Vec<bool>,
     active: Vec<bool>,
+    seconds: Vec<f64>,
+    timing: bool,
     episodes: Vec<EpisodeStats>,
     steps: u64,
 }
@@ -156,6 +214,7 @@ impl<E: Env> VecEnv<E> {
                     rng,
                     active: false,
                     task: TaskId(0),
+                    next_task: TaskId(0),
                     episode_return: 0.0,
                     length: 0,
                     finished_since_reset: 0,
@@ -163,6 +222,7 @@ impl<E: Env> VecEnv<E> {
                     reward: 0.0,
                     terminated: false,
                     truncated: false,
+                    seconds: 0.0,
                 }
             })
             .collect();
@@ -183,6 +243,8 @@ impl<E: Env> VecEnv<E> {
             terminated: vec![false; n],
             truncated: vec![false; n],
             active: vec![false; n],
+            seconds: vec![0.0; n],
+            timing: false,
             episodes: Vec::new(),
             steps: 0,
         })
@@ -221,14 +283,48 @@ impl<E: Env> VecEnv<E> {
         self.pool.current_num_threads()
     }
 
-    /// Task of future (auto-)resets.
+    /// The task last given to [`VecEnv::set_task`] or [`VecEnv::reset_all`].
     pub fn task(&self) -> TaskId {
         self.task
     }
 
-    /// Future auto-resets start episodes of `task`; episodes in progress continue.
+    /// Future auto-resets of every environment start episodes of `task`; episodes in progress
+    /// continue.
     pub fn set_task(&mut self, task: TaskId) {
         self.task = task;
+        for slot in &mut self.slots {
+            slot.next_task = task;
+        }
+    }
+
+    /// Future auto-resets of environment `env` start episodes of `task`.
+    pub fn set_env_task(&mut self, env: usize, task: TaskId) -> Result<(), VecEnvError> {
+        let n = self.slots.len();
+        let slot = self
+            .slots
+            .get_mut(env)
+            .ok_or(VecEnvError::EnvIndex { env, n })?;
+        slot.next_task = task;
+        Ok(())
+    }
+
+    /// Task of the episode environment `i` is running (or last ran).
+    pub fn env_task(&self, i: usize) -> TaskId {
+        self.slots[i].task
+    }
+
+    /// Record the seconds every environment spends in each `step`, `reset_all` and
+    /// `reset_envs` call ([`VecEnv::env_seconds`]). Off by default: it reads the clock twice
+    /// per environment and step.
+    pub fn set_timing(&mut self, on: bool) {
+        self.timing = on;
+        self.seconds.fill(0.0);
+    }
+
+    /// With timing on, the seconds each environment spent in the last call that stepped or
+    /// reset it (0 for the environments that call left alone).
+    pub fn env_seconds(&self) -> &[f64] {
+        &self.seconds
     }
 
     pub fn set_auto_reset(&mut self, mode: AutoReset) {
@@ -240,47 +336,155 @@ impl<E: Env> VecEnv<E> {
     /// [`VecEnv::take_episodes`]. Step flags and rewards are cleared.
     pub fn reset_all(&mut self, task: TaskId) -> Result<(), VecEnvError> {
         self.task = task;
-        let (vl, il) = (self.spec.vector_len, self.spec.image_len());
-        let result: Result<(), VecEnvError> = self.pool.install(|| {
-            let reset = |i: usize, slot: &mut Slot<E>, vector: &mut [f32], image: &mut [u8]| {
-                slot.active = true;
-                slot.task = task;
-                slot.episode_return = 0.0;
-                slot.length = 0;
-                slot.finished_since_reset = 0;
-                slot.just_finished = None;
-                slot.reward = 0.0;
-                slot.terminated = false;
-                slot.truncated = false;
-                slot.env
-                    .reset(task, &mut slot.rng, vector, image)
-                    .map_err(|source| VecEnvError::Env { env: i, source })
-            };
-            let results: Vec<Result<(), VecEnvError>> = if il == 0 {
-                self.slots
-                    .par_iter_mut()
-                    .zip(self.vectors.par_chunks_mut(vl))
-                    .enumerate()
-                    .map(|(i, (s, v))| reset(i, s, v, &mut []))
-                    .collect()
-            } else {
-                self.slots
-                    .par_iter_mut()
-                    .zip(self.vectors.par_chunks_mut(vl))
-                    .zip(self.images.par_chunks_mut(il))
-                    .enumerate()
-                    .map(|(i, ((s, v), im))| reset(i, s, v, im))
-                    .collect()
-            };
-            // The lowest failing index, whatever the thread count.
-            results.into_iter().collect()
+        for slot in &mut self.slots {
+            slot.finished_since_reset = 0;
+            slot.reward = 0.0;
+            slot.terminated = false;
+            slot.truncated = false;
+        }
+        let timing = self.timing;
+        let result = self.for_each_env(|i, slot, v, im| {
+            let (r, seconds) = timed(timing, || slot.reset(i, task, v, im));
+            slot.seconds = seconds;
+            r
         });
         self.rewards.fill(0.0);
         self.terminated.fill(false);
         self.truncated.fill(false);
         self.active.fill(true);
+        self.collect_seconds();
         self.started = result.is_ok();
         result
+    }
+
+    /// Start a fresh episode in each listed environment, of the task paired with it (in
+    /// parallel), leaving the others as they are. The flags and rewards of the last step are
+    /// kept (they describe that step), and so is each env's count of finished episodes. Use with
+    /// [`AutoReset::Off`] to choose every new episode's task after the step that ended the last.
+    pub fn reset_envs(&mut self, tasks: &[(usize, TaskId)]) -> Result<(), VecEnvError> {
+        let n = self.slots.len();
+        let mut chosen: Vec<Option<TaskId>> = vec![None; n];
+        for &(env, task) in tasks {
+            let c = chosen
+                .get_mut(env)
+                .ok_or(VecEnvError::EnvIndex { env, n })?;
+            if c.replace(task).is_some() {
+                return Err(VecEnvError::DuplicateEnv { env });
+            }
+        }
+        let timing = self.timing;
+        let result = self.for_each_env(|i, slot, v, im| {
+            let Some(task) = chosen[i] else {
+                slot.seconds = 0.0;
+                return Ok(());
+            };
+            let (r, seconds) = timed(timing, || slot.reset(i, task, v, im));
+            slot.seconds = seconds;
+            r
+        });
+        for (i, slot) in self.slots.iter().enumerate() {
+            self.active[i] = slot.active;
+        }
+        self.collect_seconds();
+        self.started |= result.is_ok() && !tasks.is_empty();
+        result
+    }
+
+    /// The episode in progress in every environment, to continue it later (e.g. from a
+    /// checkpoint) with [`VecEnv::restore_episodes`].
+    pub fn save_episodes(&self) -> Result<Vec<EpisodeSnapshot>, VecEnvError> {
+        self.slots
+            .iter()
+            .enumerate()
+            .map(|(i, slot)| {
+                let env = match slot.active {
+                    true => (slot.env.save_episode())
+                        .map_err(|source| VecEnvError::Env { env: i, source })?,
+                    false => Vec::new(),
+                };
+                Ok(EpisodeSnapshot {
+                    active: slot.active,
+                    task: slot.task,
+                    next_task: slot.next_task,
+                    episode_return: slot.episode_return,
+                    length: slot.length,
+                    env,
+                })
+            })
+            .collect()
+    }
+
+    /// Continues the episodes of [`VecEnv::save_episodes`] (one snapshot per environment, in
+    /// parallel), writing their current observations. Step flags and rewards are cleared.
+    pub fn restore_episodes(&mut self, saved: &[EpisodeSnapshot]) -> Result<(), VecEnvError> {
+        if saved.len() != self.slots.len() {
+            return Err(VecEnvError::SnapshotCount {
+                expected: self.slots.len(),
+                got: saved.len(),
+            });
+        }
+        let result = self.for_each_env(|i, slot, v, im| {
+            let s = &saved[i];
+            slot.active = s.active;
+            slot.task = s.task;
+            slot.next_task = s.next_task;
+            slot.episode_return = s.episode_return;
+            slot.length = s.length;
+            slot.just_finished = None;
+            slot.reward = 0.0;
+            slot.terminated = false;
+            slot.truncated = false;
+            if !s.active {
+                return Ok(());
+            }
+            slot.env
+                .restore_episode(&s.env, v, im)
+                .map_err(|source| VecEnvError::Env { env: i, source })
+        });
+        for (i, slot) in self.slots.iter().enumerate() {
+            self.active[i] = slot.active;
+        }
+        self.rewards.fill(0.0);
+        self.terminated.fill(false);
+        self.truncated.fill(false);
+        self.started = result.is_ok();
+        result
+    }
+
+    /// Runs `f(index, slot, vector, image)` for every environment on the pool; the error of the
+    /// lowest failing index, whatever the thread count.
+    fn for_each_env(
+        &mut self,
+        f: impl Fn(usize, &mut Slot<E>, &mut [f32], &mut [u8]) -> Result<(), VecEnvError> + Sync,
+    ) -> Result<(), VecEnvError> {
+        let (vl, il) = (self.spec.vector_len, self.spec.image_len());
+        let (slots, vectors, images) = (&mut self.slots, &mut self.vectors, &mut self.images);
+        self.pool.install(|| {
+            let results: Vec<Result<(), VecEnvError>> = if il == 0 {
+                slots
+                    .par_iter_mut()
+                    .zip(vectors.par_chunks_mut(vl))
+                    .enumerate()
+                    .map(|(i, (s, v))| f(i, s, v, &mut []))
+                    .collect()
+            } else {
+                slots
+                    .par_iter_mut()
+                    .zip(vectors.par_chunks_mut(vl))
+                    .zip(images.par_chunks_mut(il))
+                    .enumerate()
+                    .map(|(i, ((s, v), im))| f(i, s, v, im))
+                    .collect()
+            };
+            results.into_iter().collect()
+        })
+    }
+
+    /// Copies every slot's seconds into `env_seconds` (zeros with timing off).
+    fn collect_seconds(&mut self) {
+        for (dst, slot) in self.seconds.iter_mut().zip(&self.slots) {
+            *dst = if self.timing { slot.seconds } else { 0.0 };
+        }
     }
 
     /// Step every active environment with its slice of `actions` (`n · action_len`, row-major).
@@ -305,8 +509,8 @@ impl<E: Env> VecEnv<E> {
             }
         }
         let (vl, il) = (self.spec.vector_len, self.spec.image_len());
-        let task = self.task;
         let auto = self.auto_reset == AutoReset::On;
+        let timing = self.timing;
         let results: Result<(), VecEnvError> = if self.pool.current_num_threads() == 1 {
             // One thread: step on the calling thread, sparing the hand-off to a pool thread and
             // back on every step (significant next to physics-only steps of ~50 ns).
@@ -319,12 +523,12 @@ impl<E: Env> VecEnv<E> {
                     &mut self.images[i * il..(i + 1) * il],
                     &mut self.final_vectors[i * vl..(i + 1) * vl],
                     &mut self.final_images[i * il..(i + 1) * il],
-                    task,
                     auto,
+                    timing,
                 )
             })
         } else {
-            self.step_parallel(actions, task, auto)
+            self.step_parallel(actions, auto, timing)
         };
         // Sequential, in index order: deterministic whatever the thread count.
         for (i, slot) in self.slots.iter_mut().enumerate() {
@@ -336,6 +540,7 @@ impl<E: Env> VecEnv<E> {
                 self.episodes.push(ep);
             }
         }
+        self.collect_seconds();
         self.steps += 1;
         if results.is_err() {
             // Only reachable through an Env that fails where check_action passed.
@@ -348,8 +553,8 @@ impl<E: Env> VecEnv<E> {
     fn step_parallel(
         &mut self,
         actions: &[f32],
-        task: TaskId,
         auto: bool,
+        timing: bool,
     ) -> Result<(), VecEnvError> {
         let (al, vl, il) = (self.action_len, self.spec.vector_len, self.spec.image_len());
         let min_len = (self.slots.len() / (4 * self.pool.current_num_threads())).max(1);
@@ -361,7 +566,7 @@ impl<E: Env> VecEnv<E> {
                         im: &mut [u8],
                         fv: &mut [f32],
                         fim: &mut [u8]| {
-                step_slot(i, slot, a, v, im, fv, fim, task, auto)
+                step_slot(i, slot, a, v, im, fv, fim, auto, timing)
             };
             if il == 0 {
                 self.slots
@@ -492,7 +697,46 @@ fn step_slot<E: Env>(
     image: &mut [u8],
     final_vector: &mut [f32],
     final_image: &mut [u8],
-    task: TaskId,
+    auto_reset: bool,
+    timing: bool,
+) -> Result<(), VecEnvError> {
+    let (r, seconds) = timed(timing, || {
+        step_slot_untimed(
+            i,
+            slot,
+            action,
+            vector,
+            image,
+            final_vector,
+            final_image,
+            auto_reset,
+        )
+    });
+    slot.seconds = seconds;
+    r
+}
+
+/// Runs `f`, with its wall time in seconds when `timing` (else 0, without reading the clock).
+#[inline]
+fn timed<T>(timing: bool, f: impl FnOnce() -> T) -> (T, f64) {
+    if !timing {
+        return (f(), 0.0);
+    }
+    let t0 = Instant::now();
+    let r = f();
+    (r, t0.elapsed().as_secs_f64())
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn step_slot_untimed<E: Env>(
+    i: usize,
+    slot: &mut Slot<E>,
+    action: &[f32],
+    vector: &mut [f32],
+    image: &mut [u8],
+    final_vector: &mut [f32],
+    final_image: &mut [u8],
     auto_reset: bool,
 ) -> Result<(), VecEnvError> {
     if !slot.active {
@@ -524,6 +768,7 @@ fn step_slot<E: Env>(
         final_vector.copy_from_slice(vector);
         final_image.copy_from_slice(image);
         if auto_reset {
+            let task = slot.next_task;
             slot.task = task;
             slot.env
                 .reset(task, &mut slot.rng, vector, image)
@@ -620,6 +865,25 @@ mod tests {
         }
         fn goal_reached(&self) -> bool {
             self.reached
+        }
+        fn save_episode(&self) -> Result<Vec<u8>, EnvError> {
+            let words = [self.x.to_bits(), self.goal.to_bits(), self.t, self.limit];
+            Ok(words.iter().flat_map(|w| w.to_le_bytes()).collect())
+        }
+        fn restore_episode(
+            &mut self,
+            bytes: &[u8],
+            vector: &mut [f32],
+            image: &mut [u8],
+        ) -> Result<(), EnvError> {
+            let word = |k: usize| u32::from_le_bytes(bytes[4 * k..4 * k + 4].try_into().unwrap());
+            self.x = f32::from_bits(word(0));
+            self.goal = f32::from_bits(word(1));
+            self.t = word(2);
+            self.limit = word(3);
+            self.reached = false;
+            self.obs(vector, image);
+            Ok(())
         }
     }
 
@@ -782,6 +1046,148 @@ mod tests {
         // reset_all starts them all again.
         v.reset_all(TaskId(3)).unwrap();
         assert!(v.active().iter().all(|&a| a));
+    }
+
+    #[test]
+    fn each_env_auto_resets_into_its_own_next_task() {
+        let mut v = vec_env(2, 2, false);
+        v.reset_all(TaskId(0)).unwrap();
+        v.set_env_task(1, TaskId(5)).unwrap();
+        for _ in 0..3 {
+            v.step(&[0.0, 0.0]).unwrap();
+        }
+        // Both first episodes (task 0, limit 3) ended; env 0 goes on with task 0, env 1 with 5.
+        assert_eq!((v.env_task(0), v.env_task(1)), (TaskId(0), TaskId(5)));
+        for _ in 0..8 {
+            v.step(&[0.0, 0.0]).unwrap();
+        }
+        let of = |env: usize| -> Vec<TaskId> {
+            v.episodes()
+                .iter()
+                .filter(|e| e.env == env)
+                .map(|e| e.task)
+                .collect()
+        };
+        assert_eq!(of(0), [TaskId(0); 3]);
+        assert_eq!(of(1), [TaskId(0), TaskId(5)]);
+        assert_eq!(
+            v.set_env_task(2, TaskId(0)),
+            Err(VecEnvError::EnvIndex { env: 2, n: 2 })
+        );
+    }
+
+    /// Steps with auto-reset off and, after each step, resets every finished env into a task
+    /// drawn on this thread in env order (the two-phase step of a task-per-episode curriculum).
+    fn two_phase_run(threads: usize) -> (Vec<f32>, Vec<EpisodeStats>) {
+        let mut v = vec_env(7, threads, true);
+        v.set_auto_reset(AutoReset::Off);
+        v.reset_all(TaskId(0)).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut seen = Vec::new();
+        for _ in 0..200 {
+            let actions: Vec<f32> = (0..7).map(|_| rng.random_range(0.0..1.2)).collect();
+            v.step(&actions).unwrap();
+            let finished: Vec<(usize, TaskId)> = (0..7)
+                .filter(|&i| v.terminated()[i] || v.truncated()[i])
+                .map(|i| (i, TaskId(rng.random_range(0..6))))
+                .collect();
+            v.reset_envs(&finished).unwrap();
+            assert!(v.active().iter().all(|&a| a), "every env runs again");
+            seen.extend_from_slice(v.vectors());
+        }
+        (seen, v.take_episodes())
+    }
+
+    #[test]
+    fn two_phase_resets_give_the_same_results_whatever_the_thread_count() {
+        let one = two_phase_run(1);
+        let tasks: std::collections::BTreeSet<_> = one.1.iter().map(|e| e.task).collect();
+        assert!(
+            one.1.len() > 100 && tasks.len() == 6,
+            "{} episodes",
+            one.1.len()
+        );
+        assert_eq!(one, two_phase_run(2));
+        assert_eq!(one, two_phase_run(3));
+    }
+
+    #[test]
+    fn reset_envs_resets_only_the_listed_envs() {
+        let mut v = vec_env(3, 2, false);
+        v.set_auto_reset(AutoReset::Off);
+        v.reset_all(TaskId(1)).unwrap();
+        v.step(&[1.0, 1.0, 1.0]).unwrap();
+        let before = v.vectors().to_vec();
+        v.reset_envs(&[(2, TaskId(3))]).unwrap();
+        assert_eq!(&v.vectors()[..4], &before[..4], "envs 0 and 1 untouched");
+        assert_eq!(v.vectors()[4], 0.0, "env 2 starts again at x = 0");
+        assert_eq!(v.env_task(2), TaskId(3));
+        assert_eq!(
+            v.rewards(),
+            &[1.0, 1.0, 1.0],
+            "the last step's rewards are kept"
+        );
+        assert_eq!(
+            v.reset_envs(&[(0, TaskId(0)), (0, TaskId(1))]),
+            Err(VecEnvError::DuplicateEnv { env: 0 })
+        );
+        assert_eq!(
+            v.reset_envs(&[(3, TaskId(0))]),
+            Err(VecEnvError::EnvIndex { env: 3, n: 3 })
+        );
+    }
+
+    #[test]
+    fn saved_episodes_continue_exactly_in_another_vec_env() {
+        let mut a = vec_env(4, 2, true);
+        a.reset_all(TaskId(6)).unwrap();
+        a.set_env_task(3, TaskId(2)).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut act = || -> Vec<f32> { (0..4).map(|_| rng.random_range(0.0..0.4)).collect() };
+        for _ in 0..5 {
+            a.step(&act()).unwrap();
+        }
+        let saved = a.save_episodes().unwrap();
+        let _ = a.take_episodes();
+        let mut b = vec_env(4, 1, true);
+        b.restore_episodes(&saved).unwrap();
+        assert_eq!(a.vectors(), b.vectors());
+        assert_eq!(a.images(), b.images());
+        b.reseed(77);
+        a.reseed(77);
+        for _ in 0..40 {
+            let x = act();
+            a.step(&x).unwrap();
+            b.step(&x).unwrap();
+            assert_eq!((a.vectors(), a.rewards()), (b.vectors(), b.rewards()));
+        }
+        assert_eq!(a.take_episodes(), b.take_episodes());
+        assert_eq!(
+            b.restore_episodes(&saved[..2]),
+            Err(VecEnvError::SnapshotCount {
+                expected: 4,
+                got: 2
+            })
+        );
+    }
+
+    #[test]
+    fn timing_records_seconds_only_when_asked() {
+        let mut v = vec_env(3, 2, true);
+        v.reset_all(TaskId(0)).unwrap();
+        v.step(&[0.1; 3]).unwrap();
+        assert_eq!(v.env_seconds(), &[0.0; 3]);
+        v.set_timing(true);
+        v.step(&[0.1; 3]).unwrap();
+        assert!(
+            v.env_seconds().iter().all(|&s| s > 0.0),
+            "{:?}",
+            v.env_seconds()
+        );
+        v.set_auto_reset(AutoReset::Off);
+        v.reset_envs(&[(1, TaskId(0))]).unwrap();
+        let s = v.env_seconds();
+        assert!(s[0] == 0.0 && s[1] > 0.0 && s[2] == 0.0, "{s:?}");
     }
 
     #[test]
