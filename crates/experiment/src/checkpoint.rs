@@ -3,10 +3,11 @@
 //! Layout: `b"FICLCKPT"`, a little-endian `u32` format version (1), a `u64` byte length of a JSON
 //! document ([`RunnerState`]), that document, then the student's bytes to the end of the file.
 //! One file (not two) so that the runner state and the parameters can never disagree after a
-//! crash. The teacher is not stored: on resume it is rebuilt by replaying `iterations.csv`, which
+//! crash. The teacher is not stored: on resume it is rebuilt by replaying `teacher.csv`, which
 //! holds every outcome it ever observed (teachers are deterministic given their outcomes).
 
 use anyhow::{bail, Context, Result};
+use ficl_core::vec_env::EpisodeSnapshot;
 use serde::{Deserialize, Serialize};
 
 const MAGIC: &[u8; 8] = b"FICLCKPT";
@@ -28,6 +29,10 @@ pub struct RunnerState {
     pub best_frac_tmax: Option<(f64, u64)>,
     /// Iteration of the last evaluation written to eval.csv.
     pub last_eval: Option<u64>,
+    /// Episode schedule: the training environments' episodes in progress, which continue
+    /// across iterations (empty for the iteration schedule, whose iterations end with them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub envs: Vec<EpisodeSnapshot>,
 }
 
 /// Serialises a checkpoint.

@@ -20,8 +20,9 @@ use crate::checkpoint;
 use crate::load::load_experiment;
 use crate::metrics::{write_generalisation, GenRow};
 use crate::ppo_student::PpoStudent;
+use crate::rollout::{evaluate, EvalPlan};
 use crate::run_dir::RunDir;
-use crate::runner::{eval_seed, evaluate, EvalPlan};
+use crate::runner::eval_seed;
 use crate::scenario::{env_factory, full_curriculum, obs_spec};
 use crate::student::Student;
 
@@ -70,7 +71,9 @@ pub fn evaluate_tasks<E: Env>(
             seed: plan.seed ^ (id.0 as u64 + 1),
             ..*plan
         };
-        let s = evaluate(student, make_envs, &task_plan, stop)?;
+        let Some(s) = evaluate(student, make_envs, &task_plan, stop)? else {
+            bail!("interrupted");
+        };
         rows.push(GenRow {
             checkpoint: checkpoint.to_string(),
             task: id.0,

@@ -7,7 +7,8 @@
 //! ```text
 //! load::load_experiment(path, --set…)   → ExperimentConfig (base chain, overrides, validated)
 //! scenario::build_run(config, name)     → RunSetup { curriculum, teacher, PpoStudent, drone envs }
-//! runner::run(setup, Start::Fresh(out)) → run directory: config.toml, iterations.csv, eval.csv,
+//! runner::run(setup, Start::Fresh(out)) → run directory: config.toml, iterations.csv,
+//!                                         teacher.csv, eval.csv,
 //!                                         checkpoints/{best_return,best_frac_tmax,last}.ckpt,
 //!                                         summary.json
 //! ```
@@ -41,9 +42,12 @@
 //! - [`load`]: files, `base` inheritance, `--set`, errors naming the field.
 //! - [`student`]: the `Student` seam the loop trains; [`ppo_student`]: ficl-agent's PPO behind it.
 //! - [`scenario`]: the drone environments, teacher and student built from a config.
-//! - [`runner`]: the outer loop, evaluation, budgets, resume, Ctrl-C.
-//! - [`run_dir`]: directory layout and atomic writes; [`checkpoint`]: run checkpoints.
-//! - [`metrics`]: `iterations.csv`, `eval.csv`, `generalisation.csv` columns.
+//! - [`runner`]: the outer loop (collect → update → observe → log → evaluate → checkpoint),
+//!   budgets, resume, Ctrl-C; [`rollout`]: the collect phase of each schedule and evaluation
+//!   episodes; [`clock`]: measured or modelled times.
+//! - [`run_logs`]: the run directory's files as the loop writes them; [`run_dir`]: directory
+//!   layout and atomic writes; [`checkpoint`]: run checkpoints.
+//! - [`metrics`]: `iterations.csv`, `teacher.csv`, `eval.csv`, `generalisation.csv` columns.
 //! - [`summary`]: convergence points (SPEC §5) → `summary.json`.
 //! - [`eval`]: the generalisation matrix (`ficl eval`).
 //! - [`compare`]: methods × seeds.
@@ -51,6 +55,7 @@
 //!   the machine stamp every figure carries.
 
 pub mod checkpoint;
+pub mod clock;
 pub mod compare;
 pub mod config;
 pub mod eval;
@@ -60,7 +65,9 @@ pub mod metrics;
 pub mod plots;
 pub mod ppo_student;
 pub mod report;
+pub mod rollout;
 pub mod run_dir;
+pub mod run_logs;
 pub mod runner;
 pub mod scenario;
 pub mod stats;

@@ -1,4 +1,5 @@
-//! The run's metrics files: `iterations.csv` and `eval.csv` — their columns, writing, reading.
+//! The run's metrics files: `iterations.csv`, `teacher.csv` and `eval.csv` — their columns,
+//! writing, reading.
 //!
 //! Column names follow CleanRL's where one exists (`policy_loss`, `value_loss`, `entropy`,
 //! `approx_kl`, `clipfrac`, `explained_variance`, `learning_rate`, `steps_per_s` ≈ SPS).
@@ -10,15 +11,21 @@
 //! | column | meaning |
 //! | --- | --- |
 //! | iteration | outer iteration index `i` |
-//! | task, difficulty, fidelity | the task the teacher picked: id and level names |
+//! | task, difficulty, fidelity | the task the teacher picked: id and level names (iteration schedule); empty, `mixed`, `mixed` with the episode schedule |
 //! | steps, episodes | env steps collected and whole episodes finished this iteration |
 //! | mean_return, mean_length, success_rate | over this iteration's finished episodes |
-//! | cost_per_step | measured sampling seconds per step (rollout incl. inference and rendering / steps); sent to the teacher |
+//! | cost_per_step | sampling seconds per step (rollout incl. inference and rendering / steps) |
 //! | sample_s, update_s | this iteration's rollout and PPO-update seconds |
 //! | cum_sample_s, cum_update_s, cum_train_s, cum_steps | running totals after this iteration |
 //! | steps_per_s | `steps / (sample_s + update_s)` |
 //! | policy_loss … learning_rate | the PPO update's metrics |
 //! | q_0 … q_{n−1}, p_0 … p_{n−1} | teacher Q-values and sampling probabilities per task id *after* observing this iteration |
+//!
+//! `teacher.csv`, one row per observation of the teacher — one per iteration with the
+//! iteration schedule, one per task that finished episodes in the iteration with the episode
+//! schedule: `iteration, cum_steps, task, difficulty, fidelity, episodes, mean_return,
+//! cost_per_step` (that task's own seconds per step, what the teacher saw), then `q_*`, `p_*`
+//! right after the observation. A resumed run rebuilds its teacher by replaying this file.
 //!
 //! `eval.csv`, one row per evaluation (iteration 0 = before training):
 //! `iteration, cum_train_s, cum_sample_s, cum_steps, episodes, mean_return, std_return,
@@ -48,7 +55,9 @@ pub struct UpdateMetrics {
 #[derive(Clone, Debug, PartialEq)]
 pub struct IterationRow {
     pub iteration: u64,
-    pub task: usize,
+    /// The iteration's task (thesis schedule); `None` when every environment drew its own
+    /// (episode schedule), and then `difficulty` and `fidelity` read `mixed`.
+    pub task: Option<usize>,
     pub difficulty: String,
     pub fidelity: String,
     pub steps: u64,
@@ -144,7 +153,7 @@ impl IterationRow {
         let u = &self.update;
         let mut r = vec![
             self.iteration.to_string(),
-            self.task.to_string(),
+            self.task.map_or(String::new(), |t| t.to_string()),
             self.difficulty.clone(),
             self.fidelity.clone(),
             self.steps.to_string(),
@@ -177,7 +186,10 @@ impl IterationRow {
         let (q, p) = rec.q_and_p()?;
         Ok(IterationRow {
             iteration: rec.u64("iteration")?,
-            task: rec.u64("task")? as usize,
+            task: match rec.str("task")? {
+                "" => None,
+                _ => Some(rec.u64("task")? as usize),
+            },
             difficulty: rec.str("difficulty")?.to_string(),
             fidelity: rec.str("fidelity")?.to_string(),
             steps: rec.u64("steps")?,
@@ -543,7 +555,7 @@ pub(crate) mod tests {
     pub(crate) fn iter_row(i: u64, task: usize, n: usize) -> IterationRow {
         IterationRow {
             iteration: i,
-            task,
+            task: Some(task),
             difficulty: "near".into(),
             fidelity: "LF1".into(),
             steps: 100,
@@ -586,6 +598,48 @@ pub(crate) mod tests {
             .unwrap()
             .ends_with(",q_0,q_1,q_2,p_0,p_1,p_2"));
         assert_eq!(read_iterations(&p).unwrap(), rows);
+        // A mixed iteration (episode schedule) has no task id.
+        let mixed = IterationRow {
+            task: None,
+            difficulty: "mixed".into(),
+            fidelity: "mixed".into(),
+            ..iter_row(4, 0, 3)
+        };
+        let mut sink = CsvSink::resume(&p, &iteration_columns(3), 3).unwrap();
+        sink.write_iteration(&mixed).unwrap();
+        drop(sink);
+        assert!(std::fs::read_to_string(&p)
+            .unwrap()
+            .contains("\n4,,mixed,mixed,"));
+        assert_eq!(read_iterations(&p).unwrap()[3], mixed);
+    }
+
+    #[test]
+    fn teacher_rows_round_trip_with_documented_columns() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("teacher.csv");
+        let mut sink = CsvSink::create(&p, &teacher_columns(2)).unwrap();
+        let row = TeacherRow {
+            iteration: 3,
+            cum_steps: 4096,
+            task: 1,
+            difficulty: "far".into(),
+            fidelity: "LF1".into(),
+            episodes: 2,
+            mean_return: 0.125,
+            cost_per_step: 0.0002,
+            q: vec![0.5, -1.0],
+            p: vec![0.25, 0.75],
+        };
+        sink.write_teacher(&row).unwrap();
+        drop(sink);
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert_eq!(
+            text,
+            "iteration,cum_steps,task,difficulty,fidelity,episodes,mean_return,cost_per_step,q_0,q_1,p_0,p_1\n\
+             3,4096,1,far,LF1,2,0.125,0.0002,0.5,-1,0.25,0.75\n"
+        );
+        assert_eq!(read_teacher(&p).unwrap(), vec![row]);
     }
 
     #[test]

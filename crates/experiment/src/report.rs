@@ -26,10 +26,13 @@ use anyhow::{bail, Context, Result};
 
 use crate::machine::Machine;
 use crate::metrics::{
-    read_evals, read_generalisation, read_iterations, EvalRow, GenRow, IterationRow,
+    read_evals, read_generalisation, read_iterations, read_teacher, EvalRow, GenRow, IterationRow,
+    TeacherRow,
 };
 use crate::plots::{self, Curve, Heat, Scatter, Stack};
-use crate::run_dir::{CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE};
+use crate::run_dir::{
+    CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE, TEACHER_FILE,
+};
 use crate::stats::MeanCi;
 use crate::summary::{best_frac_tmax, best_return, Summary};
 
@@ -43,6 +46,9 @@ pub struct RunData {
     pub difficulties: Vec<String>,
     pub fidelities: Vec<String>,
     pub iterations: Vec<IterationRow>,
+    /// The teacher's observations (`teacher.csv`; for run directories written before it
+    /// existed, the iterations themselves).
+    pub teacher: Vec<TeacherRow>,
     pub evals: Vec<EvalRow>,
     pub generalisation: Vec<GenRow>,
     pub machine: Option<Machine>,
@@ -104,6 +110,11 @@ impl RunData {
         } else {
             Vec::new()
         };
+        let teacher = if dir.join(TEACHER_FILE).is_file() {
+            read_teacher(&dir.join(TEACHER_FILE))?
+        } else {
+            iterations.iter().filter_map(teacher_row_of).collect()
+        };
         let generalisation = if dir.join(GENERALISATION_FILE).is_file() {
             read_generalisation(&dir.join(GENERALISATION_FILE))?
         } else {
@@ -117,11 +128,28 @@ impl RunData {
             difficulties: names("difficulties"),
             fidelities: names("fidelities"),
             iterations,
+            teacher,
             evals: read_evals(&dir.join(EVAL_FILE))?,
             generalisation,
             machine: summary.map(|s| s.machine),
         })
     }
+}
+
+/// The teacher's observation in an iteration of the thesis schedule (which had one task).
+fn teacher_row_of(it: &IterationRow) -> Option<TeacherRow> {
+    Some(TeacherRow {
+        iteration: it.iteration,
+        cum_steps: it.cum_steps,
+        task: it.task?,
+        difficulty: it.difficulty.clone(),
+        fidelity: it.fidelity.clone(),
+        episodes: it.episodes,
+        mean_return: it.mean_return,
+        cost_per_step: it.cost_per_step,
+        q: it.q.clone(),
+        p: it.p.clone(),
+    })
 }
 
 /// Run directories under `dir` (up to three levels deep), sorted by path.
@@ -396,14 +424,14 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     }
 
     writeln!(md, "\n## Measured sampling cost per step\n")?;
-    writeln!(md, "Rollout seconds (simulation, rendering, policy inference) per environment step, mean over the iterations that trained on the task, all seeds.\n")?;
-    writeln!(md, "| method | task | iterations | ms per step |")?;
+    writeln!(md, "Rollout seconds (simulation, rendering, policy inference) per environment step, as the teacher saw them: mean over its observations of the task, all seeds.\n")?;
+    writeln!(md, "| method | task | observations | ms per step |")?;
     writeln!(md, "| --- | --- | --- | --- |")?;
     for (m, rs) in &groups {
         let mut per: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
         for r in rs {
-            for it in &r.iterations {
-                per.entry(it.task).or_default().push(it.cost_per_step * 1e3);
+            for t in &r.teacher {
+                per.entry(t.task).or_default().push(t.cost_per_step * 1e3);
             }
         }
         for (task, v) in per {
@@ -481,13 +509,28 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// Mean teacher probabilities per iteration index over a method's seeds.
+/// The teacher's probabilities after each iteration (after its last observation), as
+/// (iteration, p).
+fn probabilities_by_iteration(run: &RunData) -> Vec<(u64, &[f64])> {
+    let mut out: Vec<(u64, &[f64])> = Vec::new();
+    for t in &run.teacher {
+        match out.last_mut() {
+            Some(last) if last.0 == t.iteration => last.1 = &t.p,
+            _ => out.push((t.iteration, &t.p)),
+        }
+    }
+    out
+}
+
+/// Mean teacher probabilities per iteration index over a method's seeds (`teacher.csv`).
 fn teacher_stack(method: &str, runs: &[&RunData]) -> Stack {
-    let n_iter = runs.iter().map(|r| r.iterations.len()).min().unwrap_or(0);
-    let n_tasks = runs
+    let per_run: Vec<Vec<(u64, &[f64])>> =
+        runs.iter().map(|r| probabilities_by_iteration(r)).collect();
+    let n_iter = per_run.iter().map(Vec::len).min().unwrap_or(0);
+    let n_tasks = per_run
         .first()
-        .and_then(|r| r.iterations.first())
-        .map_or(0, |it| it.p.len());
+        .and_then(|r| r.first())
+        .map_or(0, |(_, p)| p.len());
     let mut stack = Stack {
         label: method.to_string(),
         ..Stack::default()
@@ -496,27 +539,26 @@ fn teacher_stack(method: &str, runs: &[&RunData]) -> Stack {
         let label = runs[0].task_label(k);
         let heights = (0..n_iter)
             .map(|j| {
-                runs.iter()
-                    .map(|r| r.iterations[j].p.get(k).copied().unwrap_or(0.0))
+                per_run
+                    .iter()
+                    .map(|r| r[j].1.get(k).copied().unwrap_or(0.0))
                     .sum::<f64>()
                     / runs.len() as f64
             })
             .collect();
         stack.layers.push((label, heights));
     }
-    stack.x = (0..n_iter)
-        .map(|j| runs[0].iterations[j].iteration as f64)
-        .collect();
+    stack.x = (0..n_iter).map(|j| per_run[0][j].0 as f64).collect();
     stack
 }
 
 fn cost_scatter(method: &str, runs: &[&RunData]) -> Scatter {
     let mut per: BTreeMap<usize, Vec<(f64, f64)>> = BTreeMap::new();
     for r in runs {
-        for it in &r.iterations {
-            per.entry(it.task)
+        for t in &r.teacher {
+            per.entry(t.task)
                 .or_default()
-                .push((it.iteration as f64, it.cost_per_step));
+                .push((t.iteration as f64, t.cost_per_step));
         }
     }
     Scatter {

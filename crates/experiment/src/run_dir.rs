@@ -22,6 +22,7 @@ use anyhow::{bail, Context, Result};
 pub const CONFIG_FILE: &str = "config.toml";
 pub const ITERATIONS_FILE: &str = "iterations.csv";
 pub const EVAL_FILE: &str = "eval.csv";
+pub const TEACHER_FILE: &str = "teacher.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 pub const GENERALISATION_FILE: &str = "generalisation.csv";
 pub const CHECKPOINT_DIR: &str = "checkpoints";
@@ -76,6 +77,9 @@ impl RunDir {
     }
     pub fn iterations(&self) -> PathBuf {
         self.root.join(ITERATIONS_FILE)
+    }
+    pub fn teacher(&self) -> PathBuf {
+        self.root.join(TEACHER_FILE)
     }
     pub fn eval(&self) -> PathBuf {
         self.root.join(EVAL_FILE)

@@ -1,25 +1,28 @@
-//! The outer loop: teacher → whole episodes → PPO update → outcome → evaluation → logs.
+//! The outer loop: collect → update → observe → log → evaluate → checkpoint, once per
+//! iteration, until the budget is spent.
 //!
 //! One outer iteration `i` (counting from 1):
 //!
-//! 1. the teacher samples a task `a`;
-//! 2. every environment of the `VecEnv` starts an episode of `a`; they run, auto-resetting,
-//!    until at least `run.min_steps_per_iteration` steps are collected, then no new episode
-//!    starts and the iteration ends when the last running one does — so the iteration holds
-//!    **only whole episodes**, at least one per environment (DESIGN.md). Only the environments
-//!    still running are passed to the policy;
-//! 3. the student updates on them (`update_s`);
-//! 4. the teacher observes `Outcome { task, i, mean return over the iteration's episodes,
-//!    cost = rollout seconds / steps }` — rollout seconds include simulation, rendering and
-//!    policy inference, and are measured for every method, also those that ignore them;
-//! 5. every `eval_every` iterations, whenever the training seconds cross a multiple of
-//!    `eval_every_train_s` (if set), before training and at the end, the deterministic
-//!    policy runs `eval_episodes` episodes of the target task on a separate `VecEnv` whose
-//!    seed is the same at every evaluation (every evaluation sees the same goals); its time is
-//!    logged as `eval_s` and never charged to the training cost;
-//! 6. the rows go to `iterations.csv` / `eval.csv` (flushed), better evaluations replace
-//!    `best_return` / `best_frac_tmax`, and `last` is rewritten — so a killed run loses at most
-//!    the iteration in progress.
+//! 1. **collect** (`rollout`): with `run.schedule = "iteration"` (the thesis schedule) the
+//!    teacher samples one task and every environment runs whole episodes of it, at least one each
+//!    and at least `run.min_steps_per_iteration` steps in all; with `"episode"` (SPEC §8.1) every
+//!    environment takes `run.rollout_steps` steps and draws its own task from the teacher at each
+//!    reset, its episodes running on across iterations. Rollout seconds include simulation,
+//!    rendering and policy inference, and are measured for every method, also those that ignore
+//!    them;
+//! 2. **update**: the student learns from the iteration's steps (`update_s`);
+//! 3. **observe**: the teacher sees one `Outcome { task, i, mean return, cost per step }` per
+//!    task that finished episodes — the iteration's task, or with the episode schedule every task
+//!    with finished episodes, each with its own cost (`Rollout::task_costs`) — and each
+//!    observation becomes a row of `teacher.csv`;
+//! 4. **log**: a row of `iterations.csv`;
+//! 5. **evaluate**: every `eval_every` iterations, whenever the training seconds cross a multiple
+//!    of `eval_every_train_s` (if set), before training and at the end, the deterministic policy
+//!    runs `eval_episodes` episodes of the target task on a separate `VecEnv` whose seed is the
+//!    same at every evaluation; its time is logged as `eval_s` and never charged to the training
+//!    cost; better evaluations replace `best_return` / `best_frac_tmax`;
+//! 6. **checkpoint**: `last` is rewritten, so a killed run loses at most the iteration in
+//!    progress.
 //!
 //! The run ends at the first budget limit reached (iterations, env steps, training seconds), at
 //! Ctrl-C (the stop flag: a rollout in progress is dropped and the logs and `last` describe the
@@ -28,34 +31,37 @@
 //! keeps the last good parameters). `summary.json` is written in every case.
 //!
 //! With `run.fixed_cost` every time is modelled from step counts instead of measured, which
-//! makes `iterations.csv` and `eval.csv` reproducible bit for bit. The training environments
-//! are re-seeded from (run seed, iteration) at the start of every iteration, so a resumed run
-//! draws the same episodes as an uninterrupted one and, with fixed costs, writes the same logs
-//! (learning-rate annealing follows the budget, so it must not change between the legs).
+//! makes the logs reproducible bit for bit. The training environments are re-seeded from (run
+//! seed, iteration) at the start of every iteration, and with the episode schedule the episodes
+//! in progress are part of the checkpoint, so a resumed run draws the same episodes as an
+//! uninterrupted one and, with fixed costs, writes the same logs (learning-rate annealing follows
+//! the budget, so it must not change between the legs).
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{Context, Result};
 use ficl_core::curriculum::Curriculum;
 use ficl_core::env::Env;
 use ficl_core::teacher::{Outcome, Teacher};
-use ficl_core::vec_env::{AutoReset, EpisodeStats, VecEnv};
+use ficl_core::vec_env::VecEnv;
 use ficl_core::TaskId;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::checkpoint::{self, RunnerState};
-use crate::config::ExperimentConfig;
+use crate::checkpoint::RunnerState;
+use crate::clock::Clock;
+use crate::config::{ExperimentConfig, Schedule, Spent};
 use crate::machine::Machine;
-use crate::metrics::{
-    eval_columns, iteration_columns, read_iterations, CsvSink, EvalRow, IterationRow,
+use crate::metrics::{EvalRow, IterationRow, TeacherRow};
+use crate::rollout::{
+    collect_steps, collect_whole_episodes, evaluate, EvalPlan, EvalStats, Rollout,
 };
-use crate::run_dir::{write_atomic, RunDir};
-use crate::student::{StepRecord, Student};
+use crate::run_logs::RunLogs;
+use crate::student::Student;
 use crate::summary::Summary;
 
 /// Makes `n` environments that know every task id of the run's curriculum.
@@ -99,48 +105,10 @@ pub struct RunOutcome {
     pub interrupted: bool,
 }
 
-/// Thrown inside the loop when the stop flag is seen.
-#[derive(Debug)]
-struct Interrupted;
-impl std::fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "interrupted")
-    }
-}
-impl std::error::Error for Interrupted {}
-
-/// Result of one evaluation.
-#[derive(Clone, Debug, PartialEq)]
-pub struct EvalStats {
-    pub episodes: u64,
-    pub mean_return: f64,
-    pub std_return: f64,
-    pub mean_frac_tmax: f64,
-    pub success_rate: f64,
-    pub mean_length: f64,
-    pub steps: u64,
-}
-
-impl EvalStats {
-    /// Aggregates finished episodes (SPEC §5: mean return, mean `T/Tmax`).
-    pub fn of(episodes: &[EpisodeStats]) -> EvalStats {
-        let n = episodes.len().max(1) as f64;
-        let mean_return = episodes.iter().map(|e| e.episode_return).sum::<f64>() / n;
-        let var = episodes
-            .iter()
-            .map(|e| (e.episode_return - mean_return).powi(2))
-            .sum::<f64>()
-            / n;
-        EvalStats {
-            episodes: episodes.len() as u64,
-            mean_return,
-            std_return: var.sqrt(),
-            mean_frac_tmax: episodes.iter().map(|e| e.frac_time_limit()).sum::<f64>() / n,
-            success_rate: episodes.iter().filter(|e| e.goal_reached).count() as f64 / n,
-            mean_length: episodes.iter().map(|e| e.length as f64).sum::<f64>() / n,
-            steps: episodes.iter().map(|e| e.length as u64).sum(),
-        }
-    }
+/// Why the loop ended without an error.
+enum Ended {
+    Budget(&'static str),
+    Interrupted,
 }
 
 /// Seeds of the run's random streams, all derived from `run.seed`.
@@ -168,157 +136,9 @@ pub fn eval_seed(seed: u64) -> u64 {
     derive_seed(seed, STREAM_EVAL_ENVS, 0)
 }
 
-/// What one evaluation runs: `episodes` deterministic episodes of `task`, at most `num_envs`
-/// environments at a time on `threads` threads, environments seeded with `seed`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct EvalPlan {
-    pub task: TaskId,
-    pub episodes: usize,
-    pub num_envs: usize,
-    pub threads: usize,
-    pub seed: u64,
-}
-
-/// Runs `plan` with `student` on fresh environments and aggregates the episodes. Episodes are
-/// taken in environment order within each round, never by finishing time (that would favour
-/// short ones). Used by the loop (target task) and by `ficl eval` (every task).
-pub fn evaluate<E: Env>(
-    student: &mut dyn Student,
-    make_envs: &dyn Fn(usize) -> Result<Vec<E>>,
-    plan: &EvalPlan,
-    stop: &AtomicBool,
-) -> Result<EvalStats> {
-    let EvalPlan {
-        task,
-        episodes,
-        num_envs,
-        threads,
-        seed,
-    } = *plan;
-    let n = num_envs.min(episodes).max(1);
-    let mut vec = VecEnv::new(make_envs(n)?, threads, seed).map_err(|e| anyhow!("{e}"))?;
-    vec.set_auto_reset(AutoReset::Off);
-    let mut collected: Vec<EpisodeStats> = Vec::with_capacity(episodes);
-    let mut batch = Batch::new(&vec);
-    while collected.len() < episodes {
-        vec.reset_all(task)
-            .map_err(|e| anyhow!("evaluation: {e}"))?;
-        loop {
-            if stop.load(Ordering::Relaxed) {
-                return Err(Interrupted.into());
-            }
-            if !batch.gather(&vec) {
-                break;
-            }
-            let act = student.act(&batch.vectors, &batch.images, batch.idx.len(), true)?;
-            batch.scatter(&act.actions, vec.action_len());
-            vec.step(&batch.actions)
-                .map_err(|e| anyhow!("evaluation: {e}"))?;
-        }
-        let mut eps = vec.take_episodes();
-        eps.sort_by_key(|e| e.env);
-        let need = episodes - collected.len();
-        collected.extend(eps.into_iter().take(need));
-    }
-    Ok(EvalStats::of(&collected))
-}
-
-/// The observations of the environments still running, packed for the policy.
-struct Batch {
-    idx: Vec<usize>,
-    vectors: Vec<f32>,
-    images: Vec<u8>,
-    /// Full `n · action_len` action buffer (zeros for inactive environments).
-    actions: Vec<f32>,
-    vl: usize,
-    il: usize,
-}
-
-impl Batch {
-    fn new<E: Env>(vec: &VecEnv<E>) -> Batch {
-        let spec = vec.obs_spec();
-        Batch {
-            idx: Vec::with_capacity(vec.len()),
-            vectors: Vec::new(),
-            images: Vec::new(),
-            actions: vec![0.0; vec.len() * vec.action_len()],
-            vl: spec.vector_len,
-            il: spec.image_len(),
-        }
-    }
-
-    /// Packs the active environments' observations; false when none is active.
-    fn gather<E: Env>(&mut self, vec: &VecEnv<E>) -> bool {
-        self.idx.clear();
-        self.idx.extend(
-            vec.active()
-                .iter()
-                .enumerate()
-                .filter(|(_, a)| **a)
-                .map(|(i, _)| i),
-        );
-        self.vectors.clear();
-        self.images.clear();
-        let (v, im) = (vec.vectors(), vec.images());
-        for &i in &self.idx {
-            self.vectors
-                .extend_from_slice(&v[i * self.vl..(i + 1) * self.vl]);
-            self.images
-                .extend_from_slice(&im[i * self.il..(i + 1) * self.il]);
-        }
-        !self.idx.is_empty()
-    }
-
-    fn scatter(&mut self, packed: &[f32], al: usize) {
-        self.actions.fill(0.0);
-        for (k, &i) in self.idx.iter().enumerate() {
-            self.actions[i * al..(i + 1) * al].copy_from_slice(&packed[k * al..(k + 1) * al]);
-        }
-    }
-}
-
-/// Times of the run: measured, or modelled from step counts (`run.fixed_cost`).
-struct Clock {
-    /// Seconds per step by task id, when fixed.
-    fixed_sample: Option<Vec<f64>>,
-    fixed_update: f64,
-}
-
-impl Clock {
-    fn new(config: &ExperimentConfig, curriculum: &Curriculum) -> Result<Clock> {
-        let Some(fc) = &config.run.fixed_cost else {
-            return Ok(Clock {
-                fixed_sample: None,
-                fixed_update: 0.0,
-            });
-        };
-        let mut per_task = Vec::with_capacity(curriculum.len());
-        for t in curriculum.tasks() {
-            let name = &curriculum.fidelities()[t.fidelity];
-            let c = fc.sample_s_per_step.get(name).copied().ok_or_else(|| {
-                anyhow!("run.fixed_cost.sample_s_per_step has no entry for fidelity {name:?}")
-            })?;
-            per_task.push(c);
-        }
-        Ok(Clock {
-            fixed_sample: Some(per_task),
-            fixed_update: fc.update_s_per_step,
-        })
-    }
-
-    fn sample_s(&self, measured: f64, task: TaskId, steps: u64) -> f64 {
-        match &self.fixed_sample {
-            Some(c) => c[task.0] * steps as f64,
-            None => measured,
-        }
-    }
-
-    fn update_s(&self, measured: f64, steps: u64) -> f64 {
-        match &self.fixed_sample {
-            Some(_) => self.fixed_update * steps as f64,
-            None => measured,
-        }
-    }
+/// Seed of the training environments for iteration `i`.
+fn train_env_seed(seed: u64, i: u64) -> u64 {
+    derive_seed(seed, STREAM_TRAIN_ENVS, i)
 }
 
 /// Trains one run to its budget. See the module docs for the loop.
@@ -331,349 +151,429 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
         mut student,
         make_envs,
     } = setup;
-    let rc = &config.run;
-    let threads = rc.threads as usize;
     let n_tasks = curriculum.len();
-    let target = curriculum.target();
-    let clock = Clock::new(&config, &curriculum)?;
-    let machine = Machine::current();
-
-    // Run directory, logs and state: fresh, or restored from `last`.
-    let (dir, mut state, mut iter_rows, mut eval_rows, mut iter_sink, mut eval_sink) = match &start
-    {
-        Start::Fresh(out) => {
-            let dir = RunDir::create(out, &rc.method, &config_name, rc.seed)?;
-            let text = toml::to_string(&config).context("while serialising the resolved config")?;
-            write_atomic(&dir.config(), text.as_bytes())?;
-            let is = CsvSink::create(&dir.iterations(), &iteration_columns(n_tasks))?;
-            let es = CsvSink::create(&dir.eval(), &eval_columns())?;
-            (dir, RunnerState::default(), Vec::new(), Vec::new(), is, es)
-        }
+    let (mut logs, state) = match &start {
+        Start::Fresh(out) => (
+            RunLogs::create(out, &config, &config_name, n_tasks)?,
+            RunnerState::default(),
+        ),
         Start::Resume(path) => {
-            let dir = RunDir::open(path)?;
-            let last = dir.checkpoint("last");
-            if !last.is_file() {
-                bail!(
-                    "{} has no checkpoints/last.ckpt (the run stopped before its first iteration ended); start it again instead",
-                    path.display()
-                );
-            }
-            let (state, bytes) = checkpoint::read(&last)?;
+            let (logs, resumed) = RunLogs::resume(path, n_tasks)?;
             student
-                .load_bytes(&bytes)
+                .load_bytes(&resumed.student)
                 .context("while restoring the student from checkpoints/last.ckpt")?;
-            let is = CsvSink::resume(
-                &dir.iterations(),
-                &iteration_columns(n_tasks),
-                state.iteration,
-            )?;
-            let es = CsvSink::resume(&dir.eval(), &eval_columns(), state.iteration)?;
-            let iters = read_iterations(&dir.iterations())?;
-            let evals = crate::metrics::read_evals(&dir.eval())?;
-            if iters.len() as u64 != state.iteration {
-                bail!(
-                    "{} has {} iteration rows up to the checkpoint's iteration {}; cannot resume consistently",
-                    dir.iterations().display(),
-                    iters.len(),
-                    state.iteration
-                );
-            }
             // The teacher is deterministic given its outcomes: replay them.
-            for r in &iters {
-                teacher.observe(&Outcome {
-                    task: TaskId(r.task),
-                    iteration: r.iteration,
-                    mean_return: r.mean_return,
-                    cost: r.cost_per_step,
-                });
+            for outcome in &resumed.teacher_outcomes {
+                teacher.observe(outcome);
             }
-            (dir, state, iters, evals, is, es)
+            (logs, resumed.state)
         }
     };
-    let resumed_at = state.iteration;
-    let mut rng = ChaCha8Rng::seed_from_u64(teacher_seed(rc.seed));
-    if let Ok(pos) = state.rng_word_pos.parse::<u128>() {
-        rng.set_word_pos(pos);
+    let mut outer = OuterLoop::new(
+        &config,
+        &curriculum,
+        &*make_envs,
+        state,
+        &options,
+        logs.root(),
+    )?;
+    let ended = outer.train(&mut logs, &mut *teacher, &mut *student, &start);
+    outer.bar.finish_and_clear();
+
+    let (stop_reason, interrupted) = match &ended {
+        Ok(Ended::Budget(reason)) => (reason.to_string(), false),
+        Ok(Ended::Interrupted) => ("interrupted".to_string(), true),
+        Err(e) => (format!("error: {e:#}"), false),
+    };
+    let rc = &config.run;
+    let summary = Summary::from_rows(
+        &rc.method,
+        &config_name,
+        rc.seed,
+        Machine::current(),
+        &stop_reason,
+        &logs.iterations,
+        &logs.evals,
+    );
+    logs.write_summary(&summary)?;
+    let root = logs.root().display();
+    if let Err(e) = ended {
+        return Err(e.context(format!(
+            "run {root} stopped at iteration {}; checkpoints/last.ckpt holds the last good state (resume with `ficl train --resume {root}`)",
+            outer.state.iteration + 1,
+        )));
+    }
+    Ok(RunOutcome {
+        dir: logs.root().to_path_buf(),
+        summary,
+        interrupted,
+    })
+}
+
+/// The loop's working state: the training environments, the teacher's RNG, the clock.
+struct OuterLoop<'a, E: Env> {
+    config: &'a ExperimentConfig,
+    curriculum: &'a Curriculum,
+    make_envs: &'a dyn Fn(usize) -> Result<Vec<E>>,
+    clock: Clock,
+    /// Where the run stands after the last completed iteration (what `last` holds).
+    state: RunnerState,
+    envs: VecEnv<E>,
+    /// Episode schedule: whether `envs` hold episodes in progress.
+    envs_running: bool,
+    /// Draws the teacher's tasks.
+    rng: ChaCha8Rng,
+    stop: Arc<AtomicBool>,
+    bar: ProgressBar,
+}
+
+impl<'a, E: Env> OuterLoop<'a, E> {
+    fn new(
+        config: &'a ExperimentConfig,
+        curriculum: &'a Curriculum,
+        make_envs: &'a dyn Fn(usize) -> Result<Vec<E>>,
+        state: RunnerState,
+        options: &RunOptions,
+        dir: &Path,
+    ) -> Result<Self> {
+        let rc = &config.run;
+        let mut rng = ChaCha8Rng::seed_from_u64(teacher_seed(rc.seed));
+        if let Ok(pos) = state.rng_word_pos.parse::<u128>() {
+            rng.set_word_pos(pos);
+        }
+        let mut envs = VecEnv::new(
+            make_envs(rc.num_envs as usize)?,
+            rc.threads as usize,
+            train_env_seed(rc.seed, state.iteration),
+        )?;
+        let envs_running = !state.envs.is_empty();
+        if envs_running {
+            envs.restore_episodes(&state.envs)
+                .context("while restoring the episodes in progress from checkpoints/last.ckpt")?;
+        }
+        let bar = progress_bar(config, options, dir);
+        bar.set_position(config.run.budget.progress(&spent(&state)).1);
+        Ok(OuterLoop {
+            config,
+            curriculum,
+            make_envs,
+            clock: Clock::new(config, curriculum)?,
+            state,
+            envs,
+            envs_running,
+            rng,
+            stop: options.stop.clone(),
+            bar,
+        })
     }
 
-    // Training environments: re-seeded from (seed, iteration) before every iteration, so a
-    // resumed run draws the same episodes as an uninterrupted one.
-    let mut vec = VecEnv::new(
-        make_envs(rc.num_envs as usize)?,
-        threads,
-        derive_seed(rc.seed, STREAM_TRAIN_ENVS, resumed_at),
-    )
-    .map_err(|e| anyhow!("{e}"))?;
-    let al = vec.action_len();
-    let mut batch = Batch::new(&vec);
-
-    let bar = progress_bar(&config, &options, &dir);
-    bar.set_position(progress_position(&config, &state));
-    let stop = options.stop.clone();
-
-    let budget = &rc.budget;
-    let progress_of = |s: &RunnerState| -> f64 {
-        let mut p: f64 = 0.0;
-        if let Some(n) = budget.iterations {
-            p = p.max(s.iteration as f64 / n as f64);
-        }
-        if let Some(n) = budget.env_steps {
-            p = p.max(s.cum_steps as f64 / n as f64);
-        }
-        if let Some(t) = budget.train_seconds {
-            p = p.max((s.cum_sample_s + s.cum_update_s) / t);
-        }
-        p.clamp(0.0, 1.0)
-    };
-    let exhausted = |s: &RunnerState| -> Option<&'static str> {
-        if budget.iterations.is_some_and(|n| s.iteration >= n as u64) {
-            return Some("budget: iterations");
-        }
-        if budget.env_steps.is_some_and(|n| s.cum_steps >= n as u64) {
-            return Some("budget: env_steps");
-        }
-        if budget
-            .train_seconds
-            .is_some_and(|t| s.cum_sample_s + s.cum_update_s >= t)
-        {
-            return Some("budget: train_seconds");
-        }
-        None
-    };
-
-    let write_ckpt = |name: &str, state: &RunnerState, student: &dyn Student| -> Result<()> {
-        let bytes = student.to_bytes()?;
-        write_atomic(&dir.checkpoint(name), &checkpoint::encode(state, &bytes))
-    };
-
-    // One evaluation on the target task, logged and checkpointed.
-    let do_eval = |state: &mut RunnerState,
-                   student: &mut dyn Student,
-                   eval_rows: &mut Vec<EvalRow>,
-                   eval_sink: &mut CsvSink|
-     -> Result<EvalRow> {
-        let t0 = Instant::now();
-        let plan = EvalPlan {
-            task: target,
-            episodes: rc.eval_episodes as usize,
-            num_envs: rc.num_envs as usize,
-            threads,
-            seed: eval_seed(rc.seed),
-        };
-        let ev = evaluate(student, &*make_envs, &plan, &stop)?;
-        let eval_s = match &clock.fixed_sample {
-            Some(c) => c[target.0] * ev.steps as f64,
-            None => t0.elapsed().as_secs_f64(),
-        };
-        let row = EvalRow {
-            iteration: state.iteration,
-            cum_train_s: state.cum_sample_s + state.cum_update_s,
-            cum_sample_s: state.cum_sample_s,
-            cum_steps: state.cum_steps,
-            episodes: ev.episodes,
-            mean_return: ev.mean_return,
-            std_return: ev.std_return,
-            mean_frac_tmax: ev.mean_frac_tmax,
-            success_rate: ev.success_rate,
-            mean_length: ev.mean_length,
-            eval_s,
-        };
-        eval_sink.write_eval(&row)?;
-        eval_rows.push(row.clone());
-        state.last_eval = Some(state.iteration);
-        if state.best_return.is_none_or(|(b, _)| row.mean_return > b) {
-            state.best_return = Some((row.mean_return, row.iteration));
-            write_ckpt("best_return", state, student)?;
-        }
-        if state
-            .best_frac_tmax
-            .is_none_or(|(b, _)| row.mean_frac_tmax < b)
-        {
-            state.best_frac_tmax = Some((row.mean_frac_tmax, row.iteration));
-            write_ckpt("best_frac_tmax", state, student)?;
-        }
-        Ok(row)
-    };
-
-    let mut last_eval_return = eval_rows.last().map(|e| e.mean_return);
-    let result: Result<&'static str> = (|| {
+    /// Iterations until the budget is spent or the stop flag is raised.
+    fn train(
+        &mut self,
+        logs: &mut RunLogs,
+        teacher: &mut dyn Teacher,
+        student: &mut dyn Student,
+        start: &Start,
+    ) -> Result<Ended> {
+        let config = self.config;
+        let rc = &config.run;
         if matches!(start, Start::Fresh(_)) {
-            let row = do_eval(&mut state, &mut *student, &mut eval_rows, &mut eval_sink)?;
-            last_eval_return = Some(row.mean_return);
-            state.rng_word_pos = rng.get_word_pos().to_string();
-            write_ckpt("last", &state, &*student)?;
+            if self.evaluate(logs, student)?.is_none() {
+                return Ok(Ended::Interrupted);
+            }
+            self.checkpoint(logs, student)?;
         }
-        loop {
-            if let Some(reason) = exhausted(&state) {
-                return Ok(reason);
+        for i in self.state.iteration + 1.. {
+            if let Some(reason) = rc.budget.exhausted(&spent(&self.state)) {
+                return Ok(Ended::Budget(reason));
             }
-            let i = state.iteration + 1;
-            let task = teacher.sample(&mut rng);
-            let label = curriculum.label(task).unwrap_or_else(|| task.to_string());
-            bar.set_message(format!(
-                "it {i} · {label} · eval {}",
-                fmt_opt(last_eval_return)
-            ));
 
-            // Rollout: whole episodes of `task`.
-            let t0 = Instant::now();
-            vec.set_auto_reset(AutoReset::On);
-            vec.reseed(derive_seed(rc.seed, STREAM_TRAIN_ENVS, i));
-            vec.reset_all(task)
-                .map_err(|e| anyhow!("iteration {i}: {e}"))?;
-            let min_steps = rc.min_steps_per_iteration as u64;
-            let mut steps = 0u64;
-            while batch.gather(&vec) {
-                if stop.load(Ordering::Relaxed) {
-                    return Err(Interrupted.into());
-                }
-                let k = batch.idx.len();
-                if steps + k as u64 >= min_steps {
-                    vec.set_auto_reset(AutoReset::Off);
-                }
-                let act = student.act(&batch.vectors, &batch.images, k, false)?;
-                batch.scatter(&act.actions, al);
-                vec.step(&batch.actions)
-                    .map_err(|e| anyhow!("iteration {i}: {e}"))?;
-                let (vl, il) = (batch.vl, batch.il);
-                for (j, &e) in batch.idx.iter().enumerate() {
-                    student.record(
-                        e,
-                        &StepRecord {
-                            vector: &batch.vectors[j * vl..(j + 1) * vl],
-                            image: &batch.images[j * il..(j + 1) * il],
-                            sample: &act.samples[j * al..(j + 1) * al],
-                            log_prob: act.log_probs[j],
-                            value: act.values[j],
-                            reward: vec.rewards()[e],
-                            terminated: vec.terminated()[e],
-                            truncated: vec.truncated()[e],
-                            final_vector: vec.final_vector(e),
-                            final_image: vec.final_image(e),
-                        },
-                    )?;
-                }
-                steps += k as u64;
-            }
-            let (vl, il) = (batch.vl, batch.il);
-            for e in 0..vec.len() {
-                student.cut(
-                    e,
-                    &vec.vectors()[e * vl..(e + 1) * vl],
-                    &vec.images()[e * il..(e + 1) * il],
-                )?;
-            }
-            let episodes = vec.take_episodes();
-            let measured_sample = t0.elapsed().as_secs_f64();
-            let stats = EvalStats::of(&episodes);
-
-            // Update.
-            let t1 = Instant::now();
-            let update = student
-                .update(progress_of(&state))
-                .with_context(|| format!("PPO update of iteration {i} failed"))?;
-            let sample_s = clock.sample_s(measured_sample, task, steps);
-            let update_s = clock.update_s(t1.elapsed().as_secs_f64(), steps);
-
-            // Teacher.
-            let cost_per_step = sample_s / steps.max(1) as f64;
-            let outcome = Outcome {
-                task,
-                iteration: i,
-                mean_return: stats.mean_return,
-                cost: cost_per_step,
+            // 1. Collect.
+            let Some((rollout, task)) = self
+                .collect(i, teacher, student)
+                .with_context(|| format!("iteration {i}"))?
+            else {
+                return Ok(Ended::Interrupted);
             };
-            outcome
-                .validate(n_tasks)
-                .map_err(|e| anyhow!("iteration {i}: outcome for the teacher: {e}"))?;
-            teacher.observe(&outcome);
 
-            state.iteration = i;
-            state.cum_steps += steps;
-            state.cum_episodes += episodes.len() as u64;
-            state.cum_sample_s += sample_s;
-            state.cum_update_s += update_s;
-            let t = curriculum
-                .task(task)
-                .ok_or_else(|| anyhow!("teacher sampled task {task} outside the curriculum"))?;
-            let row = IterationRow {
+            // 2. Update.
+            let t0 = Instant::now();
+            let update = student
+                .update(rc.budget.fraction(&spent(&self.state)))
+                .with_context(|| format!("PPO update of iteration {i} failed"))?;
+            let sample_s = match task {
+                Some(task) => self.clock.sample_s(rollout.wall_s, task, rollout.steps),
+                None => rollout.sample_s(&self.clock),
+            };
+            let update_s = self
+                .clock
+                .update_s(t0.elapsed().as_secs_f64(), rollout.steps);
+            let cost_per_step = sample_s / rollout.steps.max(1) as f64;
+
+            // 3. Observe.
+            let cum_steps = self.state.cum_steps + rollout.steps;
+            let outcomes = match task {
+                Some(task) => vec![outcome_of(task, i, &rollout.episodes, cost_per_step)],
+                None => per_task_outcomes(i, &rollout, &self.clock),
+            };
+            for (outcome, episodes) in outcomes {
+                outcome
+                    .validate(teacher.n_tasks())
+                    .with_context(|| format!("iteration {i}: outcome for the teacher"))?;
+                teacher.observe(&outcome);
+                let (difficulty, fidelity) = self.level_names(Some(outcome.task))?;
+                logs.write_teacher(&TeacherRow {
+                    iteration: i,
+                    cum_steps,
+                    task: outcome.task.0,
+                    difficulty,
+                    fidelity,
+                    episodes,
+                    mean_return: outcome.mean_return,
+                    cost_per_step: outcome.cost,
+                    q: teacher.q_values(),
+                    p: teacher.probabilities(),
+                })?;
+            }
+
+            // 4. Log.
+            let s = &mut self.state;
+            s.iteration = i;
+            s.cum_steps = cum_steps;
+            s.cum_episodes += rollout.episodes.len() as u64;
+            s.cum_sample_s += sample_s;
+            s.cum_update_s += update_s;
+            let stats = EvalStats::of(&rollout.episodes);
+            let (difficulty, fidelity) = self.level_names(task)?;
+            let s = &self.state;
+            logs.write_iteration(IterationRow {
                 iteration: i,
-                task: task.0,
-                difficulty: curriculum.difficulties()[t.difficulty].clone(),
-                fidelity: curriculum.fidelities()[t.fidelity].clone(),
-                steps,
-                episodes: episodes.len() as u64,
+                task: task.map(|t| t.0),
+                difficulty,
+                fidelity,
+                steps: rollout.steps,
+                episodes: rollout.episodes.len() as u64,
                 mean_return: stats.mean_return,
                 mean_length: stats.mean_length,
                 success_rate: stats.success_rate,
                 cost_per_step,
                 sample_s,
                 update_s,
-                cum_sample_s: state.cum_sample_s,
-                cum_update_s: state.cum_update_s,
-                cum_train_s: state.cum_sample_s + state.cum_update_s,
-                cum_steps: state.cum_steps,
-                steps_per_s: steps as f64 / (sample_s + update_s).max(1e-12),
+                cum_sample_s: s.cum_sample_s,
+                cum_update_s: s.cum_update_s,
+                cum_train_s: s.cum_sample_s + s.cum_update_s,
+                cum_steps: s.cum_steps,
+                steps_per_s: rollout.steps as f64 / (sample_s + update_s).max(1e-12),
                 update,
                 q: teacher.q_values(),
                 p: teacher.probabilities(),
-            };
-            iter_sink.write_iteration(&row)?;
-            iter_rows.push(row);
+            })?;
+            self.bar.set_message(format!(
+                "it {i} · {} · eval {}",
+                self.label(task),
+                fmt_opt(logs.evals.last().map(|e| e.mean_return))
+            ));
 
-            let last_one = exhausted(&state).is_some();
-            state.rng_word_pos = rng.get_word_pos().to_string();
-            let train_s = state.cum_sample_s + state.cum_update_s;
-            let last_eval_s = eval_rows.last().map_or(0.0, |e| e.cum_train_s);
-            let by_time = rc
-                .eval_every_train_s
-                .is_some_and(|t| (train_s / t).floor() > (last_eval_s / t).floor());
-            if i % rc.eval_every as u64 == 0 || last_one || by_time {
-                match do_eval(&mut state, &mut *student, &mut eval_rows, &mut eval_sink) {
-                    Ok(row) => last_eval_return = Some(row.mean_return),
-                    Err(e) if e.is::<Interrupted>() => {
-                        // Ctrl-C during the evaluation: the iteration itself is complete and
-                        // logged, so checkpoint it; only this evaluation is skipped.
-                        write_ckpt("last", &state, &*student)?;
-                        return Err(e);
-                    }
-                    Err(e) => return Err(e),
-                }
+            // 5. Evaluate (a Ctrl-C here skips only the evaluation: the iteration is complete).
+            if self.evaluation_due(logs) && self.evaluate(logs, student)?.is_none() {
+                self.checkpoint(logs, student)?;
+                return Ok(Ended::Interrupted);
             }
-            write_ckpt("last", &state, &*student)?;
-            bar.set_position(progress_position(&config, &state));
-        }
-    })();
 
-    let (stop_reason, interrupted, error) = match result {
-        Ok(reason) => (reason.to_string(), false, None),
-        Err(e) if e.is::<Interrupted>() => ("interrupted".to_string(), true, None),
-        Err(e) => (format!("error: {e:#}"), false, Some(e)),
-    };
-    bar.finish_and_clear();
-    let summary = Summary::from_rows(
-        &rc.method,
-        &config_name,
-        rc.seed,
-        machine,
-        &stop_reason,
-        &iter_rows,
-        &eval_rows,
-    );
-    write_atomic(&dir.summary(), summary.to_json().as_bytes())?;
-    if let Some(e) = error {
-        return Err(e.context(format!(
-            "run {} stopped at iteration {}; checkpoints/last.ckpt holds the last good state (resume with `ficl train --resume {}`)",
-            dir.root().display(),
-            state.iteration + 1,
-            dir.root().display()
-        )));
+            // 6. Checkpoint.
+            self.checkpoint(logs, student)?;
+            self.bar
+                .set_position(rc.budget.progress(&spent(&self.state)).1);
+        }
+        unreachable!("the iteration counter does not overflow")
     }
-    Ok(RunOutcome {
-        dir: dir.root().to_path_buf(),
-        summary,
-        interrupted,
-    })
+
+    /// The collect phase of iteration `i` under the run's schedule, and the iteration's task
+    /// (`None` with the episode schedule). `None` when the stop flag was raised.
+    fn collect(
+        &mut self,
+        i: u64,
+        teacher: &mut dyn Teacher,
+        student: &mut dyn Student,
+    ) -> Result<Option<(Rollout, Option<TaskId>)>> {
+        let config = self.config;
+        let rc = &config.run;
+        let env_seed = train_env_seed(rc.seed, i);
+        match rc.schedule {
+            Schedule::Iteration => {
+                let task = teacher.sample(&mut self.rng);
+                self.bar
+                    .set_message(format!("it {i} · {}", self.label(Some(task))));
+                let rollout = collect_whole_episodes(
+                    &mut self.envs,
+                    student,
+                    task,
+                    rc.min_steps_per_iteration as u64,
+                    env_seed,
+                    teacher.n_tasks(),
+                    &self.stop,
+                )?;
+                Ok(rollout.map(|r| (r, Some(task))))
+            }
+            Schedule::Episode => {
+                let rollout = collect_steps(
+                    &mut self.envs,
+                    student,
+                    teacher,
+                    &mut self.rng,
+                    self.envs_running,
+                    rc.rollout_steps as u64,
+                    env_seed,
+                    &self.stop,
+                )?;
+                self.envs_running = true;
+                Ok(rollout.map(|r| (r, None)))
+            }
+        }
+    }
+
+    /// Whether iteration `state.iteration` (just logged) is followed by an evaluation.
+    fn evaluation_due(&self, logs: &RunLogs) -> bool {
+        let rc = &self.config.run;
+        let s = &self.state;
+        let last_one = rc.budget.exhausted(&spent(s)).is_some();
+        let train_s = s.cum_sample_s + s.cum_update_s;
+        let last_eval_s = logs.evals.last().map_or(0.0, |e| e.cum_train_s);
+        let by_time = rc
+            .eval_every_train_s
+            .is_some_and(|t| (train_s / t).floor() > (last_eval_s / t).floor());
+        s.iteration.is_multiple_of(rc.eval_every as u64) || last_one || by_time
+    }
+
+    /// One evaluation on the target task, logged, with the best checkpoints updated; `None`
+    /// when the stop flag was raised.
+    fn evaluate(&mut self, logs: &mut RunLogs, student: &mut dyn Student) -> Result<Option<()>> {
+        let config = self.config;
+        let rc = &config.run;
+        let target = self.curriculum.target();
+        let t0 = Instant::now();
+        let plan = EvalPlan {
+            task: target,
+            episodes: rc.eval_episodes as usize,
+            num_envs: rc.num_envs as usize,
+            threads: rc.threads as usize,
+            seed: eval_seed(rc.seed),
+        };
+        let Some(ev) = evaluate(student, self.make_envs, &plan, &self.stop)? else {
+            return Ok(None);
+        };
+        let s = &mut self.state;
+        let row = EvalRow {
+            iteration: s.iteration,
+            cum_train_s: s.cum_sample_s + s.cum_update_s,
+            cum_sample_s: s.cum_sample_s,
+            cum_steps: s.cum_steps,
+            episodes: ev.episodes,
+            mean_return: ev.mean_return,
+            std_return: ev.std_return,
+            mean_frac_tmax: ev.mean_frac_tmax,
+            success_rate: ev.success_rate,
+            mean_length: ev.mean_length,
+            eval_s: self
+                .clock
+                .fixed_step_s(target)
+                .map_or(t0.elapsed().as_secs_f64(), |c| c * ev.steps as f64),
+        };
+        s.last_eval = Some(s.iteration);
+        let better_return = s.best_return.is_none_or(|(b, _)| row.mean_return > b);
+        let better_frac = s.best_frac_tmax.is_none_or(|(b, _)| row.mean_frac_tmax < b);
+        if better_return {
+            s.best_return = Some((row.mean_return, row.iteration));
+        }
+        if better_frac {
+            s.best_frac_tmax = Some((row.mean_frac_tmax, row.iteration));
+        }
+        logs.write_eval(row)?;
+        if better_return {
+            logs.checkpoint("best_return", &self.state, student)?;
+        }
+        if better_frac {
+            logs.checkpoint("best_frac_tmax", &self.state, student)?;
+        }
+        Ok(Some(()))
+    }
+
+    /// Rewrites `last`: the runner state, the teacher RNG's position, the episodes in progress.
+    fn checkpoint(&mut self, logs: &RunLogs, student: &dyn Student) -> Result<()> {
+        self.state.rng_word_pos = self.rng.get_word_pos().to_string();
+        if self.envs_running {
+            self.state.envs = self.envs.save_episodes()?;
+        }
+        logs.checkpoint("last", &self.state, student)
+    }
+
+    /// Difficulty and fidelity names of `task`, or `mixed` for an iteration without one task.
+    fn level_names(&self, task: Option<TaskId>) -> Result<(String, String)> {
+        let Some(task) = task else {
+            return Ok(("mixed".into(), "mixed".into()));
+        };
+        let t = self
+            .curriculum
+            .task(task)
+            .with_context(|| format!("teacher sampled task {task} outside the curriculum"))?;
+        Ok((
+            self.curriculum.difficulties()[t.difficulty].clone(),
+            self.curriculum.fidelities()[t.fidelity].clone(),
+        ))
+    }
+
+    fn label(&self, task: Option<TaskId>) -> String {
+        match task {
+            Some(t) => self.curriculum.label(t).unwrap_or_else(|| t.to_string()),
+            None => "mixed".into(),
+        }
+    }
+}
+
+/// The budget spent by the iterations `state` describes.
+fn spent(state: &RunnerState) -> Spent {
+    Spent {
+        iterations: state.iteration,
+        env_steps: state.cum_steps,
+        train_seconds: state.cum_sample_s + state.cum_update_s,
+    }
+}
+
+/// The teacher's outcome of `task` from its finished `episodes`, with their count.
+fn outcome_of(
+    task: TaskId,
+    iteration: u64,
+    episodes: &[ficl_core::vec_env::EpisodeStats],
+    cost: f64,
+) -> (Outcome, u64) {
+    let outcome = Outcome {
+        task,
+        iteration,
+        mean_return: EvalStats::of(episodes).mean_return,
+        cost,
+    };
+    (outcome, episodes.len() as u64)
+}
+
+/// Episode schedule: one outcome per task with finished episodes, in task-id order, each with
+/// the mean return of those episodes and the task's own cost per step.
+fn per_task_outcomes(iteration: u64, rollout: &Rollout, clock: &Clock) -> Vec<(Outcome, u64)> {
+    let costs = rollout.task_costs(clock);
+    (0..rollout.task_steps.len())
+        .filter_map(|a| {
+            let episodes: Vec<_> = rollout
+                .episodes
+                .iter()
+                .filter(|e| e.task.0 == a)
+                .copied()
+                .collect();
+            if episodes.is_empty() {
+                return None;
+            }
+            let cost = costs[a]?;
+            Some(outcome_of(TaskId(a), iteration, &episodes, cost))
+        })
+        .collect()
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -681,21 +581,13 @@ fn fmt_opt(v: Option<f64>) -> String {
 }
 
 /// Progress bar over the run's primary budget (iterations, else steps, else seconds).
-fn progress_bar(config: &ExperimentConfig, options: &RunOptions, dir: &RunDir) -> ProgressBar {
-    let b = &config.run.budget;
-    let (len, unit) = if let Some(n) = b.iterations {
-        (n as u64, "it")
-    } else if let Some(n) = b.env_steps {
-        (n as u64, "steps")
-    } else {
-        (b.train_seconds.unwrap_or(1.0).ceil() as u64, "train s")
-    };
+fn progress_bar(config: &ExperimentConfig, options: &RunOptions, dir: &Path) -> ProgressBar {
+    let (len, _, unit) = config.run.budget.progress(&Spent::default());
     let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
     if !config.run.progress {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
     let name = dir
-        .root()
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
@@ -711,17 +603,6 @@ fn progress_bar(config: &ExperimentConfig, options: &RunOptions, dir: &RunDir) -
     }
 }
 
-fn progress_position(config: &ExperimentConfig, s: &RunnerState) -> u64 {
-    let b = &config.run.budget;
-    if b.iterations.is_some() {
-        s.iteration
-    } else if b.env_steps.is_some() {
-        s.cum_steps
-    } else {
-        (s.cum_sample_s + s.cum_update_s) as u64
-    }
-}
-
 /// The `<config-name>` for a config file path: its file stem.
 pub fn config_name(path: &Path) -> String {
     path.file_stem()
@@ -732,8 +613,10 @@ pub fn config_name(path: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::checkpoint;
     use crate::config::Budget;
-    use crate::metrics::read_evals;
+    use crate::metrics::{read_evals, read_iterations, read_teacher};
+    use crate::run_dir::RunDir;
     use crate::test_support::{config, setup, NudgeStudent};
 
     fn iterations(n: i64) -> Budget {
@@ -820,6 +703,109 @@ mod tests {
                 got, want,
                 "{f} moved from tests/golden/iteration-schedule/{f}"
             );
+        }
+    }
+
+    fn episode_config(budget: Budget) -> ExperimentConfig {
+        let mut cfg = config(budget, true);
+        cfg.run.schedule = Schedule::Episode;
+        cfg.run.rollout_steps = 12;
+        cfg.run.num_envs = 3;
+        // Warm enough that the window teacher keeps sampling every task of this toy.
+        cfg.teacher.temperature = 50.0;
+        cfg
+    }
+
+    #[test]
+    fn episode_schedule_mixes_tasks_and_every_episode_reaches_the_teacher_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = run(
+            setup(episode_config(iterations(10)), NudgeStudent::new(1)),
+            Start::Fresh(dir.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let its = read_iterations(&out.dir.join("iterations.csv")).unwrap();
+        let obs = read_teacher(&out.dir.join("teacher.csv")).unwrap();
+        assert_eq!(its.len(), 10);
+        for it in &its {
+            assert_eq!(it.steps, 3 * 12, "a fixed number of steps per iteration");
+            assert_eq!((it.task, it.fidelity.as_str()), (None, "mixed"));
+            let mine: Vec<_> = obs.iter().filter(|o| o.iteration == it.iteration).collect();
+            assert_eq!(
+                mine.iter().map(|o| o.episodes).sum::<u64>(),
+                it.episodes,
+                "iteration {}: every finished episode is observed once",
+                it.iteration
+            );
+            let tasks: Vec<usize> = mine.iter().map(|o| o.task).collect();
+            assert!(
+                tasks.windows(2).all(|w| w[0] < w[1]),
+                "one row per task: {tasks:?}"
+            );
+            for o in &mine {
+                assert_eq!(o.cum_steps, it.cum_steps);
+                let c = if o.fidelity == "LF1" { 0.001 } else { 0.005 };
+                assert_eq!(o.cost_per_step, c, "each task its own cost");
+            }
+            if let Some(last) = mine.last() {
+                assert_eq!(
+                    last.p, it.p,
+                    "iterations.csv has p after the last observation"
+                );
+            }
+        }
+        let mixed = its
+            .iter()
+            .filter(|it| obs.iter().filter(|o| o.iteration == it.iteration).count() >= 2)
+            .count();
+        assert!(mixed >= 5, "several tasks per iteration in {mixed} of 10");
+        let seen: std::collections::BTreeSet<usize> = obs.iter().map(|o| o.task).collect();
+        assert_eq!(seen.len(), 4, "every task observed");
+        // Sampling seconds are each step's own task's cost.
+        let total: f64 = its.iter().map(|r| r.sample_s).sum();
+        assert!(total > 0.001 * 360.0 && total < 0.005 * 360.0, "{total}");
+    }
+
+    #[test]
+    fn episode_schedule_resumes_exactly_after_ctrl_c() {
+        let whole = tempfile::tempdir().unwrap();
+        let full = run(
+            setup(episode_config(iterations(9)), NudgeStudent::new(1)),
+            Start::Fresh(whole.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let parts = tempfile::tempdir().unwrap();
+        let opts = RunOptions::default();
+        let mut student = NudgeStudent::new(1);
+        student.stop_after = Some((3, opts.stop.clone()));
+        let first = run(
+            setup(episode_config(iterations(9)), student),
+            Start::Fresh(parts.path().into()),
+            opts,
+        )
+        .unwrap();
+        assert!(first.interrupted);
+        let (state, _) = checkpoint::read(&first.dir.join("checkpoints/last.ckpt")).unwrap();
+        assert_eq!(state.iteration, 3);
+        assert_eq!(
+            state.envs.len(),
+            3,
+            "the episodes in progress are checkpointed"
+        );
+        assert!(state.envs.iter().any(|e| e.length > 0));
+        // The same student seed: its checkpoint holds its RNG's position, not its seed.
+        let resumed = run(
+            setup(episode_config(iterations(9)), NudgeStudent::new(1)),
+            Start::Resume(first.dir.clone()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        for f in ["teacher.csv", "iterations.csv", "eval.csv"] {
+            let a = std::fs::read_to_string(full.dir.join(f)).unwrap();
+            let b = std::fs::read_to_string(resumed.dir.join(f)).unwrap();
+            assert_eq!(a, b, "{f}");
         }
     }
 
@@ -990,29 +976,5 @@ mod tests {
             evals.iter().map(|e| e.iteration).collect::<Vec<_>>(),
             expected
         );
-    }
-
-    #[test]
-    fn eval_stats_by_hand() {
-        let ep = |ret: f64, len: u32, tmax: u32, reached: bool| EpisodeStats {
-            env: 0,
-            task: TaskId(0),
-            episode_return: ret,
-            length: len,
-            time_limit: tmax,
-            goal_reached: reached,
-            terminated: reached,
-        };
-        let s = EvalStats::of(&[ep(1.0, 50, 100, true), ep(3.0, 100, 100, false)]);
-        assert_eq!(
-            (
-                s.mean_return,
-                s.std_return,
-                s.mean_frac_tmax,
-                s.success_rate
-            ),
-            (2.0, 1.0, 0.75, 0.5)
-        );
-        assert_eq!((s.mean_length, s.steps, s.episodes), (75.0, 150, 2));
     }
 }

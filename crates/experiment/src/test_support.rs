@@ -87,6 +87,25 @@ impl Env for LineEnv {
     fn goal_reached(&self) -> bool {
         self.reached
     }
+    fn save_episode(&self) -> Result<Vec<u8>, EnvError> {
+        let words = [self.x.to_bits(), self.goal.to_bits(), self.t, self.tmax];
+        Ok(words.iter().flat_map(|w| w.to_le_bytes()).collect())
+    }
+    fn restore_episode(
+        &mut self,
+        bytes: &[u8],
+        vector: &mut [f32],
+        _: &mut [u8],
+    ) -> Result<(), EnvError> {
+        let word = |k: usize| u32::from_le_bytes(bytes[4 * k..4 * k + 4].try_into().unwrap());
+        self.x = f32::from_bits(word(0));
+        self.goal = f32::from_bits(word(1));
+        self.t = word(2);
+        self.tmax = word(3);
+        self.reached = false;
+        vector[0] = self.goal - self.x;
+        Ok(())
+    }
 }
 
 /// A student whose gain `w` moves towards 1 at every update (so evaluations improve).
@@ -211,7 +230,7 @@ pub(crate) fn config(budget: Budget, fixed: bool) -> ExperimentConfig {
 
 pub(crate) fn setup(config: ExperimentConfig, student: NudgeStudent) -> RunSetup<LineEnv> {
     let curriculum = Curriculum::from_config(&config.curriculum).unwrap();
-    let teacher = build_teacher(&TeacherConfig::default(), &curriculum).unwrap();
+    let teacher = build_teacher(&config.teacher, &curriculum).unwrap();
     let tasks: Vec<Task> = curriculum.tasks().collect();
     RunSetup {
         config,
