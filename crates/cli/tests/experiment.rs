@@ -315,19 +315,18 @@ fn resume_continues_the_iteration_count_without_duplicates() {
 
 const NO_ANNEAL: &str = "ppo.anneal_lr=false";
 
-#[test]
-fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
-    // Episodes are drawn from (seed, iteration), the agent's and the teacher's state are in the
-    // checkpoint, and fixed costs remove the clock: stopping at iteration 2 and resuming to 4
-    // must write the same logs as running to 4 at once. (Learning-rate annealing is off: it
-    // follows the budget, which is what differs between the two legs.)
+/// Stopping at iteration 2 and resuming to 4 must write the same logs as running to 4 at once:
+/// episodes are drawn from (seed, iteration), the agent's and the teacher's state (and, with the
+/// episode schedule, the episodes in progress) are in the checkpoint, and fixed costs remove
+/// the clock. (Learning-rate annealing is off: it follows the budget, which is what differs
+/// between the two legs.)
+fn assert_resume_equals_uninterrupted(extra: &[&str]) {
     let fixed_run = |dir: &Path, budget: &str| {
-        train_smoke(
-            dir,
-            &[
-                "--seed", "6", "--set", FIXED, "--set", NO_ANNEAL, "--set", budget,
-            ],
-        )
+        let mut args = vec![
+            "--seed", "6", "--set", FIXED, "--set", NO_ANNEAL, "--set", budget,
+        ];
+        args.extend_from_slice(extra);
+        train_smoke(dir, &args)
     };
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let whole = fixed_run(a.path(), "run.budget.iterations=4");
@@ -338,7 +337,7 @@ fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
             .arg(&split)
             .args(["--set", "run.budget.iterations=4"]),
     );
-    for f in ["iterations.csv", "eval.csv"] {
+    for f in ["iterations.csv", "teacher.csv", "eval.csv"] {
         let x = std::fs::read_to_string(whole.join(f)).unwrap();
         let y = std::fs::read_to_string(split.join(f)).unwrap();
         for (k, (lx, ly)) in x.lines().zip(y.lines()).enumerate() {
@@ -351,6 +350,22 @@ fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
         }
         assert_eq!(x.lines().count(), y.lines().count(), "{f}: row count");
     }
+}
+
+#[test]
+fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
+    assert_resume_equals_uninterrupted(&[]);
+}
+
+#[test]
+fn episode_schedule_resumed_with_fixed_costs_equals_an_uninterrupted_one() {
+    // Episodes of the drone (with its rendered camera) span the cut at iteration 2.
+    assert_resume_equals_uninterrupted(&[
+        "--set",
+        "run.schedule=episode",
+        "--set",
+        "run.rollout_steps=48",
+    ]);
 }
 
 #[test]
