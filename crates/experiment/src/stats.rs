@@ -1,8 +1,23 @@
-//! Statistics across seeds: mean and a 95% confidence interval from Student's t distribution.
+//! Statistics across seeds.
 //!
-//! With `n` seeds the interval is `mean ± t(0.975, n−1) · s / √n`, `s` the sample standard
-//! deviation. One seed has no interval (`half_width = None`); the report then prints the value
-//! alone and says `n = 1`.
+//! - Mean and a 95% confidence interval from Student's t distribution: with `n` seeds the
+//!   interval is `mean ± t(0.975, n−1) · s / √n`, `s` the sample standard deviation. One seed has
+//!   no interval (`half_width = None`); the report then prints the value alone and says `n = 1`.
+//! - The robust estimates of Agarwal et al. 2021 ("Deep RL at the edge of the statistical
+//!   precipice", the `rliable` library), SPEC §8.4: the interquartile mean ([`iqm`]), percentile
+//!   intervals from a stratified bootstrap ([`bootstrap_ci`]: runs are resampled with
+//!   replacement within each task), and the probability of improvement
+//!   `P(X > Y) = mean over pairs of [x > y] + ½[x = y]` ([`probability_of_improvement`], with its
+//!   own bootstrap interval). Resampling draws from a seeded ChaCha8 stream, so a report is
+//!   reproducible.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Bootstrap resamples the report uses (rliable's default is 2,000 as well).
+pub const BOOTSTRAP_REPS: usize = 2000;
+/// Seed of the report's bootstrap, fixed so that rebuilding a report gives the same intervals.
+pub const BOOTSTRAP_SEED: u64 = 2021;
 
 /// Mean, 95% CI half-width and count of a sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,6 +60,123 @@ impl MeanCi {
             Some(h) => format!("{:.*} ± {:.*}", digits, self.mean, digits, h),
             None => format!("{:.*}", digits, self.mean),
         }
+    }
+}
+
+/// Interquartile mean: the mean of the middle half of the values, as `scipy.stats.trim_mean(x,
+/// 0.25)` computes it (`⌊n/4⌋` values cut from each end of the sorted sample). NaN when empty.
+pub fn iqm(values: &[f64]) -> f64 {
+    let mut v: Vec<f64> = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let cut = v.len() / 4;
+    let mid = &v[cut..v.len() - cut];
+    mid.iter().sum::<f64>() / mid.len() as f64
+}
+
+/// A point estimate with its 95% percentile-bootstrap interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate {
+    pub value: f64,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Estimate {
+    /// `0.123 [0.100, 0.150]` with `digits` decimals.
+    pub fn display(&self, digits: usize) -> String {
+        format!(
+            "{:.*} [{:.*}, {:.*}]",
+            digits, self.value, digits, self.lo, digits, self.hi
+        )
+    }
+}
+
+/// `stat` of the scores (`scores[task]` = one value per run of that task) with a 95% interval
+/// from `reps` stratified-bootstrap resamples: each resample draws, for every task separately,
+/// as many runs as it has, with replacement, and applies `stat` to all drawn values together.
+pub fn bootstrap_ci(
+    scores: &[Vec<f64>],
+    stat: impl Fn(&[f64]) -> f64,
+    reps: usize,
+    seed: u64,
+) -> Estimate {
+    let all: Vec<f64> = scores.iter().flatten().copied().collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut draws: Vec<f64> = (0..reps)
+        .map(|_| {
+            let sample: Vec<f64> = scores
+                .iter()
+                .flat_map(|runs| resample(runs, &mut rng))
+                .collect();
+            stat(&sample)
+        })
+        .collect();
+    let (lo, hi) = percentile_interval(&mut draws);
+    Estimate {
+        value: stat(&all),
+        lo,
+        hi,
+    }
+}
+
+/// `P(X > Y)` for one task: the fraction of (x, y) pairs with `x > y`, ties counting ½ (the
+/// Mann–Whitney U statistic over `n·m`). NaN when either side is empty.
+pub fn probability_of_improvement(x: &[f64], y: &[f64]) -> f64 {
+    let mut wins = 0.0;
+    for a in x {
+        for b in y {
+            wins += match a.total_cmp(b) {
+                std::cmp::Ordering::Greater => 1.0,
+                std::cmp::Ordering::Equal => 0.5,
+                std::cmp::Ordering::Less => 0.0,
+            };
+        }
+    }
+    wins / (x.len() * y.len()) as f64
+}
+
+/// [`probability_of_improvement`] with a 95% interval from `reps` bootstrap resamples of both
+/// sides (each resampled independently, as rliable does).
+pub fn probability_of_improvement_ci(x: &[f64], y: &[f64], reps: usize, seed: u64) -> Estimate {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut draws: Vec<f64> = (0..reps)
+        .map(|_| {
+            let (rx, ry) = (resample(x, &mut rng), resample(y, &mut rng));
+            probability_of_improvement(&rx, &ry)
+        })
+        .collect();
+    let (lo, hi) = percentile_interval(&mut draws);
+    Estimate {
+        value: probability_of_improvement(x, y),
+        lo,
+        hi,
+    }
+}
+
+/// `values.len()` draws from `values` with replacement.
+fn resample(values: &[f64], rng: &mut ChaCha8Rng) -> Vec<f64> {
+    (0..values.len())
+        .map(|_| values[rng.random_range(0..values.len())])
+        .collect()
+}
+
+/// The 2.5th and 97.5th percentiles (linear interpolation between order statistics, numpy's
+/// default) of `draws`.
+fn percentile_interval(draws: &mut [f64]) -> (f64, f64) {
+    draws.sort_by(f64::total_cmp);
+    (percentile(draws, 2.5), percentile(draws, 97.5))
+}
+
+/// The `q`-th percentile of sorted `v` (numpy's `linear` method).
+pub fn percentile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let pos = q / 100.0 * (v.len() - 1) as f64;
+    let (i, frac) = (pos.floor() as usize, pos - pos.floor());
+    match v.get(i + 1) {
+        Some(next) => v[i] + frac * (next - v[i]),
+        None => v[i],
     }
 }
 
@@ -110,5 +242,67 @@ mod tests {
         assert!((t_975(40) - 2.0211).abs() < 1e-9);
         assert!(t_975(50) < 2.0211 && t_975(50) > 2.0003);
         assert!((t_975(1_000_000) - 1.96).abs() < 1e-3);
+    }
+
+    #[test]
+    fn iqm_by_hand() {
+        // n = 8: cut 2 from each end of the sorted sample, mean of the middle 4.
+        assert_eq!(
+            iqm(&[8.0, 1.0, 2.0, 7.0, 3.0, 100.0, 4.0, -50.0]),
+            (2.0 + 3.0 + 4.0 + 7.0) / 4.0
+        );
+        // n = 5: cut 1 from each end; n = 3: nothing is cut.
+        assert_eq!(iqm(&[5.0, 1.0, 9.0, 2.0, 3.0]), (2.0 + 3.0 + 5.0) / 3.0);
+        assert_eq!(iqm(&[1.0, 2.0, 6.0]), 3.0);
+        assert!(iqm(&[]).is_nan());
+    }
+
+    #[test]
+    fn percentiles_as_numpy() {
+        let v = [1.0, 2.0, 3.0, 4.0, 5.0];
+        // numpy.percentile([1,2,3,4,5], [2.5, 50, 97.5]) = [1.1, 3.0, 4.9]
+        assert!((percentile(&v, 2.5) - 1.1).abs() < 1e-12);
+        assert_eq!(percentile(&v, 50.0), 3.0);
+        assert!((percentile(&v, 97.5) - 4.9).abs() < 1e-12);
+    }
+
+    #[test]
+    fn probability_of_improvement_by_hand() {
+        // Pairs: (3,1) (3,2) (3,3)=½ (0,1) (0,2) (0,3): 2.5 wins of 6.
+        assert_eq!(
+            probability_of_improvement(&[3.0, 0.0], &[1.0, 2.0, 3.0]),
+            2.5 / 6.0
+        );
+        assert_eq!(probability_of_improvement(&[5.0], &[1.0, 2.0]), 1.0);
+        let e = probability_of_improvement_ci(&[5.0, 6.0], &[1.0, 2.0], 500, 1);
+        assert_eq!(
+            (e.value, e.lo, e.hi),
+            (1.0, 1.0, 1.0),
+            "separated samples stay separated"
+        );
+        let e = probability_of_improvement_ci(&[1.0, 2.0, 3.0], &[1.5, 2.5, 3.5], 2000, 1);
+        assert!(e.lo < e.value && e.value < e.hi, "{e:?}");
+    }
+
+    #[test]
+    fn bootstrap_intervals_cover_the_estimate_and_are_reproducible() {
+        let runs = vec![vec![0.1, 0.5, 0.2, 0.9, 0.4, 0.3]];
+        let a = bootstrap_ci(&runs, iqm, BOOTSTRAP_REPS, BOOTSTRAP_SEED);
+        assert_eq!(a, bootstrap_ci(&runs, iqm, BOOTSTRAP_REPS, BOOTSTRAP_SEED));
+        assert_eq!(a.value, iqm(&runs[0]));
+        assert!(a.lo <= a.value && a.value <= a.hi && a.lo < a.hi, "{a:?}");
+        assert!(a.lo >= 0.1 && a.hi <= 0.9);
+        // A constant sample has a zero-width interval; strata are resampled separately, so two
+        // tasks with constant but different scores keep their mean exactly.
+        let c = bootstrap_ci(
+            &[vec![2.0; 4], vec![4.0; 4]],
+            |v| v.iter().sum::<f64>() / v.len() as f64,
+            300,
+            7,
+        );
+        assert_eq!((c.value, c.lo, c.hi), (3.0, 3.0, 3.0));
+        // One run: every resample is that run.
+        let one = bootstrap_ci(&[vec![0.7]], iqm, 50, 3);
+        assert_eq!((one.lo, one.hi), (0.7, 0.7));
     }
 }
