@@ -369,6 +369,49 @@ fn episode_schedule_resumed_with_fixed_costs_equals_an_uninterrupted_one() {
 }
 
 #[test]
+fn recost_turns_a_cost_blind_run_into_the_thesis_regime_and_refuses_ficl() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cmd = ficl();
+    cmd.args(["train", "--no-progress", "--method", "hf-tscl", "--config"])
+        .arg(smoke())
+        .arg("--out")
+        .arg(tmp.path());
+    run_ok(&mut cmd);
+    let src = run_dirs(tmp.path()).pop().unwrap();
+    let out = run_ok(
+        ficl()
+            .args(["recost", "--regime", "thesis", "--run"])
+            .arg(&src)
+            .arg("--out")
+            .arg(tmp.path().join("thesis")),
+    );
+    let dir = PathBuf::from(String::from_utf8(out.stdout).unwrap().trim());
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(config.contains("method = \"hf-tscl-thesis\""), "{config}");
+    let before = read_iterations(&src.join("iterations.csv")).unwrap();
+    let after = read_iterations(&dir.join("iterations.csv")).unwrap();
+    assert_eq!(before.len(), after.len());
+    for (b, a) in before.iter().zip(&after) {
+        assert_eq!(a.steps, b.steps, "the same run");
+        assert_eq!(a.mean_return, b.mean_return);
+        assert!(
+            (a.cost_per_step - 0.035).abs() < 1e-12,
+            "{}",
+            a.cost_per_step
+        );
+        assert!((a.update_s - 0.00125 * a.steps as f64).abs() < 1e-12);
+    }
+    // FICL's teacher divides by the costs: its decisions would change, so it is refused.
+    let ficl_dir = train_smoke(&tmp.path().join("ficl"), &[]);
+    let err = run_err(
+        ficl()
+            .args(["recost", "--regime", "thesis", "--run"])
+            .arg(&ficl_dir),
+    );
+    assert!(err.contains("cost-aware"), "{err}");
+}
+
+#[test]
 fn ctrl_c_flushes_logs_and_checkpoint_and_the_run_resumes() {
     let tmp = tempfile::tempdir().unwrap();
     let child = ficl()

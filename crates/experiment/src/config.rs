@@ -78,9 +78,12 @@ impl ExperimentConfig {
                     FIDELITY_NAMES.join(", ")
                 );
             }
-            if let Some(fc) = &self.run.fixed_cost {
+            if let Some(fc) = &self.run.cost_table() {
                 if !fc.sample_s_per_step.contains_key(name) {
-                    bail!("run.fixed_cost.sample_s_per_step has no entry for fidelity {name:?}");
+                    bail!(
+                        "the {} cost table has no entry for fidelity {name:?} (run.fixed_cost.sample_s_per_step)",
+                        self.run.regime_name()
+                    );
                 }
             }
         }
@@ -111,6 +114,10 @@ pub struct RunConfig {
     /// lengths). Default: none, only `eval_every`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eval_every_train_s: Option<f64>,
+    /// Also evaluate whenever the env steps cross a multiple of this (a cost-free cadence,
+    /// the same under every cost regime, so a run can be re-costed). Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_every_env_steps: Option<i64>,
     /// Deterministic evaluation episodes on the target task (SPEC §5 `W`). Default 10.
     #[serde(default = "default_eval_episodes")]
     pub eval_episodes: i64,
@@ -134,9 +141,20 @@ pub struct RunConfig {
     /// Worker threads for stepping/rendering environments; 0 = one per core. Default 0.
     #[serde(default)]
     pub threads: i64,
-    /// Replace measured costs by a fixed table (deterministic runs and tests). Default: measure.
+    /// What a sampled step and an update cost (SPEC §8.3): `measured` (the wall clock, the
+    /// default) or `thesis` (the thesis' sampling costs per fidelity and this project's stated
+    /// update cost, [`FixedCost::thesis`]). For another modelled table, set `fixed_cost`.
+    #[serde(default)]
+    pub cost_regime: CostRegime,
+    /// Replace measured costs by this table (deterministic runs and tests); not together with
+    /// `cost_regime = "thesis"`. Default: none.
     #[serde(default)]
     pub fixed_cost: Option<FixedCost>,
+    /// What the teacher is told a step of a task costs: `sampling` (the thesis' s(a):
+    /// simulation, rendering, inference; the default) or `sampling_and_update` (plus the
+    /// iteration's update time per sample: the whole wall-clock cost of a trained sample).
+    #[serde(default)]
+    pub teacher_cost: TeacherCost,
     /// Draw progress bars on a terminal. Default true.
     #[serde(default = "default_true")]
     pub progress: bool,
@@ -144,6 +162,28 @@ pub struct RunConfig {
     /// feature of the same name).
     #[serde(default)]
     pub device: ComputeDevice,
+}
+
+/// The values of `run.cost_regime`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CostRegime {
+    /// The wall clock of the machine that runs it (or `run.fixed_cost` when set).
+    #[default]
+    Measured,
+    /// [`FixedCost::thesis`]: a simulator as slow as the thesis' (sampling dominates).
+    Thesis,
+}
+
+/// The values of `run.teacher_cost`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TeacherCost {
+    /// Sampling seconds per step of the task (thesis eq. 3.2's s(a)).
+    #[default]
+    Sampling,
+    /// Sampling seconds per step plus the iteration's update seconds per sample.
+    SamplingAndUpdate,
 }
 
 /// The values of `run.schedule`.
@@ -249,6 +289,41 @@ pub struct FixedCost {
     pub update_s_per_step: f64,
 }
 
+impl FixedCost {
+    /// The `thesis` cost regime: the thesis' sampling costs per step (LF1 0.007, LF2 0.015,
+    /// HF 0.035 s, SPEC §7) and an update cost of 1.25 ms per trained sample, about what this
+    /// project's PPO update takes on the 2-core dev CPU at 64×64, kept because the thesis states
+    /// no learner cost. Sampling then dominates, as it did in the thesis and as the measured
+    /// regime of a fast renderer does not. The figures behind it: docs/cost-regimes.md.
+    pub fn thesis() -> FixedCost {
+        let sample = [("LF1", 0.007), ("LF2", 0.015), ("HF", 0.035)];
+        FixedCost {
+            sample_s_per_step: sample.iter().map(|&(f, c)| (f.to_string(), c)).collect(),
+            update_s_per_step: 0.00125,
+        }
+    }
+}
+
+impl RunConfig {
+    /// The modelled cost table of the run, if its costs are modelled: `fixed_cost`, or the
+    /// table of its `cost_regime`.
+    pub fn cost_table(&self) -> Option<FixedCost> {
+        match self.cost_regime {
+            CostRegime::Thesis => Some(FixedCost::thesis()),
+            CostRegime::Measured => self.fixed_cost.clone(),
+        }
+    }
+
+    /// The regime's name as reports print it: `measured`, `thesis`, or `fixed` (a custom table).
+    pub fn regime_name(&self) -> &'static str {
+        match (self.cost_regime, &self.fixed_cost) {
+            (CostRegime::Thesis, _) => "thesis",
+            (CostRegime::Measured, Some(_)) => "fixed",
+            (CostRegime::Measured, None) => "measured",
+        }
+    }
+}
+
 fn default_seed() -> u64 {
     1
 }
@@ -309,6 +384,9 @@ impl RunConfig {
                 bail!("run.eval_every_train_s must be finite and > 0 (got {t})");
             }
         }
+        if let Some(n) = self.eval_every_env_steps {
+            positive_int("run.eval_every_env_steps", n)?;
+        }
         positive_int("run.eval_episodes", self.eval_episodes)?;
         positive_int("run.num_envs", self.num_envs)?;
         positive_int("run.min_steps_per_iteration", self.min_steps_per_iteration)?;
@@ -318,6 +396,9 @@ impl RunConfig {
                 "run.threads must be >= 0 (0 = one per core) (got {})",
                 self.threads
             );
+        }
+        if self.cost_regime == CostRegime::Thesis && self.fixed_cost.is_some() {
+            bail!("run.cost_regime = \"thesis\" and run.fixed_cost are both set; use one");
         }
         if let Some(fc) = &self.fixed_cost {
             for (name, &c) in &fc.sample_s_per_step {
@@ -417,13 +498,16 @@ mod tests {
             budget,
             eval_every: 5,
             eval_every_train_s: None,
+            eval_every_env_steps: None,
             eval_episodes: 10,
             num_envs: 8,
             schedule: Schedule::Iteration,
             min_steps_per_iteration: 2048,
             rollout_steps: 128,
             threads: 0,
+            cost_regime: CostRegime::Measured,
             fixed_cost: None,
+            teacher_cost: TeacherCost::Sampling,
             progress: true,
             device: ComputeDevice::Cpu,
         }

@@ -50,7 +50,7 @@
 //! - [`metrics`]: `iterations.csv`, `teacher.csv`, `eval.csv`, `generalisation.csv` columns.
 //! - [`summary`]: convergence points (SPEC §5) → `summary.json`.
 //! - [`eval`]: the generalisation matrix (`ficl eval`).
-//! - [`compare`]: methods × seeds.
+//! - [`compare`]: methods × seeds; [`recost`]: a cost-blind run under another cost regime.
 //! - [`stats`], [`report`], [`plots`], [`machine`]: mean ± 95% CI, `report.md`, PNG figures, and
 //!   the machine stamp every figure carries.
 
@@ -64,6 +64,7 @@ pub mod machine;
 pub mod metrics;
 pub mod plots;
 pub mod ppo_student;
+pub mod recost;
 pub mod report;
 pub mod rollout;
 pub mod run_dir;

@@ -86,12 +86,7 @@ impl Rollout {
 
     /// The sampling seconds of the whole rollout on `clock`.
     pub fn sample_s(&self, clock: &Clock) -> f64 {
-        if !clock.is_fixed() {
-            return self.wall_s;
-        }
-        (0..self.task_steps.len())
-            .map(|a| clock.sample_s(0.0, TaskId(a), self.task_steps[a]))
-            .sum()
+        clock.mixed_sample_s(self.wall_s, &self.task_steps)
     }
 }
 

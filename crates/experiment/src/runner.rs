@@ -13,11 +13,13 @@
 //! 2. **update**: the student learns from the iteration's steps (`update_s`);
 //! 3. **observe**: the teacher sees one `Outcome { task, i, mean return, cost per step }` per
 //!    task that finished episodes — the iteration's task, or with the episode schedule every task
-//!    with finished episodes, each with its own cost (`Rollout::task_costs`) — and each
+//!    with finished episodes, each with its own cost (`Rollout::task_costs`; with
+//!    `run.teacher_cost = "sampling_and_update"` plus the update seconds per sample) — and each
 //!    observation becomes a row of `teacher.csv`;
 //! 4. **log**: a row of `iterations.csv`;
 //! 5. **evaluate**: every `eval_every` iterations, whenever the training seconds cross a multiple
-//!    of `eval_every_train_s` (if set), before training and at the end, the deterministic policy
+//!    of `eval_every_train_s` or the env steps one of `eval_every_env_steps` (if set), before
+//!    training and at the end, the deterministic policy
 //!    runs `eval_episodes` episodes of the target task on a separate `VecEnv` whose seed is the
 //!    same at every evaluation; its time is logged as `eval_s` and never charged to the training
 //!    cost; better evaluations replace `best_return` / `best_frac_tmax`;
@@ -30,8 +32,9 @@
 //! iteration just logged) or at an error of the student (a NaN loss: the message says where, `last`
 //! keeps the last good parameters). `summary.json` is written in every case.
 //!
-//! With `run.fixed_cost` every time is modelled from step counts instead of measured, which
-//! makes the logs reproducible bit for bit. The training environments are re-seeded from (run
+//! With a modelled cost regime (`run.cost_regime = "thesis"`, `run.fixed_cost`) every time is
+//! modelled from step counts instead of measured (`clock`), which makes the logs reproducible
+//! bit for bit. The training environments are re-seeded from (run
 //! seed, iteration) at the start of every iteration, and with the episode schedule the episodes
 //! in progress are part of the checkpoint, so a resumed run draws the same episodes as an
 //! uninterrupted one and, with fixed costs, writes the same logs (learning-rate annealing follows
@@ -54,7 +57,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::checkpoint::RunnerState;
 use crate::clock::Clock;
-use crate::config::{ExperimentConfig, Schedule, Spent};
+use crate::config::{ExperimentConfig, Schedule, Spent, TeacherCost};
 use crate::machine::Machine;
 use crate::metrics::{EvalRow, IterationRow, TeacherRow};
 use crate::rollout::{
@@ -312,9 +315,16 @@ impl<'a, E: Env> OuterLoop<'a, E> {
 
             // 3. Observe.
             let cum_steps = self.state.cum_steps + rollout.steps;
+            let update_share = match rc.teacher_cost {
+                TeacherCost::Sampling => 0.0,
+                TeacherCost::SamplingAndUpdate => update_s / rollout.steps.max(1) as f64,
+            };
             let outcomes = match task {
-                Some(task) => vec![outcome_of(task, i, &rollout.episodes, cost_per_step)],
-                None => per_task_outcomes(i, &rollout, &self.clock),
+                Some(task) => {
+                    let cost = cost_per_step + update_share;
+                    vec![outcome_of(task, i, &rollout.episodes, cost)]
+                }
+                None => per_task_outcomes(i, &rollout, &self.clock, update_share),
             };
             for (outcome, episodes) in outcomes {
                 outcome
@@ -442,7 +452,11 @@ impl<'a, E: Env> OuterLoop<'a, E> {
         let by_time = rc
             .eval_every_train_s
             .is_some_and(|t| (train_s / t).floor() > (last_eval_s / t).floor());
-        s.iteration.is_multiple_of(rc.eval_every as u64) || last_one || by_time
+        let last_eval_steps = logs.evals.last().map_or(0, |e| e.cum_steps);
+        let by_steps = rc
+            .eval_every_env_steps
+            .is_some_and(|n| s.cum_steps / n as u64 > last_eval_steps / n as u64);
+        s.iteration.is_multiple_of(rc.eval_every as u64) || last_one || by_time || by_steps
     }
 
     /// One evaluation on the target task, logged, with the best checkpoints updated; `None`
@@ -556,8 +570,13 @@ fn outcome_of(
 }
 
 /// Episode schedule: one outcome per task with finished episodes, in task-id order, each with
-/// the mean return of those episodes and the task's own cost per step.
-fn per_task_outcomes(iteration: u64, rollout: &Rollout, clock: &Clock) -> Vec<(Outcome, u64)> {
+/// the mean return of those episodes and the task's own cost per step (plus `update_share`).
+fn per_task_outcomes(
+    iteration: u64,
+    rollout: &Rollout,
+    clock: &Clock,
+    update_share: f64,
+) -> Vec<(Outcome, u64)> {
     let costs = rollout.task_costs(clock);
     (0..rollout.task_steps.len())
         .filter_map(|a| {
@@ -570,7 +589,7 @@ fn per_task_outcomes(iteration: u64, rollout: &Rollout, clock: &Clock) -> Vec<(O
             if episodes.is_empty() {
                 return None;
             }
-            let cost = costs[a]?;
+            let cost = costs[a]? + update_share;
             Some(outcome_of(TaskId(a), iteration, &episodes, cost))
         })
         .collect()

@@ -1,0 +1,55 @@
+//! `ficl recost --run DIR --regime thesis --out DIR`: a finished run whose teacher ignores
+//! costs (HF TSCL, HF non-CL), re-costed under another cost regime from its step counts
+//! (ficl_experiment::recost), instead of running it again.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use ficl_experiment::config::CostRegime;
+use ficl_experiment::load::load_experiment;
+use ficl_experiment::recost::recost;
+
+#[derive(clap::Args)]
+pub struct RecostArgs {
+    /// The finished run directory.
+    #[arg(long)]
+    run: PathBuf,
+    /// The cost regime to re-cost under (`thesis`; a custom table: --set run.fixed_cost=...).
+    #[arg(long, value_enum)]
+    regime: Option<RegimeArg>,
+    /// The re-costed run's `run.method` label (default: the run's own, plus `-<regime>`).
+    #[arg(long)]
+    method: Option<String>,
+    /// Where the re-costed run directory goes (default: beside the run).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Overrides of the run's config for the target regime, e.g. `run.fixed_cost={...}` or
+    /// `run.teacher_cost=sampling_and_update`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum RegimeArg {
+    Thesis,
+}
+
+pub fn run_cmd(args: RecostArgs) -> Result<()> {
+    let mut target = load_experiment(&args.run.join("config.toml"), &args.sets)
+        .with_context(|| format!("while reading the config of {}", args.run.display()))?;
+    if let Some(RegimeArg::Thesis) = args.regime {
+        target.run.cost_regime = CostRegime::Thesis;
+        target.run.fixed_cost = None;
+    }
+    target.run.method = args
+        .method
+        .unwrap_or_else(|| format!("{}-{}", target.run.method, target.run.regime_name()));
+    target.validate()?;
+    let out = match args.out {
+        Some(out) => out,
+        None => args.run.parent().map(PathBuf::from).unwrap_or_default(),
+    };
+    let dir = recost(&args.run, &target, &out)?;
+    println!("{}", dir.display());
+    Ok(())
+}
