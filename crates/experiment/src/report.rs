@@ -33,7 +33,9 @@ use crate::plots::{self, Curve, Heat, Scatter, Stack};
 use crate::run_dir::{
     CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE, TEACHER_FILE,
 };
-use crate::stats::MeanCi;
+use crate::stats::{
+    bootstrap_ci, iqm, probability_of_improvement_ci, MeanCi, BOOTSTRAP_REPS, BOOTSTRAP_SEED,
+};
 use crate::summary::{best_frac_tmax, best_return, Summary};
 
 /// Everything the report needs from one run directory.
@@ -275,6 +277,39 @@ pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curv
     curve
 }
 
+/// IQM and 95% stratified-bootstrap band of an eval metric against cumulative training
+/// seconds, over seeds (rliable's sample-efficiency curve), on the same grid as [`band`].
+pub fn iqm_band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
+    let mut curve = band(label, runs, metric);
+    let series: Vec<Vec<(f64, f64)>> = runs
+        .iter()
+        .map(|r| {
+            r.evals
+                .iter()
+                .map(|e| (e.cum_train_s, metric(e)))
+                .filter(|p| p.1.is_finite())
+                .collect()
+        })
+        .filter(|s: &Vec<(f64, f64)>| !s.is_empty())
+        .collect();
+    for (k, &x) in curve.x.iter().enumerate() {
+        let ys: Vec<f64> = series.iter().map(|s| interpolate(s, x)).collect();
+        // Fewer resamples per grid point than for the tables: ~60 points per curve.
+        let e = bootstrap_ci(&[ys], iqm, BOOTSTRAP_REPS / 4, BOOTSTRAP_SEED + k as u64);
+        (curve.mean[k], curve.lo[k], curve.hi[k]) = (e.value, e.lo, e.hi);
+    }
+    curve
+}
+
+/// `IQM [lo, hi]` of `xs` (one value per seed), or `n/a`.
+fn iqm_cell(xs: &[f64], digits: usize) -> String {
+    let v: Vec<f64> = xs.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return "n/a".into();
+    }
+    bootstrap_ci(&[v], iqm, BOOTSTRAP_REPS, BOOTSTRAP_SEED).display(digits)
+}
+
 fn ci_cell(xs: &[f64], digits: usize) -> String {
     MeanCi::of(xs).map_or("n/a".into(), |m| m.display(digits))
 }
@@ -333,6 +368,60 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         "- rebuilt from the runs' CSV files by `ficl report {}`; numbers are mean ± 95% CI over \
          seeds (Student t), a value alone where there is one seed\n",
         dir.display()
+    )?;
+
+    writeln!(
+        md,
+        "## Headline: interquartile means with bootstrap intervals\n"
+    )?;
+    writeln!(md, "As recommended by Agarwal et al. 2021 (rliable, SPEC §8.4): the interquartile mean (IQM) over seeds with a 95% percentile interval from {BOOTSTRAP_REPS} stratified-bootstrap resamples (seed {BOOTSTRAP_SEED}, so rebuilding the report gives the same intervals). Target task; *final* = the last evaluation, *best* = the evaluation with the highest mean return; cost = cumulative training seconds until the best evaluation.\n")?;
+    writeln!(md, "| method | seeds | final mean return | final success rate | best mean return | train s to best return | env steps to best return |")?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- |")?;
+    let finals = |rs: &[&RunData], f: fn(&EvalRow) -> f64| -> Vec<f64> {
+        rs.iter().filter_map(|r| r.evals.last().map(f)).collect()
+    };
+    for (m, rs) in &groups {
+        let br: Vec<_> = rs.iter().filter_map(|r| best_return(&r.evals)).collect();
+        writeln!(
+            md,
+            "| {m} | {} | {} | {} | {} | {} | {} |",
+            rs.len(),
+            iqm_cell(&finals(rs, |e| e.mean_return), 4),
+            iqm_cell(&finals(rs, |e| e.success_rate), 2),
+            iqm_cell(&br.iter().map(|p| p.value).collect::<Vec<_>>(), 4),
+            iqm_cell(&br.iter().map(|p| p.train_s).collect::<Vec<_>>(), 1),
+            iqm_cell(
+                &br.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(),
+                0
+            ),
+        )?;
+    }
+    if groups.len() > 1 {
+        writeln!(md, "\nProbability of improvement P(row > column) of the final mean return on the target task, over pairs of seeds (ties ½), with its 95% bootstrap interval:\n")?;
+        let names: Vec<&str> = groups.iter().map(|(m, _)| m.as_str()).collect();
+        writeln!(md, "| P(row > column) | {} |", names.join(" | "))?;
+        writeln!(md, "| --- |{}", " --- |".repeat(names.len()))?;
+        for (m, rs) in &groups {
+            let x = finals(rs, |e| e.mean_return);
+            let cells: Vec<String> = groups
+                .iter()
+                .map(|(other, os)| {
+                    if other == m {
+                        return "–".into();
+                    }
+                    let y = finals(os, |e| e.mean_return);
+                    if x.is_empty() || y.is_empty() {
+                        return "n/a".into();
+                    }
+                    probability_of_improvement_ci(&x, &y, BOOTSTRAP_REPS, BOOTSTRAP_SEED).display(2)
+                })
+                .collect();
+            writeln!(md, "| {m} | {} |", cells.join(" | "))?;
+        }
+    }
+    writeln!(
+        md,
+        "\nThe tables below give mean ± 95% CI (Student t) as a second view.\n"
     )?;
 
     writeln!(md, "## RQ1: cost to reach convergence\n")?;
@@ -455,6 +544,18 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     )?;
     let curves: Vec<Curve> = groups
         .iter()
+        .map(|(m, rs)| iqm_band(m, rs, |e| e.mean_return))
+        .collect();
+    plots::line_with_bands(
+        &dir.join("eval_return_iqm.png"),
+        "Target task: IQM of the evaluation mean return vs training seconds (95% bootstrap band)",
+        "cumulative training seconds (sampling + updates)",
+        "mean episodic return (IQM over seeds)",
+        &footer,
+        &curves,
+    )?;
+    let curves: Vec<Curve> = groups
+        .iter()
         .map(|(m, rs)| band(m, rs, |e| e.mean_frac_tmax))
         .collect();
     plots::line_with_bands(
@@ -482,6 +583,10 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         &scatters,
     )?;
     writeln!(md, "\n## Figures\n")?;
+    writeln!(
+        md,
+        "![sample efficiency: IQM of the evaluation return](eval_return_iqm.png)\n"
+    )?;
     writeln!(md, "![evaluation return](eval_return.png)\n")?;
     writeln!(md, "![fraction of Tmax](frac_tmax.png)\n")?;
     writeln!(md, "![teacher probabilities](teacher_probs.png)\n")?;
@@ -697,6 +802,11 @@ mod tests {
         assert!(md.contains("| ficl | 2 | 9.0 ± 38.1 |"), "{md}");
         assert!(md.contains("| ficl | 2 | 0.7000 ± 1.2706 |"), "{md}");
         assert!(md.contains("| hf-noncl | 1 | 0.2000 |"), "{md}");
+        // Headline: IQM of two final returns (0.6, 0.8) is their mean; resamples span both.
+        assert!(md.contains("| ficl | 2 | 0.7000 [0.6000, 0.8000] |"), "{md}");
+        assert!(md.contains("| P(row > column) | hf-noncl | ficl |"), "{md}");
+        assert!(md.contains("| ficl | 1.00 [1.00, 1.00] | – |"), "{md}");
+        assert!(md.contains("| hf-noncl | – | 0.00 [0.00, 0.00] |"), "{md}");
         let noncl = md.find("| hf-noncl | 1").unwrap();
         assert!(noncl < md.find("| ficl | 2").unwrap(), "order given first");
         assert!(
@@ -705,6 +815,7 @@ mod tests {
         );
         for f in [
             "eval_return.png",
+            "eval_return_iqm.png",
             "frac_tmax.png",
             "teacher_probs.png",
             "cost_per_step.png",
