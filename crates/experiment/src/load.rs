@@ -359,6 +359,7 @@ mod tests {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
         for name in [
             "ficl.toml",
+            "ficl-improved.toml",
             "hf-tscl.toml",
             "hf-noncl.toml",
             "paper/ficl.toml",
@@ -367,8 +368,14 @@ mod tests {
         ] {
             let cfg =
                 load_experiment(&root.join(name), &[]).unwrap_or_else(|e| panic!("{name}: {e:#}"));
-            assert!(cfg.run.budget.train_seconds.is_some(), "{name}");
+            let expected = match name {
+                "ficl-improved.toml" => crate::config::Schedule::Episode,
+                _ => crate::config::Schedule::Iteration,
+            };
+            assert_eq!(cfg.run.schedule, expected, "{name}");
         }
+        let base = load_experiment(&root.join("ficl.toml"), &[]).unwrap();
+        assert!(base.run.budget.env_steps.is_some(), "a clock-free budget");
         let paper = load_experiment(&root.join("paper/ficl.toml"), &[]).unwrap();
         assert_eq!(
             (paper.drone.image.height, paper.run.method.as_str()),
