@@ -27,6 +27,9 @@ mod sampling;
 pub mod synthetic;
 mod window;
 
+#[cfg(test)]
+mod golden_tests;
+
 pub use baseline::{FixedTeacher, UniformTeacher};
 pub use naive::NaiveTeacher;
 pub use online::OnlineTeacher;
