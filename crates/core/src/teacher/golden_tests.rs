@@ -79,10 +79,7 @@ fn sim_window_thesis_ficl() {
 
 #[test]
 fn sim_online() {
-    check(
-        "sim-online.csv",
-        &sim_csv(|t| t.kind = TeacherKind::Online),
-    );
+    check("sim-online.csv", &sim_csv(|t| t.kind = TeacherKind::Online));
 }
 
 #[test]

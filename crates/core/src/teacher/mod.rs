@@ -5,23 +5,40 @@
 //!
 //! | `kind` | learning-progress signal | source |
 //! | --- | --- | --- |
-//! | `window` | least-squares slope over the task's last `window` (iteration, return) pairs, then `Q ← αr + (1−α)Q` | SPEC §3, thesis eq. 2.15–2.17 / 3.1–3.2 |
-//! | `online` | change of return since the task was last trained, `Q ← αr + (1−α)Q` | Matiisen et al. "Online" |
-//! | `naive` | keeps a task for `window` iterations, slope over that batch, `Q ← αr + (1−α)Q` | Matiisen et al. "Naive" |
+//! | `window` | least-squares slope over the task's last `window` (iteration, return) pairs | SPEC §3, thesis eq. 2.15–2.17 / 3.1–3.2 |
+//! | `online` | change of return since the task was last trained | Matiisen et al. "Online" |
+//! | `naive` | keeps a task for `window` iterations, slope over that batch | Matiisen et al. "Naive" |
+//! | `learning_progress` | fast EMA − slow EMA of the task's return (rates `lp_fast`, `lp_slow`) | Kanitscheider et al. 2021; Portelas et al. 2019 |
 //! | `sampling` | draws one of each task's last `window` rewards, picks the largest (Thompson-like) | Matiisen et al. "Sampling" |
 //! | `uniform` | none: every task equally likely | baseline |
 //! | `fixed` | none: always `task` (default the target) | the non-CL baseline |
 //!
-//! The meta-reward is `r = β·|progress|`, or `β·|progress| / s(a)` with `cost_aware = true` (FICL,
-//! thesis eq. 3.2), where `s(a)` comes from the teacher's [`CostTracker`]; `signed = true` drops
-//! the absolute value (then forgetting is *not* attractive). The Q-value teachers sample with a
-//! Boltzmann (`policy = "boltzmann"`, temperature τ) or ε-greedy policy. Teachers see task ids,
-//! iterations, returns and costs — never the environment — and do no IO.
+//! The first four are one generic [`QValueTeacher`] over a [`ProgressSignal`] (`q_value.rs`):
+//! the meta-reward is `r = β·|progress|`, or `β·|progress| / s(a)` with `cost_aware = true`
+//! (FICL, thesis eq. 3.2), where `s(a)` comes from the teacher's [`CostTracker`];
+//! `signed = true` drops the absolute value (then forgetting is *not* attractive); then
+//! `Q ← αr + (1−α)Q`. They sample with a Boltzmann (`policy = "boltzmann"`, temperature τ) or
+//! ε-greedy policy, and share three options (SPEC §8.2), all off by default so that the
+//! defaults are SPEC §3 exactly:
+//!
+//! | option | meaning |
+//! | --- | --- |
+//! | `floor = f` | mix the policy with uniform: `p ← (1 − f)·p + f/N`, no task below `f/N` |
+//! | `temperature_scale = "running"` | Boltzmann over `Q / S`, `S` the largest \|Q\| so far: τ without units |
+//! | `progress_z = z` | slope-based kinds (`window`, `naive`): progress `sign(c)·max(0, \|c\| − z·se(c))` |
+//!
+//! Teachers see task ids, iterations, returns and costs — never the environment — and do no IO.
+//! A teacher's state is a function of the outcomes it observed (and of its sampling RNG), so a
+//! run resumes by replaying them. `synthetic` (students without an agent), `schedule` (the
+//! iteration and episode schedules on such a student) and `bench` (every teacher over many
+//! seeds) are the tools to study them.
 
 mod baseline;
+mod learning_progress;
 mod naive;
 mod online;
 mod policy;
+mod q_value;
 mod reward;
 mod sampling;
 pub mod synthetic;
@@ -31,12 +48,14 @@ mod window;
 mod golden_tests;
 
 pub use baseline::{FixedTeacher, UniformTeacher};
-pub use naive::NaiveTeacher;
-pub use online::OnlineTeacher;
-pub use policy::{sample_index, softmax, Policy};
-pub use reward::{least_squares_slope, MetaReward};
+pub use learning_progress::{LearningProgress, LearningProgressTeacher};
+pub use naive::{NaiveBatch, NaiveTeacher};
+pub use online::{OnlineTeacher, ReturnChange};
+pub use policy::{sample_index, softmax, with_floor, Policy, TemperatureScale};
+pub use q_value::{Progress, ProgressSignal, QOptions, QValueTeacher};
+pub use reward::{least_squares_fit, least_squares_slope, MetaReward};
 pub use sampling::SamplingTeacher;
-pub use window::WindowTeacher;
+pub use window::{WindowSlope, WindowTeacher};
 
 use rand::RngCore;
 use serde::{Deserialize, Serialize};
@@ -117,6 +136,8 @@ pub enum TeacherKind {
     Window,
     Online,
     Naive,
+    /// Absolute learning progress: |fast EMA − slow EMA| of the return.
+    LearningProgress,
     Sampling,
     Uniform,
     Fixed,
@@ -128,14 +149,28 @@ impl TeacherKind {
             Self::Window => "window",
             Self::Online => "online",
             Self::Naive => "naive",
+            Self::LearningProgress => "learning_progress",
             Self::Sampling => "sampling",
             Self::Uniform => "uniform",
             Self::Fixed => "fixed",
         }
     }
+
+    /// The generic Q-value teacher's kinds (they take `alpha`, `policy` and the options).
+    pub fn is_q_value(self) -> bool {
+        matches!(
+            self,
+            Self::Window | Self::Online | Self::Naive | Self::LearningProgress
+        )
+    }
+
+    /// The kinds whose progress is a least-squares slope (they take `progress_z`).
+    pub fn is_slope_based(self) -> bool {
+        matches!(self, Self::Window | Self::Naive)
+    }
 }
 
-/// The values of `teacher.policy` (Q-value teachers: window, online, naive).
+/// The values of `teacher.policy` (Q-value teachers: window, online, naive, learning_progress).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PolicyKind {
@@ -150,7 +185,7 @@ pub enum PolicyKind {
 ///
 /// ```toml
 /// [teacher]
-/// kind = "window"        # window | online | naive | sampling | uniform | fixed
+/// kind = "window"        # window | online | naive | learning_progress | sampling | uniform | fixed
 /// cost_aware = true      # FICL; false = plain TSCL
 /// alpha = 0.1
 /// beta = 1.0
@@ -158,6 +193,12 @@ pub enum PolicyKind {
 /// temperature = 0.01
 /// policy = "boltzmann"   # or "epsilon_greedy" with epsilon = 0.1
 /// cost = { fixed = [1, 1, 1, 2, 2, 2, 5, 5, 5] }   # default: measured, smoothing 0.1
+/// # SPEC §8.2 options, off by default (SPEC §3 exactly):
+/// floor = 0.0                      # exploration floor: no task below floor/N
+/// temperature_scale = "absolute"   # or "running": τ relative to the largest |Q| so far
+/// progress_z = 0.0                 # window, naive: slope shrunk by z standard errors
+/// lp_fast = 0.2                    # learning_progress: fast and slow EMA rates
+/// lp_slow = 0.05
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -187,7 +228,28 @@ pub struct TeacherConfig {
     pub task: Option<usize>,
     /// Sampling costs: measured moving average (default) or a fixed table.
     pub cost: CostConfig,
+    /// Exploration floor f in [0, 1] of the Q-value teachers: the policy's distribution is mixed
+    /// with uniform, `p ← (1 − f)·p + f/N`, so no task is below f/N (SPEC §8.2; default 0, off).
+    pub floor: f64,
+    /// What τ is measured in (Boltzmann policy of the Q-value teachers): `absolute`, Q's own
+    /// units (SPEC §3, default), or `running`, relative to the largest |Q| held so far.
+    pub temperature_scale: TemperatureScale,
+    /// z ≥ 0 of the noise-aware progress of the slope-based kinds (window, naive): the slope c
+    /// becomes `sign(c)·max(0, |c| − z·se(c))`, se the slope's standard error (SPEC §8.2;
+    /// default 0, off; needs window ≥ 3).
+    pub progress_z: f64,
+    /// Rate of the fast return average of `learning_progress`, in (0, 1] (default 0.2: about
+    /// the last 5 outcomes).
+    pub lp_fast: f64,
+    /// Rate of the slow return average of `learning_progress`, in (0, 1) and < `lp_fast`
+    /// (default 0.05: about the last 20 outcomes).
+    pub lp_slow: f64,
 }
+
+/// Default `teacher.lp_fast`.
+pub const DEFAULT_LP_FAST: f64 = 0.2;
+/// Default `teacher.lp_slow`.
+pub const DEFAULT_LP_SLOW: f64 = 0.05;
 
 impl Default for TeacherConfig {
     fn default() -> Self {
@@ -203,6 +265,11 @@ impl Default for TeacherConfig {
             signed: false,
             task: None,
             cost: CostConfig::default(),
+            floor: 0.0,
+            temperature_scale: TemperatureScale::Absolute,
+            progress_z: 0.0,
+            lp_fast: DEFAULT_LP_FAST,
+            lp_slow: DEFAULT_LP_SLOW,
         }
     }
 }
@@ -241,6 +308,7 @@ impl TeacherConfig {
                 format!("must be in [0, 1] (got {})", self.epsilon),
             );
         }
+        self.validate_options()?;
         if let Some(t) = self.task {
             if self.kind != TeacherKind::Fixed {
                 return bad(
@@ -262,6 +330,97 @@ impl TeacherConfig {
             }
         }
         self.cost.validate("teacher.cost", n_tasks)
+    }
+
+    /// The SPEC §8.2 options and the learning-progress rates: ranges, and only where they act.
+    fn validate_options(&self) -> Result<(), ConfigError> {
+        let bad = |field: &str, problem: String| Err(ConfigError::new(field, problem));
+        let kind = self.kind.as_str();
+        if !(0.0..=1.0).contains(&self.floor) {
+            return bad(
+                "teacher.floor",
+                format!("must be in [0, 1] (got {})", self.floor),
+            );
+        }
+        if !(self.progress_z.is_finite() && self.progress_z >= 0.0) {
+            return bad(
+                "teacher.progress_z",
+                format!("must be finite and >= 0 (got {})", self.progress_z),
+            );
+        }
+        if !(self.lp_fast > 0.0 && self.lp_fast <= 1.0) {
+            return bad(
+                "teacher.lp_fast",
+                format!("must be in (0, 1] (got {})", self.lp_fast),
+            );
+        }
+        if !(self.lp_slow > 0.0 && self.lp_slow < self.lp_fast) {
+            return bad(
+                "teacher.lp_slow",
+                format!(
+                    "must be in (0, teacher.lp_fast = {}) (got {})",
+                    self.lp_fast, self.lp_slow
+                ),
+            );
+        }
+        let q_kinds = "the Q-value kinds window, online, naive, learning_progress";
+        if self.floor > 0.0 && !self.kind.is_q_value() {
+            return bad(
+                "teacher.floor",
+                format!("is only used by {q_kinds} (kind is \"{kind}\")"),
+            );
+        }
+        if self.temperature_scale != TemperatureScale::Absolute {
+            if !self.kind.is_q_value() {
+                return bad(
+                    "teacher.temperature_scale",
+                    format!("is only used by {q_kinds} (kind is \"{kind}\")"),
+                );
+            }
+            if self.policy != PolicyKind::Boltzmann {
+                return bad(
+                    "teacher.temperature_scale",
+                    "is only used by policy = \"boltzmann\" (policy is \"epsilon_greedy\")".into(),
+                );
+            }
+        }
+        if self.progress_z > 0.0 {
+            if !self.kind.is_slope_based() {
+                return bad(
+                    "teacher.progress_z",
+                    format!(
+                        "is only used by the slope-based kinds window and naive (kind is \"{kind}\")"
+                    ),
+                );
+            }
+            if self.window < 3 {
+                return bad(
+                    "teacher.progress_z",
+                    format!(
+                        "needs teacher.window >= 3: a slope's standard error needs 3 points (window is {})",
+                        self.window
+                    ),
+                );
+            }
+        }
+        let lp_default = self.lp_fast == DEFAULT_LP_FAST && self.lp_slow == DEFAULT_LP_SLOW;
+        if !lp_default && self.kind != TeacherKind::LearningProgress {
+            return bad(
+                "teacher.lp_fast",
+                format!(
+                    "and teacher.lp_slow are only used by kind = \"learning_progress\" (kind is \"{kind}\")"
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    fn options(&self) -> QOptions {
+        QOptions {
+            floor: self.floor,
+            temperature_scale: self.temperature_scale,
+            progress_z: self.progress_z,
+        }
     }
 
     fn policy(&self) -> Policy {
@@ -292,26 +451,26 @@ pub fn build_teacher(
     let n = curriculum.len();
     config.validate(n)?;
     let costs = CostTracker::from_config(&config.cost, "teacher.cost", n)?;
-    let (policy, meta) = (config.policy(), config.meta_reward());
+    let (policy, meta, options) = (config.policy(), config.meta_reward(), config.options());
+    let (alpha, window) = (config.alpha, config.window);
     Ok(match config.kind {
-        TeacherKind::Window => Box::new(WindowTeacher::new(
-            n,
-            config.window,
-            config.alpha,
-            meta,
-            policy,
-            costs,
-        )),
-        TeacherKind::Online => Box::new(OnlineTeacher::new(n, config.alpha, meta, policy, costs)),
-        TeacherKind::Naive => Box::new(NaiveTeacher::new(
-            n,
-            config.window,
-            config.alpha,
-            meta,
-            policy,
-            costs,
-        )),
-        TeacherKind::Sampling => Box::new(SamplingTeacher::new(n, config.window, meta, costs)),
+        TeacherKind::Window => Box::new(
+            WindowTeacher::new(n, window, alpha, meta, policy, costs).with_options(options),
+        ),
+        TeacherKind::Online => {
+            Box::new(OnlineTeacher::new(n, alpha, meta, policy, costs).with_options(options))
+        }
+        TeacherKind::Naive => {
+            Box::new(NaiveTeacher::new(n, window, alpha, meta, policy, costs).with_options(options))
+        }
+        TeacherKind::LearningProgress => {
+            let signal = LearningProgress::new(n, config.lp_fast, config.lp_slow);
+            Box::new(
+                LearningProgressTeacher::from_signal(signal, n, alpha, meta, policy, costs)
+                    .with_options(options),
+            )
+        }
+        TeacherKind::Sampling => Box::new(SamplingTeacher::new(n, window, meta, costs)),
         TeacherKind::Uniform => Box::new(UniformTeacher::new(n, costs)),
         TeacherKind::Fixed => Box::new(FixedTeacher::new(
             n,
@@ -407,6 +566,90 @@ mod tests {
         );
         let e = parse("temprature = 1.0").unwrap_err().to_string();
         assert!(e.contains("unknown field `temprature`"), "{e}");
+    }
+
+    #[test]
+    fn new_options_name_field_and_range() {
+        let cases = [
+            (
+                "floor = 1.5",
+                "config field teacher.floor must be in [0, 1] (got 1.5)",
+            ),
+            (
+                "kind = \"sampling\"\nfloor = 0.1",
+                "config field teacher.floor is only used by the Q-value kinds window, online, naive, learning_progress (kind is \"sampling\")",
+            ),
+            (
+                "temperature_scale = \"running\"\npolicy = \"epsilon_greedy\"",
+                "config field teacher.temperature_scale is only used by policy = \"boltzmann\" (policy is \"epsilon_greedy\")",
+            ),
+            (
+                "kind = \"uniform\"\ntemperature_scale = \"running\"",
+                "config field teacher.temperature_scale is only used by the Q-value kinds window, online, naive, learning_progress (kind is \"uniform\")",
+            ),
+            (
+                "progress_z = -1.0",
+                "config field teacher.progress_z must be finite and >= 0 (got -1)",
+            ),
+            (
+                "kind = \"online\"\nprogress_z = 1.0",
+                "config field teacher.progress_z is only used by the slope-based kinds window and naive (kind is \"online\")",
+            ),
+            (
+                "window = 2\nprogress_z = 1.0",
+                "config field teacher.progress_z needs teacher.window >= 3: a slope's standard error needs 3 points (window is 2)",
+            ),
+            (
+                "kind = \"learning_progress\"\nlp_fast = 1.5",
+                "config field teacher.lp_fast must be in (0, 1] (got 1.5)",
+            ),
+            (
+                "kind = \"learning_progress\"\nlp_fast = 0.1\nlp_slow = 0.1",
+                "config field teacher.lp_slow must be in (0, teacher.lp_fast = 0.1) (got 0.1)",
+            ),
+            (
+                "lp_slow = 0.01",
+                "config field teacher.lp_fast and teacher.lp_slow are only used by kind = \"learning_progress\" (kind is \"window\")",
+            ),
+        ];
+        for (toml, want) in cases {
+            let cfg = parse(toml).unwrap();
+            let err = build_teacher(&cfg, &ficl()).err().expect(toml);
+            assert_eq!(err.to_string(), want);
+        }
+        let e = parse("temperature_scale = \"relative\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("absolute") && e.contains("running"), "{e}");
+        // Every option where it acts builds.
+        for toml in [
+            "floor = 0.2\ntemperature_scale = \"running\"\nprogress_z = 1.0",
+            "kind = \"naive\"\nprogress_z = 2.0\nfloor = 1.0",
+            "kind = \"learning_progress\"\nlp_fast = 1.0\nlp_slow = 0.5\nfloor = 0.1",
+            "kind = \"online\"\npolicy = \"epsilon_greedy\"\nfloor = 0.5",
+        ] {
+            let t = build_teacher(&parse(toml).unwrap(), &ficl()).expect(toml);
+            for p in t.probabilities() {
+                assert!((p - 1.0 / 9.0).abs() < 1e-15, "{toml}");
+            }
+        }
+    }
+
+    #[test]
+    fn learning_progress_kind_builds() {
+        let cfg = parse("kind = \"learning_progress\"\ncost_aware = false\nalpha = 1.0").unwrap();
+        let mut t = build_teacher(&cfg, &ficl()).unwrap();
+        assert_eq!(t.name(), "learning_progress");
+        let o = |iteration, mean_return| Outcome {
+            task: TaskId(4),
+            iteration,
+            mean_return,
+            cost: 0.01,
+        };
+        t.observe(&o(0, 1.0));
+        t.observe(&o(1, 2.0));
+        // Default rates 0.2 and 0.05: f = 1.2, s = 1.05, Q = |f − s| (α = 1, β = 1).
+        assert!((t.q_values()[4] - 0.15).abs() < 1e-15, "{:?}", t.q_values());
     }
 
     #[test]

@@ -1,28 +1,69 @@
 //! TSCL Naive teacher (Matiisen et al.): train one task for a batch of `k` iterations, then score
 //! the batch by the slope of its returns.
 //!
-//! `sample` draws a task from the policy when no batch is open and then returns that task until
-//! the batch holds `k` outcomes; the batch's least-squares slope gives `r = β|c|` (÷ `s(a)` when
-//! cost-aware), `Q(a) ← αr + (1−α)Q(a)`, and the batch closes. An outcome of another task than
+//! The progress signal pins the task: when no batch is open, `sample` draws a task from the
+//! policy and the batch opens for it; `sample` then returns that task until the batch holds `k`
+//! outcomes; the batch's least-squares slope (with its standard error for the noise-aware option)
+//! is the progress, which the generic teacher (`q_value.rs`) makes `r = β|c|` (÷ `s(a)` when
+//! cost-aware) and `Q(a) ← αr + (1−α)Q(a)`, and the batch closes. An outcome of another task than
 //! the open batch's (e.g. when replaying a log) abandons the batch and opens one for that task.
-//! [`Teacher::probabilities`] is the distribution of the next `sample`: one-hot on the batch's
-//! task while a batch is open, the policy over Q otherwise.
-
-use rand::RngCore;
+//! [`Teacher::probabilities`](super::Teacher::probabilities) is the distribution of the next
+//! `sample`: one-hot on the batch's task while a batch is open, the policy over Q otherwise.
 
 use super::policy::Policy;
-use super::reward::{least_squares_slope, MetaReward, QCore};
-use super::{Outcome, Teacher};
+use super::q_value::{Progress, ProgressSignal, QValueTeacher};
+use super::reward::{least_squares_fit, MetaReward};
 use crate::cost::CostTracker;
 use crate::task::TaskId;
 
-/// See the module docs.
+/// The naive teacher: the generic Q-value teacher over [`NaiveBatch`].
+pub type NaiveTeacher = QValueTeacher<NaiveBatch>;
+
+/// Progress = the slope over a batch of `k` consecutive outcomes of one task.
 #[derive(Clone, Debug)]
-pub struct NaiveTeacher {
-    core: QCore,
+pub struct NaiveBatch {
     batch_len: usize,
     /// The open batch: its task and the (iteration, return) pairs seen so far.
     batch: Option<(TaskId, Vec<(u64, f64)>)>,
+}
+
+impl NaiveBatch {
+    /// `batch_len` ≥ 2.
+    pub fn new(batch_len: usize) -> Self {
+        Self {
+            batch_len,
+            batch: None,
+        }
+    }
+}
+
+impl ProgressSignal for NaiveBatch {
+    const NAME: &'static str = "naive";
+
+    fn observe(&mut self, task: TaskId, iteration: u64, mean_return: f64) -> Option<Progress> {
+        let batch = match &mut self.batch {
+            Some((open, points)) if *open == task => points,
+            _ => {
+                self.batch = Some((task, Vec::with_capacity(self.batch_len)));
+                &mut self.batch.as_mut().expect("just set").1
+            }
+        };
+        batch.push((iteration, mean_return));
+        if batch.len() < self.batch_len {
+            return None;
+        }
+        let fit = least_squares_fit(batch.iter().map(|&(i, e)| (i as f64, e)));
+        self.batch = None;
+        Some(fit)
+    }
+
+    fn pinned(&self) -> Option<TaskId> {
+        self.batch.as_ref().map(|(task, _)| *task)
+    }
+
+    fn drawn(&mut self, task: TaskId) {
+        self.batch = Some((task, Vec::with_capacity(self.batch_len)));
+    }
 }
 
 impl NaiveTeacher {
@@ -35,83 +76,26 @@ impl NaiveTeacher {
         policy: Policy,
         costs: CostTracker,
     ) -> Self {
-        Self {
-            core: QCore::new(n_tasks, alpha, meta, policy, costs),
-            batch_len,
-            batch: None,
-        }
+        Self::from_signal(
+            NaiveBatch::new(batch_len),
+            n_tasks,
+            alpha,
+            meta,
+            policy,
+            costs,
+        )
     }
 
     /// The task of the open batch, if any.
     pub fn batch_task(&self) -> Option<TaskId> {
-        self.batch.as_ref().map(|(t, _)| *t)
-    }
-}
-
-impl Teacher for NaiveTeacher {
-    fn name(&self) -> &'static str {
-        "naive"
-    }
-
-    fn n_tasks(&self) -> usize {
-        self.core.q.len()
-    }
-
-    fn sample(&mut self, rng: &mut dyn RngCore) -> TaskId {
-        match &self.batch {
-            Some((task, _)) => *task,
-            None => {
-                let task = self.core.sample(rng);
-                self.batch = Some((task, Vec::with_capacity(self.batch_len)));
-                task
-            }
-        }
-    }
-
-    fn observe(&mut self, outcome: &Outcome) {
-        if outcome.validate(self.n_tasks()).is_err() {
-            return;
-        }
-        let a = outcome.task;
-        self.core.costs.observe(a, outcome.cost);
-        let batch = match &mut self.batch {
-            Some((task, points)) if *task == a => points,
-            _ => {
-                self.batch = Some((a, Vec::with_capacity(self.batch_len)));
-                &mut self.batch.as_mut().expect("just set").1
-            }
-        };
-        batch.push((outcome.iteration, outcome.mean_return));
-        if batch.len() >= self.batch_len {
-            let c = least_squares_slope(batch.iter().map(|&(i, e)| (i as f64, e)));
-            self.batch = None;
-            self.core.update(a, c);
-        }
-    }
-
-    fn probabilities(&self) -> Vec<f64> {
-        match &self.batch {
-            Some((task, _)) => {
-                let mut p = vec![0.0; self.n_tasks()];
-                p[task.0] = 1.0;
-                p
-            }
-            None => self.core.probabilities(),
-        }
-    }
-
-    fn q_values(&self) -> Vec<f64> {
-        self.core.q.clone()
-    }
-
-    fn costs(&self) -> Vec<f64> {
-        self.core.costs.costs()
+        self.signal().pinned()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::teacher::{Outcome, Teacher};
     use rand::SeedableRng;
 
     #[test]

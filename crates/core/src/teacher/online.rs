@@ -1,23 +1,41 @@
 //! TSCL Online teacher (Matiisen et al.): progress is the change of the task's return since the
 //! last time it was trained, `x_t(a) − x_{t'}(a)`.
 //!
-//! `r = β|Δ|` (÷ `s(a)` when cost-aware, signed on request), `Q(a) ← αr + (1−α)Q(a)`. The first
-//! outcome of a task only records its baseline return: Q is unchanged (Matiisen's code compares
-//! against 0, which rewards an arbitrary return scale).
-
-use rand::RngCore;
+//! The generic teacher (`q_value.rs`) makes it `r = β|Δ|` (÷ `s(a)` when cost-aware, signed on
+//! request) and `Q(a) ← αr + (1−α)Q(a)`. The first outcome of a task only records its baseline
+//! return: Q is unchanged (Matiisen's code compares against 0, which rewards an arbitrary return
+//! scale). A single difference has no standard error, so the noise-aware option does not apply.
 
 use super::policy::Policy;
-use super::reward::{MetaReward, QCore};
-use super::{Outcome, Teacher};
+use super::q_value::{Progress, ProgressSignal, QValueTeacher};
+use super::reward::MetaReward;
 use crate::cost::CostTracker;
 use crate::task::TaskId;
 
-/// See the module docs.
+/// The online teacher: the generic Q-value teacher over [`ReturnChange`].
+pub type OnlineTeacher = QValueTeacher<ReturnChange>;
+
+/// Progress = the change of return since the task's previous outcome.
 #[derive(Clone, Debug)]
-pub struct OnlineTeacher {
-    core: QCore,
+pub struct ReturnChange {
     last: Vec<Option<f64>>,
+}
+
+impl ReturnChange {
+    pub fn new(n_tasks: usize) -> Self {
+        Self {
+            last: vec![None; n_tasks],
+        }
+    }
+}
+
+impl ProgressSignal for ReturnChange {
+    const NAME: &'static str = "online";
+
+    fn observe(&mut self, task: TaskId, _iteration: u64, mean_return: f64) -> Option<Progress> {
+        let prev = self.last[task.0].replace(mean_return)?;
+        Some(Progress::exact(mean_return - prev))
+    }
 }
 
 impl OnlineTeacher {
@@ -28,53 +46,21 @@ impl OnlineTeacher {
         policy: Policy,
         costs: CostTracker,
     ) -> Self {
-        Self {
-            core: QCore::new(n_tasks, alpha, meta, policy, costs),
-            last: vec![None; n_tasks],
-        }
-    }
-}
-
-impl Teacher for OnlineTeacher {
-    fn name(&self) -> &'static str {
-        "online"
-    }
-
-    fn n_tasks(&self) -> usize {
-        self.core.q.len()
-    }
-
-    fn sample(&mut self, rng: &mut dyn RngCore) -> TaskId {
-        self.core.sample(rng)
-    }
-
-    fn observe(&mut self, outcome: &Outcome) {
-        if outcome.validate(self.n_tasks()).is_err() {
-            return;
-        }
-        let a = outcome.task;
-        self.core.costs.observe(a, outcome.cost);
-        if let Some(prev) = self.last[a.0].replace(outcome.mean_return) {
-            self.core.update(a, outcome.mean_return - prev);
-        }
-    }
-
-    fn probabilities(&self) -> Vec<f64> {
-        self.core.probabilities()
-    }
-
-    fn q_values(&self) -> Vec<f64> {
-        self.core.q.clone()
-    }
-
-    fn costs(&self) -> Vec<f64> {
-        self.core.costs.costs()
+        Self::from_signal(
+            ReturnChange::new(n_tasks),
+            n_tasks,
+            alpha,
+            meta,
+            policy,
+            costs,
+        )
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::teacher::{Outcome, Teacher};
 
     #[test]
     fn hand_computed_updates() {

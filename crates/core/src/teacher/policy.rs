@@ -3,8 +3,13 @@
 //! The softmax is numerically stable: it exponentiates `(Q(a) − max Q) / τ`, which is ≤ 0, so
 //! nothing overflows, the best task always gets `exp(0) = 1` in the numerator, and the result
 //! is finite and sums to 1 for any finite Q and τ > 0 (Q/τ up to 1e6 and beyond).
+//!
+//! Two exploration options sit on top (SPEC §8.2; the teacher applies them, see `q_value.rs`):
+//! the floor mixes any distribution with uniform ([`with_floor`]), and [`TemperatureScale`]
+//! says whether τ is in Q's units or relative to a running scale of Q.
 
 use rand::{Rng, RngCore};
+use serde::{Deserialize, Serialize};
 
 /// A sampling policy over Q-values.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,6 +42,37 @@ impl Policy {
             }
         }
     }
+}
+
+/// The values of `teacher.temperature_scale`: what the Boltzmann temperature τ is measured in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TemperatureScale {
+    /// τ in the units of Q (return per iteration, ÷ cost when cost-aware): SPEC §3.
+    #[default]
+    Absolute,
+    /// τ relative to the largest |Q| the teacher has held so far, so it does not depend on
+    /// the units of the returns or costs.
+    Running,
+}
+
+impl TemperatureScale {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Absolute => "absolute",
+            Self::Running => "running",
+        }
+    }
+}
+
+/// The exploration floor: `(1 − floor)·p + floor/n`, so every entry is at least `floor/n`
+/// (`floor` in [0, 1]). A floor of 0 returns `p` untouched, bit for bit.
+pub fn with_floor(p: Vec<f64>, floor: f64) -> Vec<f64> {
+    if floor == 0.0 {
+        return p;
+    }
+    let n = p.len() as f64;
+    p.iter().map(|v| (1.0 - floor) * v + floor / n).collect()
 }
 
 /// Stable Boltzmann distribution of `values` at temperature `temperature` (> 0).
@@ -99,6 +135,19 @@ mod tests {
         assert_eq!(p, vec![0.05, 0.05 + 0.4, 0.05 + 0.4, 0.05]);
         let p = Policy::EpsilonGreedy { epsilon: 0.3 }.probabilities(&[0.0; 3]);
         assert!(p.iter().all(|v| (v - 1.0 / 3.0).abs() < 1e-15));
+    }
+
+    #[test]
+    fn floor_mixes_with_uniform() {
+        let p = with_floor(vec![1.0, 0.0, 0.0, 0.0], 0.2);
+        let want = [0.85, 0.05, 0.05, 0.05];
+        assert!(
+            p.iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-15),
+            "{p:?}"
+        );
+        assert_eq!(with_floor(vec![0.3, 0.7], 1.0), vec![0.5, 0.5]);
+        let q = vec![0.1, 0.2, 0.7];
+        assert_eq!(with_floor(q.clone(), 0.0), q);
     }
 
     #[test]

@@ -1,14 +1,10 @@
-//! The pieces the Q-value teachers share: the least-squares slope, the (cost-aware) meta-reward
-//! and the moving-average Q update with its policy.
+//! The arithmetic the Q-value teachers share: the least-squares slope with its standard error,
+//! and the (cost-aware) meta-reward.
 //!
 //! `r = β·|progress|` (TSCL, eq. 2.16) or `β·|progress| / s(a)` (FICL, eq. 3.2), signed without
-//! the absolute value; `Q ← α·r + (1 − α)·Q` (eq. 2.15 / 3.1).
+//! the absolute value. The Q update `Q ← α·r + (1 − α)·Q` (eq. 2.15 / 3.1) is in `q_value.rs`.
 
-use rand::RngCore;
-
-use super::policy::{sample_index, Policy};
-use crate::cost::CostTracker;
-use crate::task::TaskId;
+use super::q_value::Progress;
 
 /// Slope of the least-squares line through `(x, y)` points; 0 for fewer than 2 points or when
 /// every x is equal.
@@ -32,6 +28,35 @@ pub fn least_squares_slope(points: impl Iterator<Item = (f64, f64)> + Clone) -> 
         0.0
     } else {
         sxy / sxx
+    }
+}
+
+/// The least-squares slope of `(x, y)` points with its standard error
+/// `se = √( Σ residual² / (n − 2) / Σ (x − x̄)² )` (ordinary least squares; `None` for fewer
+/// than 3 points or when every x is equal, where the residuals cannot estimate the noise). The
+/// slope is exactly [`least_squares_slope`]'s.
+pub fn least_squares_fit(points: impl Iterator<Item = (f64, f64)> + Clone) -> Progress {
+    let slope = least_squares_slope(points.clone());
+    let (mut n, mut sx, mut sy) = (0.0, 0.0, 0.0);
+    for (x, y) in points.clone() {
+        n += 1.0;
+        sx += x;
+        sy += y;
+    }
+    if n < 3.0 {
+        return Progress::exact(slope);
+    }
+    let (mx, my) = (sx / n, sy / n);
+    let (mut ssr, mut sxx) = (0.0, 0.0);
+    for (x, y) in points {
+        let residual = y - my - slope * (x - mx);
+        ssr += residual * residual;
+        sxx += (x - mx) * (x - mx);
+    }
+    let standard_error = (sxx > 0.0).then(|| (ssr / (n - 2.0) / sxx).sqrt());
+    Progress {
+        value: slope,
+        standard_error,
     }
 }
 
@@ -63,51 +88,6 @@ impl MetaReward {
     }
 }
 
-/// Q-values with their moving-average update, policy and cost tracker.
-#[derive(Clone, Debug)]
-pub(crate) struct QCore {
-    pub q: Vec<f64>,
-    pub alpha: f64,
-    pub meta: MetaReward,
-    pub policy: Policy,
-    pub costs: CostTracker,
-}
-
-impl QCore {
-    pub fn new(
-        n_tasks: usize,
-        alpha: f64,
-        meta: MetaReward,
-        policy: Policy,
-        costs: CostTracker,
-    ) -> Self {
-        Self {
-            q: vec![0.0; n_tasks],
-            alpha,
-            meta,
-            policy,
-            costs,
-        }
-    }
-
-    /// `Q(task) ← α·r + (1 − α)·Q(task)` with `r` the meta-reward of `progress` at the task's
-    /// current cost. Returns `r`.
-    pub fn update(&mut self, task: TaskId, progress: f64) -> f64 {
-        let r = self.meta.reward(progress, self.costs.cost(task));
-        let q = &mut self.q[task.0];
-        *q = self.alpha * r + (1.0 - self.alpha) * *q;
-        r
-    }
-
-    pub fn probabilities(&self) -> Vec<f64> {
-        self.policy.probabilities(&self.q)
-    }
-
-    pub fn sample(&self, rng: &mut dyn RngCore) -> TaskId {
-        TaskId(sample_index(&self.probabilities(), rng))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -126,6 +106,23 @@ mod tests {
         );
         let s = least_squares_slope([(0.0, 5.0), (10.0, 0.0)].iter().copied());
         assert_eq!(s, -0.5);
+    }
+
+    #[test]
+    fn standard_error_by_hand() {
+        // (0,0),(1,1),(2,1): x̄ = 1, ȳ = 2/3, slope 1/2; residuals −1/6, 1/3, −1/6 → SSR = 1/6,
+        // s² = SSR/(n−2) = 1/6, Sxx = 2 → se = √(1/12).
+        let fit = least_squares_fit([(0.0, 0.0), (1.0, 1.0), (2.0, 1.0)].into_iter());
+        assert!((fit.value - 0.5).abs() < 1e-15);
+        let se = fit.standard_error.unwrap();
+        assert!((se - (1.0f64 / 12.0).sqrt()).abs() < 1e-15, "{se}");
+        // A straight line has no residual; 2 points or equal x have no estimate.
+        let line = least_squares_fit([(0.0, 1.0), (2.0, 2.0), (3.0, 2.5)].into_iter());
+        assert!((line.value - 0.5).abs() < 1e-15 && line.standard_error.unwrap() < 1e-15);
+        let two = least_squares_fit([(0.0, 0.0), (1.0, 1.0)].into_iter());
+        assert_eq!((two.value, two.standard_error), (1.0, None));
+        let same_x = least_squares_fit([(1.0, 0.0), (1.0, 1.0), (1.0, 2.0)].into_iter());
+        assert_eq!((same_x.value, same_x.standard_error), (0.0, None));
     }
 
     #[test]

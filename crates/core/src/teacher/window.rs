@@ -1,27 +1,55 @@
 //! TSCL Window teacher with the moving average (SPEC §3); FICL when cost-aware.
 //!
-//! Per task a buffer of its last `k` (iteration, mean return) pairs. On each outcome of task `a`:
-//! the cost tracker takes the outcome's cost, the pair enters `a`'s buffer, `c(a)` is the
-//! least-squares slope of return against iteration over the buffer (0 with fewer than 2 points),
-//! `r = β|c(a)|` (÷ `s(a)` when cost-aware) and `Q(a) ← αr + (1−α)Q(a)`. Only the observed task's
-//! Q changes. Unlike the public TSCL code (raw slope as Q) this keeps the thesis' moving average.
+//! The progress signal: per task a buffer of its last `k` (iteration, mean return) pairs; each
+//! outcome of task `a` enters `a`'s buffer and the progress is `c(a)`, the least-squares slope of
+//! return against iteration over the buffer (0 with fewer than 2 points), with its standard error
+//! for the noise-aware option. The generic teacher (`q_value.rs`) turns it into
+//! `r = β|c(a)|` (÷ `s(a)` when cost-aware) and `Q(a) ← αr + (1−α)Q(a)`. Unlike the public TSCL
+//! code (raw slope as Q) this keeps the thesis' moving average.
 
 use std::collections::VecDeque;
 
-use rand::RngCore;
-
 use super::policy::Policy;
-use super::reward::{least_squares_slope, MetaReward, QCore};
-use super::{Outcome, Teacher};
+use super::q_value::{Progress, ProgressSignal, QValueTeacher};
+use super::reward::{least_squares_fit, least_squares_slope, MetaReward};
 use crate::cost::CostTracker;
 use crate::task::TaskId;
 
-/// See the module docs.
+/// The window teacher: the generic Q-value teacher over [`WindowSlope`].
+pub type WindowTeacher = QValueTeacher<WindowSlope>;
+
+/// Progress = the slope over each task's last `window` (iteration, return) pairs.
 #[derive(Clone, Debug)]
-pub struct WindowTeacher {
-    core: QCore,
+pub struct WindowSlope {
     window: usize,
     buffers: Vec<VecDeque<(u64, f64)>>,
+}
+
+impl WindowSlope {
+    /// `window` ≥ 2 pairs per task.
+    pub fn new(n_tasks: usize, window: usize) -> Self {
+        Self {
+            window,
+            buffers: vec![VecDeque::with_capacity(window); n_tasks],
+        }
+    }
+}
+
+fn points(buffer: &VecDeque<(u64, f64)>) -> impl Iterator<Item = (f64, f64)> + Clone + '_ {
+    buffer.iter().map(|&(i, e)| (i as f64, e))
+}
+
+impl ProgressSignal for WindowSlope {
+    const NAME: &'static str = "window";
+
+    fn observe(&mut self, task: TaskId, iteration: u64, mean_return: f64) -> Option<Progress> {
+        let buf = &mut self.buffers[task.0];
+        if buf.len() == self.window {
+            buf.pop_front();
+        }
+        buf.push_back((iteration, mean_return));
+        Some(least_squares_fit(points(buf)))
+    }
 }
 
 impl WindowTeacher {
@@ -34,67 +62,30 @@ impl WindowTeacher {
         policy: Policy,
         costs: CostTracker,
     ) -> Self {
-        Self {
-            core: QCore::new(n_tasks, alpha, meta, policy, costs),
-            window,
-            buffers: vec![VecDeque::with_capacity(window); n_tasks],
-        }
+        Self::from_signal(
+            WindowSlope::new(n_tasks, window),
+            n_tasks,
+            alpha,
+            meta,
+            policy,
+            costs,
+        )
     }
 
     /// The current slope `c(a)` of each task's buffer.
     pub fn slopes(&self) -> Vec<f64> {
-        self.buffers.iter().map(slope).collect()
-    }
-}
-
-fn slope(buffer: &VecDeque<(u64, f64)>) -> f64 {
-    least_squares_slope(buffer.iter().map(|&(i, e)| (i as f64, e)))
-}
-
-impl Teacher for WindowTeacher {
-    fn name(&self) -> &'static str {
-        "window"
-    }
-
-    fn n_tasks(&self) -> usize {
-        self.core.q.len()
-    }
-
-    fn sample(&mut self, rng: &mut dyn RngCore) -> TaskId {
-        self.core.sample(rng)
-    }
-
-    fn observe(&mut self, outcome: &Outcome) {
-        if outcome.validate(self.n_tasks()).is_err() {
-            return;
-        }
-        let a = outcome.task;
-        self.core.costs.observe(a, outcome.cost);
-        let buf = &mut self.buffers[a.0];
-        if buf.len() == self.window {
-            buf.pop_front();
-        }
-        buf.push_back((outcome.iteration, outcome.mean_return));
-        let c = slope(buf);
-        self.core.update(a, c);
-    }
-
-    fn probabilities(&self) -> Vec<f64> {
-        self.core.probabilities()
-    }
-
-    fn q_values(&self) -> Vec<f64> {
-        self.core.q.clone()
-    }
-
-    fn costs(&self) -> Vec<f64> {
-        self.core.costs.costs()
+        self.signal()
+            .buffers
+            .iter()
+            .map(|b| least_squares_slope(points(b)))
+            .collect()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::teacher::{Outcome, Teacher};
     use rand::SeedableRng;
 
     fn outcome(task: usize, iteration: u64, mean_return: f64, cost: f64) -> Outcome {
@@ -187,5 +178,62 @@ mod tests {
             let sd = (p[i] * (1.0 - p[i]) / n as f64).sqrt();
             assert!((f - p[i]).abs() < 4.0 * sd, "task {i}: {f} vs {}", p[i]);
         }
+    }
+
+    /// A standard normal draw (Box–Muller), for the noisy curves below.
+    fn normal(rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
+        use rand::Rng;
+        let u1: f64 = 1.0 - rng.random::<f64>();
+        let u2: f64 = rng.random();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
+    /// The progress a window-10 signal reports after 10 outcomes `y(i) + N(0, σ²)`, with `z`.
+    fn noisy_progress(
+        y: impl Fn(f64) -> f64,
+        sigma: f64,
+        z: f64,
+        rng: &mut rand_chacha::ChaCha8Rng,
+    ) -> f64 {
+        let mut s = WindowSlope::new(1, 10);
+        let mut last = None;
+        for i in 0..10u64 {
+            last = s.observe(TaskId(0), i, y(i as f64) + sigma * normal(rng));
+        }
+        last.unwrap().discounted(z)
+    }
+
+    #[test]
+    fn noise_aware_progress_is_zero_on_flat_noise_and_positive_on_a_rise() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let draws = 2000;
+        // Flat noisy curve: the raw |slope| is positive in expectation (≈ σ·√(12/k³)·√(2/π)
+        // with Sxx = 82.5 here), the noise-aware one is exactly 0 unless |t| > 2, which a t
+        // with 8 degrees of freedom exceeds in about 8% of draws.
+        let (mut zero, mut raw, mut aware) = (0, 0.0, 0.0);
+        for _ in 0..draws {
+            let mut copy = rng.clone();
+            raw += noisy_progress(|_| 0.3, 0.05, 0.0, &mut copy).abs();
+            let c = noisy_progress(|_| 0.3, 0.05, 2.0, &mut rng);
+            zero += usize::from(c == 0.0);
+            aware += c.abs();
+        }
+        let expected_raw = 0.05 / 82.5f64.sqrt() * (2.0 / std::f64::consts::PI).sqrt();
+        let raw = raw / draws as f64;
+        assert!(
+            (raw / expected_raw - 1.0).abs() < 0.1,
+            "{raw} vs {expected_raw}"
+        );
+        assert!(zero as f64 > 0.85 * draws as f64, "{zero} of {draws} zero");
+        assert!(aware / (draws as f64) < 0.15 * raw, "{aware} vs {raw}");
+        // Steadily rising (0.05 per iteration, se = σ/√Sxx ≈ 0.0055): positive in every draw,
+        // on average the slope less about z·se.
+        let mut mean = 0.0;
+        for _ in 0..200 {
+            let c = noisy_progress(|i| 0.05 * i, 0.05, 2.0, &mut rng);
+            assert!(c > 0.0, "{c}");
+            mean += c / 200.0;
+        }
+        assert!((0.05 - 2.0 * 0.0055 - mean).abs() < 0.003, "{mean}");
     }
 }
