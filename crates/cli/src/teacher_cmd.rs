@@ -1,10 +1,13 @@
-//! `ficl teacher replay` and `ficl teacher sim`: research tools for the curriculum teacher.
+//! `ficl teacher replay`, `sim` and `bench`: research tools for the curriculum teacher.
 //!
 //! - `replay` feeds a run's teacher log (JSON lines of outcomes) to a teacher built from a
 //!   config and prints the teacher's Q-values and probabilities after each event, so a run's
 //!   teacher can be audited against SPEC §3 by hand.
 //! - `sim` drives a teacher against a synthetic student (`ficl_core::teacher::synthetic`) and
 //!   writes a CSV per iteration, to tune α, β, τ and the window without training an agent.
+//! - `bench` runs every teacher of a bench config over many seeds of a synthetic student on the
+//!   iteration or episode schedule (`ficl_core::teacher::bench`), writes `teacher-bench.csv` and
+//!   prints the table.
 //!
 //! This module only reads files, parses and prints; all the logic lives in ficl-core.
 
@@ -13,6 +16,7 @@ use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use ficl_core::teacher::bench::{self, BenchConfig};
 use ficl_core::teacher::synthetic::{SimConfig, Simulation};
 use ficl_core::{build_teacher, Curriculum, CurriculumConfig, Outcome, TaskId, TeacherConfig};
 use serde::{Deserialize, Serialize};
@@ -23,6 +27,8 @@ pub enum TeacherCommand {
     Replay(ReplayArgs),
     /// Run a teacher against synthetic students and write p and q per iteration as CSV.
     Sim(SimArgs),
+    /// Score every teacher of a bench config over many seeds of a synthetic student.
+    Bench(BenchArgs),
 }
 
 #[derive(clap::Args)]
@@ -52,10 +58,24 @@ pub struct SimArgs {
     iterations: Option<u64>,
 }
 
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Bench config: budget, [curriculum], [schedule], [student], [episodes], [[entry]]s.
+    #[arg(long)]
+    config: PathBuf,
+    /// Seeds per teacher (default: the config's `seeds`).
+    #[arg(long)]
+    seeds: Option<u64>,
+    /// Directory to write teacher-bench.csv into (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+}
+
 pub fn run(cmd: TeacherCommand) -> Result<()> {
     match cmd {
         TeacherCommand::Replay(args) => replay(&args),
         TeacherCommand::Sim(args) => sim(&args),
+        TeacherCommand::Bench(args) => run_bench(&args),
     }
 }
 
@@ -184,5 +204,19 @@ fn sim(args: &SimArgs) -> Result<()> {
         writeln!(out, "{line}")?;
     }
     out.flush()?;
+    Ok(())
+}
+
+fn run_bench(args: &BenchArgs) -> Result<()> {
+    let config: BenchConfig = read_toml(&args.config)?;
+    let rows = bench::bench(&config, args.seeds)
+        .with_context(|| format!("invalid config {}", args.config.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let path = args.out.join("teacher-bench.csv");
+    std::fs::write(&path, bench::csv(&rows))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    print!("{}", bench::table(&rows));
+    eprintln!("wrote {}", path.display());
     Ok(())
 }

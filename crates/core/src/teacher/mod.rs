@@ -34,6 +34,7 @@
 //! seeds) are the tools to study them.
 
 mod baseline;
+pub mod bench;
 mod learning_progress;
 mod naive;
 mod online;
@@ -41,6 +42,7 @@ mod policy;
 mod q_value;
 mod reward;
 mod sampling;
+pub mod schedule;
 pub mod synthetic;
 mod window;
 

@@ -11,6 +11,13 @@
 //! step, with optional relative noise. The reported mean return is the return *before* the
 //! iteration's practice (the rollout runs the current policy), plus Gaussian noise.
 //!
+//! **Prerequisites** (`prerequisite = p` < 1; default 1, off): a task absorbs only the fraction
+//! `p + (1 − p)·e(d − 1, f)` of the practice it gets (its own and transferred), `e(d − 1, f)` the
+//! return of the next easier difficulty at its fidelity (1 for the easiest). Without it practice
+//! on the target itself is always the best use of a step at its fidelity, so a curriculum over
+//! difficulties could never help; with it a hard task learns slowly until the easier one is
+//! mastered, the premise of curriculum learning.
+//!
 //! The model is deliberately simple and knows nothing of drones; the numbers are not meant to
 //! predict a real run, only to show how α, β, τ and the window shape the teacher's behaviour.
 
@@ -20,7 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{build_teacher, Outcome, Teacher, TeacherConfig};
 use crate::curriculum::{ConfigError, Curriculum, CurriculumConfig};
-use crate::task::TaskId;
+use crate::task::{Task, TaskId};
 
 /// The `[student]` table of a sim config.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -42,6 +49,9 @@ pub struct StudentConfig {
     pub transfer_fidelity: f64,
     /// Fraction of practice every untrained task loses per iteration, in [0, 1) (default 0).
     pub forgetting: f64,
+    /// Share of its practice a task absorbs while the next easier difficulty (same fidelity)
+    /// is unlearnt, in (0, 1] (default 1: no prerequisites; see the module docs).
+    pub prerequisite: f64,
     /// Standard deviation of the Gaussian noise on the reported mean return, ≥ 0 (default 0.01).
     pub noise: f64,
     /// Sampling cost per fidelity level, seconds per step (finite, > 0; one per fidelity).
@@ -60,6 +70,7 @@ impl Default for StudentConfig {
             transfer_difficulty: 0.3,
             transfer_fidelity: 0.7,
             forgetting: 0.0,
+            prerequisite: 1.0,
             noise: 0.01,
             costs: Vec::new(),
             cost_noise: 0.0,
@@ -77,7 +88,7 @@ fn range_err(field: &str, range: &str, got: f64) -> ConfigError {
 impl StudentConfig {
     /// Checks every range; `n_fidelities` is the length `costs` must have.
     pub fn validate(&self, n_fidelities: usize) -> Result<(), ConfigError> {
-        let checks: [(&str, f64, bool, &str); 9] = [
+        let checks: [(&str, f64, bool, &str); 10] = [
             (
                 "rate",
                 self.rate,
@@ -119,6 +130,12 @@ impl StudentConfig {
                 self.forgetting,
                 (0.0..1.0).contains(&self.forgetting),
                 "in [0, 1)",
+            ),
+            (
+                "prerequisite",
+                self.prerequisite,
+                self.prerequisite > 0.0 && self.prerequisite <= 1.0,
+                "in (0, 1]",
             ),
             (
                 "noise",
@@ -169,7 +186,7 @@ fn sigmoid(z: f64) -> f64 {
 }
 
 /// A standard normal draw (Box–Muller).
-fn gaussian(rng: &mut dyn RngCore) -> f64 {
+pub(crate) fn gaussian(rng: &mut dyn RngCore) -> f64 {
     let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
     let u2: f64 = rng.random();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
@@ -205,22 +222,85 @@ impl SyntheticStudent {
     /// Trains one iteration on `task` and reports the iteration's `(mean_return, cost)`.
     pub fn train(&mut self, task: TaskId, rng: &mut dyn RngCore) -> (f64, f64) {
         let b = self.curriculum.task(task).expect("task in range");
-        let c = &self.config;
-        let mean_return = self.true_return(task) + c.noise * gaussian(rng);
-        let base_cost = c.costs[b.fidelity];
-        let cost = (base_cost * (1.0 + c.cost_noise * gaussian(rng))).max(1e-3 * base_cost);
+        let mean_return = self.true_return(task) + self.config.noise * gaussian(rng);
+        let cost = self.draw_cost(task, rng);
+        let forgetting = self.config.forgetting;
+        let absorbed = self.absorbed();
         for a in self.curriculum.tasks() {
+            let gain = absorbed[a.id.0] * self.transfer(a, b);
             let x = &mut self.practice[a.id.0];
             if a.id == task {
-                *x += 1.0;
+                *x += gain;
             } else {
-                let dd = a.difficulty.abs_diff(b.difficulty) as i32;
-                let df = a.fidelity.abs_diff(b.fidelity) as i32;
-                *x = *x * (1.0 - c.forgetting)
-                    + c.transfer_difficulty.powi(dd) * c.transfer_fidelity.powi(df);
+                *x = *x * (1.0 - forgetting) + gain;
             }
         }
         (mean_return, cost)
+    }
+
+    /// The share of its practice each task absorbs now: `p + (1 − p)·e(d − 1, f)` (1 for the
+    /// easiest difficulty, and for every task when `p = 1`).
+    fn absorbed(&self) -> Vec<f64> {
+        let p = self.config.prerequisite;
+        self.curriculum
+            .tasks()
+            .map(|a| match a.difficulty.checked_sub(1) {
+                Some(easier) if p < 1.0 => {
+                    let id = self.curriculum.id(easier, a.fidelity).expect("in range");
+                    p + (1.0 - p) * self.true_return(id)
+                }
+                _ => 1.0,
+            })
+            .collect()
+    }
+
+    /// The fraction of practice on task `b` that task `a` gains: `t_d^|Δd| · t_f^|Δf|`.
+    fn transfer(&self, a: Task, b: Task) -> f64 {
+        let c = &self.config;
+        let dd = a.difficulty.abs_diff(b.difficulty) as i32;
+        let df = a.fidelity.abs_diff(b.fidelity) as i32;
+        c.transfer_difficulty.powi(dd) * c.transfer_fidelity.powi(df)
+    }
+
+    /// A measured cost per step of `task`: its fidelity's cost with relative Gaussian noise
+    /// `cost_noise`, kept above 1/1000 of the cost.
+    pub fn draw_cost(&self, task: TaskId, rng: &mut dyn RngCore) -> f64 {
+        let c = &self.config;
+        let base_cost = self.base_cost(task);
+        (base_cost * (1.0 + c.cost_noise * gaussian(rng))).max(1e-3 * base_cost)
+    }
+
+    /// The noise-free cost per step of `task` (its fidelity's `costs` entry).
+    pub fn base_cost(&self, task: TaskId) -> f64 {
+        let t = self.curriculum.task(task).expect("task in range");
+        self.config.costs[t.fidelity]
+    }
+
+    /// Adds `units[b]` units of practice on every task `b` at once (a mixed batch): task `a`
+    /// keeps the fraction `(1 − φ)^(U − u_a)` of its practice, `U` the units in all, and gains
+    /// `absorbed(a) · Σ_b u_b · transfer(a, b)` (transfer 1 to itself; absorbed 1 without
+    /// prerequisites). One unit on one task is [`Self::train`]'s update.
+    pub fn practise(&mut self, units: &[f64]) {
+        let total: f64 = units.iter().sum();
+        let forgetting = self.config.forgetting;
+        let absorbed = self.absorbed();
+        let gains: Vec<f64> = self
+            .curriculum
+            .tasks()
+            .map(|a| {
+                absorbed[a.id.0]
+                    * self
+                        .curriculum
+                        .tasks()
+                        .filter(|b| units[b.id.0] > 0.0)
+                        .map(|b| units[b.id.0] * self.transfer(a, b))
+                        .sum::<f64>()
+            })
+            .collect();
+        for (a, gain) in gains.into_iter().enumerate() {
+            let kept = (1.0 - forgetting).powf(total - units[a]);
+            self.practice[a] = self.practice[a] * kept + gain;
+        }
     }
 }
 
@@ -347,6 +427,76 @@ mod tests {
             s.true_return(TaskId(0)) < high - 0.1,
             "forgets untrained tasks"
         );
+    }
+
+    #[test]
+    fn mixed_practice_by_hand() {
+        let c = Curriculum::from_config(&CurriculumConfig::ficl()).unwrap();
+        let mut cfg = student();
+        cfg.transfer_difficulty = 0.5;
+        cfg.transfer_fidelity = 0.25;
+        let mut s = SyntheticStudent::new(&cfg, &c).unwrap();
+        // 2 units on near/LF1 (id 0), 1 on mid/HF (id 7).
+        let mut units = vec![0.0; 9];
+        units[0] = 2.0;
+        units[7] = 1.0;
+        s.practise(&units);
+        // near/LF1: 2 + 1·0.5·0.25² = 2.03125; mid/HF: 1 + 2·0.5·0.25² = 1.0625;
+        // far/LF2 (id 5): 2·0.25·0.25 + 1·0.5·0.25 = 0.25.
+        assert_eq!(s.practice[0], 2.03125);
+        assert_eq!(s.practice[7], 1.0625);
+        assert_eq!(s.practice[5], 0.25);
+        // With forgetting, one unit on one task is train()'s update.
+        cfg.forgetting = 0.1;
+        let (mut a, mut b) = (
+            SyntheticStudent::new(&cfg, &c).unwrap(),
+            SyntheticStudent::new(&cfg, &c).unwrap(),
+        );
+        let mut one = vec![0.0; 9];
+        one[4] = 1.0;
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        for _ in 0..5 {
+            a.train(TaskId(4), &mut rng);
+            b.practise(&one);
+        }
+        for (x, y) in a.practice.iter().zip(&b.practice) {
+            assert!(
+                (x - y).abs() < 1e-12,
+                "{:?} vs {:?}",
+                a.practice,
+                b.practice
+            );
+        }
+    }
+
+    #[test]
+    fn prerequisites_slow_a_task_until_the_easier_one_is_learnt() {
+        let c = Curriculum::from_config(&CurriculumConfig::ficl()).unwrap();
+        let mut cfg = student();
+        cfg.prerequisite = 0.25;
+        cfg.transfer_difficulty = 0.0;
+        cfg.transfer_fidelity = 0.0;
+        let mut s = SyntheticStudent::new(&cfg, &c).unwrap();
+        // mid/LF1 (id 1) with near/LF1 at e = 0: absorbs 0.25 of each unit.
+        let mut units = vec![0.0; 9];
+        units[1] = 2.0;
+        units[0] = 4.0;
+        s.practise(&units);
+        assert_eq!(s.practice[1], 0.5);
+        assert_eq!(
+            s.practice[0], 4.0,
+            "the easiest difficulty absorbs everything"
+        );
+        // Now near/LF1 has a return e0 > 0: mid absorbs 0.25 + 0.75·e0 of a unit.
+        let e0 = s.true_return(TaskId(0));
+        let mut one = vec![0.0; 9];
+        one[1] = 1.0;
+        s.practise(&one);
+        assert!((s.practice[1] - (0.5 + 0.25 + 0.75 * e0)).abs() < 1e-15);
+        // train() absorbs the same way.
+        let mut t = SyntheticStudent::new(&cfg, &c).unwrap();
+        t.train(TaskId(4), &mut ChaCha8Rng::seed_from_u64(0));
+        assert_eq!(t.practice[4], 0.25);
     }
 
     #[test]
