@@ -1,4 +1,4 @@
-//! Integration tests of `ficl teacher replay` and `ficl teacher sim`: replay output against
+//! Integration tests of `ficl teacher replay`, `sim` and `bench`: replay output against
 //! SPEC §3's formulas recomputed independently, the shipped example configs, and the error
 //! messages for bad configs and bad event lines.
 
@@ -422,5 +422,112 @@ fn bad_sim_configs_name_the_field() {
         assert!(!o.status.success(), "{to} accepted");
         let e = stderr(&o);
         assert!(e.contains(want), "for `{to}` want `{want}` in: {e}");
+    }
+}
+
+#[test]
+fn bench_writes_csv_and_prints_the_table() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("teacher-bench-out");
+    let _ = std::fs::remove_dir_all(&out);
+    let run = || {
+        ficl(&[
+            "teacher",
+            "bench",
+            "--config",
+            "configs/teacher/bench.toml",
+            "--seeds",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let a = run();
+    assert!(a.status.success(), "{}", stderr(&a));
+    let csv = std::fs::read_to_string(out.join("teacher-bench.csv")).unwrap();
+    assert_eq!(run().stdout, a.stdout, "same seeds, same table");
+    assert_eq!(
+        std::fs::read_to_string(out.join("teacher-bench.csv")).unwrap(),
+        csv
+    );
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[..6],
+        &[
+            "teacher",
+            "seeds",
+            "collapse_rate",
+            "cost_to_target_median",
+            "cost_to_target_iqr",
+            "final_target_return_mean"
+        ]
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let shipped = std::fs::read_to_string(repo_root().join("configs/teacher/bench.toml")).unwrap();
+    let tables = |name: &str| shipped.lines().filter(|l| l.trim() == name).count();
+    let (entries, regimes) = (tables("[[entry]]"), tables("[[regime]]"));
+    assert_eq!(rows.len(), entries * regimes);
+    let table = String::from_utf8(a.stdout).unwrap();
+    assert_eq!(table.lines().count(), 2 + rows.len(), "{table}");
+    for row in &rows {
+        assert_eq!(row.len(), header.len());
+        assert_eq!(row[1], "2");
+        assert!(
+            table.contains(&format!("| {} | {} |", row[7], row[0])),
+            "{row:?}"
+        );
+        let collapse: f64 = row[2].parse().unwrap();
+        assert!((0.0..=1.0).contains(&collapse));
+    }
+}
+
+#[test]
+fn bad_bench_configs_name_the_field() {
+    let shipped = std::fs::read_to_string(repo_root().join("configs/teacher/bench.toml")).unwrap();
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("teacher-bench-bad");
+    let cases = [
+        (
+            "return_scale = 0.1",
+            "return_scale = -0.1",
+            "episodes.return_scale must be finite and > 0 (got -0.1)",
+        ),
+        (
+            "budget = 650.0",
+            "budget = 0.0",
+            "regime[1].budget must be finite and > 0 (got 0)",
+        ),
+        (
+            "progress_z = 2.0",
+            "progress_z = -2.0",
+            "entry[7].teacher.progress_z must be finite and >= 0 (got -2)",
+        ),
+        (
+            "steps_per_env = 256",
+            "steps_per_env = 0",
+            "schedule.steps_per_env must be >= 1 (got 0)",
+        ),
+        (
+            "schedule = \"iteration\"",
+            "schedule = \"epoch\"",
+            "unknown variant `epoch`",
+        ),
+    ];
+    for (from, to, want) in cases {
+        assert!(shipped.contains(from), "{from}");
+        let c = temp_file("bench.toml", &shipped.replacen(from, to, 1));
+        let o = ficl(&[
+            "teacher",
+            "bench",
+            "--config",
+            c.to_str().unwrap(),
+            "--seeds",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!o.status.success(), "{to} accepted");
+        let e = stderr(&o);
+        assert!(e.contains(want), "for `{to}` want `{want}` in: {e}");
+        assert!(e.contains("bench.toml"), "names the file: {e}");
     }
 }

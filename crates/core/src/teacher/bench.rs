@@ -2,12 +2,14 @@
 //! student, scored on collapse and on the cost to learn the target task.
 //!
 //! A bench config holds a *world* curriculum (every difficulty × fidelity), one synthetic student
-//! on it (`[student]`, `[episodes]`), the vectorised environment's shape (`[schedule]`), a cost
-//! `budget` per run, and a list of `[[entry]]`s: a name, a `[entry.teacher]` table (a
-//! `TeacherConfig`), optionally the subset of the world's `fidelities` it chooses among (HF TSCL:
-//! `["HF"]`) and the `schedule` it runs on. Every entry runs on the same seeds
-//! `seed, seed + 1, …` (see `schedule.rs` for what a seed fixes). Per run (definitions, also in
-//! `docs/teacher-bench.md`):
+//! on it (`[student]`, `[episodes]`), the vectorised environment's shape (`[schedule]`), a list
+//! of `[[entry]]`s — a name, a `[entry.teacher]` table (a `TeacherConfig`), optionally the subset
+//! of the world's `fidelities` it chooses among (HF TSCL: `["HF"]`) and the `schedule` it runs
+//! on — and the cost model: either a top-level cost `budget` per run with `student.costs` and
+//! `episodes.update_cost`, or a list of `[[regime]]`s (SPEC §8.3), each with its name, `costs`
+//! per fidelity, `update_cost` and `budget`, every entry then running under every regime. Every
+//! entry runs on the same seeds `seed, seed + 1, …` (see `schedule.rs` for what a seed fixes).
+//! Per run (definitions, also in `docs/teacher-bench.md`):
 //!
 //! - **collapse**: in the last quarter of the run's iterations (`⌈n/4⌉`, at least one), one task
 //!   holds ≥ `metrics.collapse_share` of the teacher's decisions (samples) while that task's
@@ -57,6 +59,21 @@ impl Default for MetricsConfig {
     }
 }
 
+/// One `[[regime]]`: what a step costs (SPEC §8.3) and the budget that goes with it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegimeConfig {
+    /// Row label (no commas, quotes or line breaks).
+    pub name: String,
+    /// Rollout cost per step per fidelity (replaces `student.costs`).
+    pub costs: Vec<f64>,
+    /// Update cost per step trained (replaces `episodes.update_cost`; default 0).
+    #[serde(default)]
+    pub update_cost: f64,
+    /// Cost per run, finite and > 0.
+    pub budget: f64,
+}
+
 /// One `[[entry]]`: a teacher and where it runs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -82,8 +99,10 @@ pub struct BenchConfig {
     /// Seeds per entry when the command line gives none (default 100).
     #[serde(default = "default_seeds")]
     pub seeds: u64,
-    /// Cost per run (Σ steps · (cost per step + update cost)), finite and > 0.
-    pub budget: f64,
+    /// Cost per run (Σ steps · (cost per step + update cost)), finite and > 0; only without
+    /// `[[regime]]`s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub budget: Option<f64>,
     /// Iterations per run at most, ≥ 1 (default 100 000; a guard, the budget ends runs).
     #[serde(default = "default_max_iterations")]
     pub max_iterations: u64,
@@ -97,6 +116,9 @@ pub struct BenchConfig {
     pub episodes: EpisodeConfig,
     #[serde(rename = "entry")]
     pub entries: Vec<BenchEntry>,
+    /// Cost regimes (default: one, from `budget`, `student.costs`, `episodes.update_cost`).
+    #[serde(default, rename = "regime", skip_serializing_if = "Vec::is_empty")]
+    pub regimes: Vec<RegimeConfig>,
 }
 
 fn default_seeds() -> u64 {
@@ -111,6 +133,9 @@ fn default_max_iterations() -> u64 {
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchRow {
     pub teacher: String,
+    /// The regime's name ("" without `[[regime]]`s).
+    pub regime: String,
+    pub budget: f64,
     pub schedule: ScheduleKind,
     pub tasks: usize,
     pub seeds: u64,
@@ -142,19 +167,112 @@ struct Resolved<'a> {
     kind: ScheduleKind,
 }
 
+/// A regime resolved: its student (with the regime's costs) and episodes (its update cost).
+struct Regime {
+    name: String,
+    budget: f64,
+    student: SyntheticStudent,
+    episodes: EpisodeConfig,
+}
+
 fn entry_err(i: usize, field: &str, problem: String) -> ConfigError {
     ConfigError::new(format!("entry[{i}].{field}"), problem)
 }
 
+fn check_budget(field: &str, budget: f64) -> Result<(), ConfigError> {
+    if budget.is_finite() && budget > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            format!("must be finite and > 0 (got {budget})"),
+        ))
+    }
+}
+
+/// A name that is safe as a CSV cell and a table cell.
+fn check_label(field: &str, name: &str) -> Result<(), ConfigError> {
+    if name.is_empty() || name.contains([',', '"', '|', '\n', '\r']) {
+        return Err(ConfigError::new(
+            field,
+            format!("must be non-empty without commas, quotes, bars or line breaks (got {name:?})"),
+        ));
+    }
+    Ok(())
+}
+
 impl BenchConfig {
-    /// Checks every table and entry; returns the world and the resolved entries.
-    fn resolve(&self) -> Result<(Curriculum, SyntheticStudent, Vec<Resolved<'_>>), ConfigError> {
-        if !(self.budget.is_finite() && self.budget > 0.0) {
+    /// The regimes to run under, each validated with its student.
+    fn regimes(&self, world: &Curriculum) -> Result<Vec<Regime>, ConfigError> {
+        if self.regimes.is_empty() {
+            let Some(budget) = self.budget else {
+                return Err(ConfigError::new(
+                    "budget",
+                    "is missing: set it, or list [[regime]]s with a budget each",
+                ));
+            };
+            check_budget("budget", budget)?;
+            self.episodes.validate(world.n_difficulties())?;
+            return Ok(vec![Regime {
+                name: String::new(),
+                budget,
+                student: SyntheticStudent::new(&self.student, world)?,
+                episodes: self.episodes.clone(),
+            }]);
+        }
+        if self.budget.is_some() {
             return Err(ConfigError::new(
                 "budget",
-                format!("must be finite and > 0 (got {})", self.budget),
+                "is set by each [[regime]]; leave the top-level one out",
             ));
         }
+        if !self.student.costs.is_empty() {
+            return Err(ConfigError::new(
+                "student.costs",
+                "is set by each [[regime]]; leave it out",
+            ));
+        }
+        let mut out = Vec::with_capacity(self.regimes.len());
+        for (i, r) in self.regimes.iter().enumerate() {
+            let field = |f: &str| format!("regime[{i}].{f}");
+            check_label(&field("name"), &r.name)?;
+            if let Some(j) = self.regimes[..i].iter().position(|o| o.name == r.name) {
+                return Err(ConfigError::new(
+                    field("name"),
+                    format!("must be unique (\"{}\" is also regime[{j}]'s)", r.name),
+                ));
+            }
+            check_budget(&field("budget"), r.budget)?;
+            let student = StudentConfig {
+                costs: r.costs.clone(),
+                ..self.student.clone()
+            };
+            let episodes = EpisodeConfig {
+                update_cost: r.update_cost,
+                ..self.episodes.clone()
+            };
+            let rename = |e: ConfigError| {
+                let f = e.field.replace("student.costs", "costs");
+                let f = f.replace("episodes.update_cost", "update_cost");
+                if f == e.field {
+                    e
+                } else {
+                    ConfigError::new(field(&f), e.problem)
+                }
+            };
+            episodes.validate(world.n_difficulties()).map_err(rename)?;
+            out.push(Regime {
+                name: r.name.clone(),
+                budget: r.budget,
+                student: SyntheticStudent::new(&student, world).map_err(rename)?,
+                episodes,
+            });
+        }
+        Ok(out)
+    }
+
+    /// Checks every table and entry; returns the world, the regimes and the resolved entries.
+    fn resolve(&self) -> Result<(Curriculum, Vec<Regime>, Vec<Resolved<'_>>), ConfigError> {
         if self.max_iterations == 0 {
             return Err(ConfigError::new("max_iterations", "must be >= 1 (got 0)"));
         }
@@ -188,9 +306,8 @@ impl BenchConfig {
             }
         }
         let world = Curriculum::from_config(&self.curriculum)?;
-        let student = SyntheticStudent::new(&self.student, &world)?;
+        let regimes = self.regimes(&world)?;
         self.schedule.validate()?;
-        self.episodes.validate(world.n_difficulties())?;
         if self.entries.is_empty() {
             return Err(ConfigError::new(
                 "entry",
@@ -205,15 +322,7 @@ impl BenchConfig {
         let mut resolved = Vec::with_capacity(self.entries.len());
         for (i, entry) in self.entries.iter().enumerate() {
             let name = &entry.name;
-            if name.is_empty() || name.contains([',', '"', '\n', '\r']) {
-                return Err(entry_err(
-                    i,
-                    "name",
-                    format!(
-                        "must be non-empty without commas, quotes or line breaks (got {name:?})"
-                    ),
-                ));
-            }
+            check_label(&format!("entry[{i}].name"), name)?;
             if let Some(j) = self.entries[..i].iter().position(|e| e.name == *name) {
                 return Err(entry_err(
                     i,
@@ -269,7 +378,7 @@ impl BenchConfig {
                 kind: entry.schedule.unwrap_or(self.schedule.kind),
             });
         }
-        Ok((world, student, resolved))
+        Ok((world, regimes, resolved))
     }
 }
 
@@ -329,48 +438,47 @@ pub fn bench(config: &BenchConfig, seeds: Option<u64>) -> Result<Vec<BenchRow>, 
     if seeds == 0 {
         return Err(ConfigError::new("seeds", "must be >= 1 (got 0)"));
     }
-    let (world, student, entries) = config.resolve()?;
-    let jobs: Vec<(usize, u64)> = (0..entries.len())
-        .flat_map(|e| (0..seeds).map(move |s| (e, s)))
+    let (world, regimes, entries) = config.resolve()?;
+    let jobs: Vec<(usize, usize, u64)> = (0..regimes.len())
+        .flat_map(|g| (0..entries.len()).flat_map(move |e| (0..seeds).map(move |s| (g, e, s))))
         .collect();
     let scores: Vec<RunScore> = jobs
         .par_iter()
-        .map(|&(e, s)| {
-            let r = &entries[e];
+        .map(|&(g, e, s)| {
+            let (regime, r) = (&regimes[g], &entries[e]);
             let spec = RunSpec {
                 world: &world,
-                student: &student,
-                episodes: &config.episodes,
+                student: &regime.student,
+                episodes: &regime.episodes,
                 schedule: &config.schedule,
                 kind: r.kind,
-                budget: config.budget,
+                budget: regime.budget,
                 max_iterations: config.max_iterations,
             };
             let mut teacher =
                 build_teacher(&r.entry.teacher, &r.curriculum).expect("validated in resolve");
-            let trace = schedule::run(
-                &spec,
-                teacher.as_mut(),
-                &r.tasks,
-                config.seed.wrapping_add(s),
-            );
-            score(&trace, &config.metrics, config.budget)
+            let seed = config.seed.wrapping_add(s);
+            let trace = schedule::run(&spec, teacher.as_mut(), &r.tasks, seed);
+            score(&trace, &config.metrics, regime.budget)
         })
         .collect();
-    Ok(entries
+    let mut chunks = scores.chunks(seeds as usize);
+    Ok(regimes
         .iter()
-        .zip(scores.chunks(seeds as usize))
-        .map(|(r, runs)| row(r, runs))
+        .flat_map(|g| entries.iter().map(move |r| (g, r)))
+        .map(|(g, r)| row(g, r, chunks.next().expect("one chunk per row")))
         .collect())
 }
 
-fn row(r: &Resolved, runs: &[RunScore]) -> BenchRow {
+fn row(regime: &Regime, r: &Resolved, runs: &[RunScore]) -> BenchRow {
     let n = runs.len() as f64;
     let mean = |f: &dyn Fn(&RunScore) -> f64| runs.iter().map(f).sum::<f64>() / n;
     let mut costs: Vec<f64> = runs.iter().map(|s| s.cost_to_target).collect();
     costs.sort_by(f64::total_cmp);
     BenchRow {
         teacher: r.entry.name.clone(),
+        regime: regime.name.clone(),
+        budget: regime.budget,
         schedule: r.kind,
         tasks: r.tasks.len(),
         seeds: runs.len() as u64,
@@ -385,7 +493,7 @@ fn row(r: &Resolved, runs: &[RunScore]) -> BenchRow {
 }
 
 /// The CSV header of [`csv`].
-pub const CSV_HEADER: &str = "teacher,seeds,collapse_rate,cost_to_target_median,cost_to_target_iqr,final_target_return_mean,reached_rate,schedule,tasks,iterations_mean,observations_mean";
+pub const CSV_HEADER: &str = "teacher,seeds,collapse_rate,cost_to_target_median,cost_to_target_iqr,final_target_return_mean,reached_rate,regime,budget,schedule,tasks,iterations_mean,observations_mean";
 
 /// The rows as CSV text (header, then one line per row; full precision).
 pub fn csv(rows: &[BenchRow]) -> String {
@@ -393,7 +501,7 @@ pub fn csv(rows: &[BenchRow]) -> String {
     out.push('\n');
     for r in rows {
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.teacher,
             r.seeds,
             r.collapse_rate,
@@ -401,6 +509,8 @@ pub fn csv(rows: &[BenchRow]) -> String {
             r.cost_to_target_iqr,
             r.final_target_return_mean,
             r.reached_rate,
+            r.regime,
+            r.budget,
             r.schedule.as_str(),
             r.tasks,
             r.iterations_mean,
@@ -410,22 +520,33 @@ pub fn csv(rows: &[BenchRow]) -> String {
     out
 }
 
-/// The rows as a Markdown table, rounded for reading.
+/// `x` with 4 significant digits (no exponent), whatever the regime's cost units.
+fn significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (3 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
+/// The rows as a Markdown table, rounded for reading; costs also as a share of the budget.
 pub fn table(rows: &[BenchRow]) -> String {
     let mut out = String::from(
-        "| teacher | schedule | tasks | seeds | collapse | cost to target (median) | IQR | reached | final target return | iterations | observations |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        "| regime | teacher | schedule | tasks | seeds | collapse | cost to target (median) | ÷ budget | IQR | reached | final target return | iterations | observations |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for r in rows {
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {:.2} | {:.0} | {:.0} | {:.2} | {:.3} | {:.0} | {:.0} |\n",
+            "| {} | {} | {} | {} | {} | {:.2} | {} | {:.3} | {} | {:.2} | {:.3} | {:.0} | {:.0} |\n",
+            r.regime,
             r.teacher,
             r.schedule.as_str(),
             r.tasks,
             r.seeds,
             r.collapse_rate,
-            r.cost_to_target_median,
-            r.cost_to_target_iqr,
+            significant(r.cost_to_target_median),
+            r.cost_to_target_median / r.budget,
+            significant(r.cost_to_target_iqr),
             r.reached_rate,
             r.final_target_return_mean,
             r.iterations_mean,
@@ -460,6 +581,14 @@ mod tests {
         // 4 values: h = 3·0.25 = 0.75 → 1 + 0.75·(2 − 1).
         assert_eq!(quantile(&[1.0, 2.0, 3.0, 10.0], 0.25), 1.75);
         assert_eq!(quantile(&[7.0], 0.9), 7.0);
+    }
+
+    #[test]
+    fn four_significant_digits() {
+        assert_eq!(significant(4567.89), "4568");
+        assert_eq!(significant(123.456), "123.5");
+        assert_eq!(significant(0.012345), "0.01235");
+        assert_eq!(significant(0.0), "0");
     }
 
     #[test]
@@ -523,5 +652,156 @@ mod tests {
             1000.0,
         );
         assert_eq!((s.cost_to_target, s.reached), (60.0, true));
+    }
+
+    const SHIPPED: &str = include_str!("../../../../configs/teacher/bench.toml");
+
+    fn shipped() -> BenchConfig {
+        toml::from_str(SHIPPED).unwrap()
+    }
+
+    fn field_of(config: &BenchConfig) -> String {
+        bench(config, Some(1)).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn bad_bench_configs_name_the_field() {
+        let mut c = shipped();
+        c.entries[1].teacher.alpha = 1.5;
+        assert_eq!(
+            field_of(&c),
+            "config field entry[1].teacher.alpha must be in (0, 1] (got 1.5)"
+        );
+        let mut c = shipped();
+        c.entries[2].name = "uniform".into();
+        assert_eq!(
+            field_of(&c),
+            "config field entry[2].name must be unique (\"uniform\" is also entry[0]'s)"
+        );
+        let mut c = shipped();
+        c.entries[0].name = "a,b".into();
+        assert!(field_of(&c).starts_with("config field entry[0].name must be non-empty"));
+        let mut c = shipped();
+        c.entries[3].fidelities = Some(vec!["LF1".into()]);
+        assert_eq!(
+            field_of(&c),
+            "config field entry[3].fidelities must contain the target's fidelity \"HF\" (got [\"LF1\"])"
+        );
+        let mut c = shipped();
+        c.entries[3].fidelities = Some(vec!["XF".into()]);
+        assert!(field_of(&c).contains("entry[3].fidelities must name fidelities of the curriculum"));
+        let mut c = shipped();
+        c.regimes[1].costs = vec![1.0, 2.0];
+        assert_eq!(
+            field_of(&c),
+            "config field regime[1].costs must have 3 entries, one per fidelity level (got 2)"
+        );
+        let mut c = shipped();
+        c.regimes[0].costs[2] = -1.0;
+        assert_eq!(
+            field_of(&c),
+            "config field regime[0].costs[2] must be finite and > 0 (got -1)"
+        );
+        let mut c = shipped();
+        c.regimes[0].update_cost = f64::NAN;
+        assert_eq!(
+            field_of(&c),
+            "config field regime[0].update_cost must be finite and >= 0 (got NaN)"
+        );
+        let mut c = shipped();
+        c.regimes[1].budget = 0.0;
+        assert_eq!(
+            field_of(&c),
+            "config field regime[1].budget must be finite and > 0 (got 0)"
+        );
+        let mut c = shipped();
+        c.budget = Some(5.0);
+        assert!(field_of(&c).starts_with("config field budget is set by each [[regime]]"));
+        let mut c = shipped();
+        c.regimes.clear();
+        assert!(field_of(&c).starts_with("config field budget is missing"));
+        let mut c = shipped();
+        c.episodes.noise = vec![0.1];
+        assert_eq!(
+            field_of(&c),
+            "config field episodes.noise must have 3 entries, one per difficulty (got 1)"
+        );
+        let mut c = shipped();
+        c.episodes.steps[1] = 0;
+        assert_eq!(
+            field_of(&c),
+            "config field episodes.steps[1] must be >= 1 (got 0)"
+        );
+        let mut c = shipped();
+        c.metrics.target_fraction = 1.0;
+        assert_eq!(
+            field_of(&c),
+            "config field metrics.target_fraction must be in (0, 1) (got 1)"
+        );
+        let mut c = shipped();
+        c.student.prerequisite = 0.0;
+        assert_eq!(
+            field_of(&c),
+            "config field student.prerequisite must be in (0, 1] (got 0)"
+        );
+        let c = shipped();
+        assert_eq!(
+            bench(&c, Some(0)).unwrap_err().to_string(),
+            "config field seeds must be >= 1 (got 0)"
+        );
+        let e = toml::from_str::<BenchConfig>(&SHIPPED.replace("steps_per_env", "steps_per_evn"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown field `steps_per_evn`"), "{e}");
+    }
+
+    /// The same rows on 1 thread as on 3, and from one call to the next.
+    #[test]
+    fn rows_do_not_depend_on_threads() {
+        let c = shipped();
+        let on = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| bench(&c, Some(3)).unwrap())
+        };
+        let one = on(1);
+        assert_eq!(one, on(3));
+        assert_eq!(one.len(), c.regimes.len() * c.entries.len());
+        let text = csv(&one);
+        assert_eq!(text.lines().next().unwrap(), CSV_HEADER);
+        assert_eq!(text.lines().count(), 1 + one.len());
+        let first: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+        assert_eq!((first[0], first[1], first[7]), ("uniform", "3", "thesis"));
+        assert!(table(&one)
+            .lines()
+            .nth(2)
+            .unwrap()
+            .starts_with("| thesis | uniform | episode | 9 | 3 |"));
+    }
+
+    /// The bench's headline claims (docs/teacher-bench.md) on 20 seeds: under the measured
+    /// regime's costs the thesis teacher (absolute τ) collapses in most runs, and the
+    /// learning-progress teacher with the running temperature and the floor does not; under the
+    /// thesis costs it reaches the target more cheaply than the thesis method and than HF TSCL.
+    #[test]
+    fn shipped_bench_config_runs() {
+        let rows = bench(&shipped(), Some(20)).unwrap();
+        let get = |regime: &str, teacher: &str| {
+            rows.iter()
+                .find(|r| r.regime == regime && r.teacher == teacher)
+                .unwrap_or_else(|| panic!("{regime}/{teacher}"))
+                .clone()
+        };
+        for r in &rows {
+            assert!(r.cost_to_target_median > 0.0 && r.cost_to_target_median <= r.budget);
+            assert!((0.0..=1.0).contains(&r.collapse_rate), "{r:?}");
+        }
+        assert!(get("measured", "ficl-thesis-teacher").collapse_rate > 0.5);
+        assert_eq!(get("measured", "lp+running0.1+floor0.1").collapse_rate, 0.0);
+        let lp = get("thesis", "lp+running0.1+floor0.1").cost_to_target_median;
+        assert!(lp < get("thesis", "ficl-thesis").cost_to_target_median);
+        assert!(lp < get("thesis", "hf-tscl").cost_to_target_median);
     }
 }

@@ -199,8 +199,8 @@ pub enum PolicyKind {
 /// floor = 0.0                      # exploration floor: no task below floor/N
 /// temperature_scale = "absolute"   # or "running": τ relative to the largest |Q| so far
 /// progress_z = 0.0                 # window, naive: slope shrunk by z standard errors
-/// lp_fast = 0.2                    # learning_progress: fast and slow EMA rates
-/// lp_slow = 0.05
+/// lp_fast = 0.4                    # learning_progress: fast and slow EMA rates
+/// lp_slow = 0.1
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -240,18 +240,19 @@ pub struct TeacherConfig {
     /// becomes `sign(c)·max(0, |c| − z·se(c))`, se the slope's standard error (SPEC §8.2;
     /// default 0, off; needs window ≥ 3).
     pub progress_z: f64,
-    /// Rate of the fast return average of `learning_progress`, in (0, 1] (default 0.2: about
-    /// the last 5 outcomes).
+    /// Rate of the fast return average of `learning_progress`, in (0, 1] (default 0.4: about
+    /// the last 2–3 outcomes).
     pub lp_fast: f64,
     /// Rate of the slow return average of `learning_progress`, in (0, 1) and < `lp_fast`
-    /// (default 0.05: about the last 20 outcomes).
+    /// (default 0.1: about the last 10 outcomes). Both defaults won on the teacher bench
+    /// (`docs/teacher-bench.md`) among 0.1–0.5 and 0.02–0.1.
     pub lp_slow: f64,
 }
 
 /// Default `teacher.lp_fast`.
-pub const DEFAULT_LP_FAST: f64 = 0.2;
+pub const DEFAULT_LP_FAST: f64 = 0.4;
 /// Default `teacher.lp_slow`.
-pub const DEFAULT_LP_SLOW: f64 = 0.05;
+pub const DEFAULT_LP_SLOW: f64 = 0.1;
 
 impl Default for TeacherConfig {
     fn default() -> Self {
@@ -610,7 +611,7 @@ mod tests {
                 "config field teacher.lp_slow must be in (0, teacher.lp_fast = 0.1) (got 0.1)",
             ),
             (
-                "lp_slow = 0.01",
+                "lp_slow = 0.05",
                 "config field teacher.lp_fast and teacher.lp_slow are only used by kind = \"learning_progress\" (kind is \"window\")",
             ),
         ];
@@ -650,8 +651,8 @@ mod tests {
         };
         t.observe(&o(0, 1.0));
         t.observe(&o(1, 2.0));
-        // Default rates 0.2 and 0.05: f = 1.2, s = 1.05, Q = |f − s| (α = 1, β = 1).
-        assert!((t.q_values()[4] - 0.15).abs() < 1e-15, "{:?}", t.q_values());
+        // Default rates 0.4 and 0.1: f = 1.4, s = 1.1, Q = |f − s| (α = 1, β = 1).
+        assert!((t.q_values()[4] - 0.3).abs() < 1e-15, "{:?}", t.q_values());
     }
 
     #[test]
