@@ -502,9 +502,9 @@ fn bad_bench_configs_name_the_field() {
             "entry[7].teacher.progress_z must be finite and >= 0 (got -2)",
         ),
         (
-            "steps_per_env = 256",
-            "steps_per_env = 0",
-            "schedule.steps_per_env must be >= 1 (got 0)",
+            "rollout_steps = 128",
+            "rollout_steps = 0",
+            "schedule.rollout_steps must be >= 1 (got 0)",
         ),
         (
             "schedule = \"iteration\"",

@@ -749,10 +749,10 @@ mod tests {
             bench(&c, Some(0)).unwrap_err().to_string(),
             "config field seeds must be >= 1 (got 0)"
         );
-        let e = toml::from_str::<BenchConfig>(&SHIPPED.replace("steps_per_env", "steps_per_evn"))
+        let e = toml::from_str::<BenchConfig>(&SHIPPED.replace("rollout_steps", "rollout_stpes"))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("unknown field `steps_per_evn`"), "{e}");
+        assert!(e.contains("unknown field `rollout_stpes`"), "{e}");
     }
 
     /// The same rows on 1 thread as on 3, and from one call to the next.

@@ -2,9 +2,11 @@
 //! steps: what `ficl teacher bench` runs each teacher on.
 //!
 //! - **iteration** (the thesis schedule): each outer iteration the teacher picks one task and
-//!   every one of the `envs` environments runs one whole episode of it; the teacher observes the
-//!   mean of those `envs` returns and the task's cost per step.
-//! - **episode**: an outer iteration is `envs × steps_per_env` steps; every environment draws
+//!   every one of the `num_envs` environments runs whole episodes of it — one each, or as many
+//!   as it takes for all of them together to reach `min_steps_per_iteration` (episodes of one
+//!   task all have the same length here, so every environment runs the same number); the
+//!   teacher observes the mean of those returns and the task's cost per step.
+//! - **episode**: an outer iteration is `num_envs × rollout_steps` steps; every environment draws
 //!   its own task from the teacher at each reset, in environment order; episodes run on across
 //!   iterations; after the iteration the teacher observes, for each task that finished at least
 //!   one episode in it (in task-id order), the mean return of those episodes and the task's cost
@@ -53,25 +55,30 @@ impl ScheduleKind {
     }
 }
 
-/// The `[schedule]` table of a bench config: the vectorised environment's shape.
+/// The `[schedule]` table of a bench config: the vectorised environment's shape, with the
+/// names and defaults of the run config's `[run]` fields of the same meaning.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ScheduleConfig {
     /// Schedule of the entries that do not name one (default `episode`).
     pub kind: ScheduleKind,
-    /// Environments stepped together, ≥ 1 (default 8, as `base.toml`'s `envs`).
-    pub envs: usize,
-    /// Episode schedule: steps per environment per iteration, ≥ 1 (default 256: an iteration is
-    /// 8 × 256 = 2048 steps).
-    pub steps_per_env: u64,
+    /// Environments stepped together, ≥ 1 (default 8, as `run.num_envs`).
+    pub num_envs: usize,
+    /// Episode schedule: steps every environment takes per iteration, ≥ 1 (default 128, as
+    /// `run.rollout_steps`: an iteration is 8 × 128 = 1024 steps).
+    pub rollout_steps: u64,
+    /// Iteration schedule: no new episode starts once the iteration holds this many steps, ≥ 1
+    /// (default 2048, as `run.min_steps_per_iteration`).
+    pub min_steps_per_iteration: u64,
 }
 
 impl Default for ScheduleConfig {
     fn default() -> Self {
         Self {
             kind: ScheduleKind::Episode,
-            envs: 8,
-            steps_per_env: 256,
+            num_envs: 8,
+            rollout_steps: 128,
+            min_steps_per_iteration: 2048,
         }
     }
 }
@@ -115,11 +122,18 @@ fn err(field: &str, problem: String) -> ConfigError {
 
 impl ScheduleConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.envs == 0 {
-            return Err(err("schedule.envs", "must be >= 1 (got 0)".into()));
-        }
-        if self.steps_per_env == 0 {
-            return Err(err("schedule.steps_per_env", "must be >= 1 (got 0)".into()));
+        let counts = [
+            ("num_envs", self.num_envs as u64),
+            ("rollout_steps", self.rollout_steps),
+            ("min_steps_per_iteration", self.min_steps_per_iteration),
+        ];
+        for (field, v) in counts {
+            if v == 0 {
+                return Err(err(
+                    &format!("schedule.{field}"),
+                    "must be >= 1 (got 0)".into(),
+                ));
+            }
         }
         Ok(())
     }
@@ -234,7 +248,7 @@ pub fn run(spec: &RunSpec, teacher: &mut dyn Teacher, tasks: &[TaskId], seed: u6
     let n = tasks.len();
     let mut slots: Vec<Slot> = Vec::new();
     if spec.kind == ScheduleKind::Episode {
-        slots = (0..spec.schedule.envs)
+        slots = (0..spec.schedule.num_envs)
             .map(|_| {
                 let task = teacher.sample(&mut teacher_rng);
                 Slot {
@@ -252,7 +266,9 @@ pub fn run(spec: &RunSpec, teacher: &mut dyn Teacher, tasks: &[TaskId], seed: u6
             let task = teacher.sample(&mut teacher_rng);
             it.decisions[task.0] += 1;
             let steps = run.episode_steps(task);
-            for _ in 0..spec.schedule.envs {
+            let envs = spec.schedule.num_envs as u64;
+            let rounds = spec.schedule.min_steps_per_iteration.div_ceil(envs * steps);
+            for _ in 0..envs * rounds {
                 it.steps[task.0] += steps;
                 it.finish_episode(task, run.episode_return(task));
             }
@@ -264,7 +280,7 @@ pub fn run(spec: &RunSpec, teacher: &mut dyn Teacher, tasks: &[TaskId], seed: u6
                 }
             }
             for slot in &mut slots {
-                let mut left = spec.schedule.steps_per_env;
+                let mut left = spec.schedule.rollout_steps;
                 while left > 0 {
                     let take = left.min(slot.left);
                     it.steps[slot.task.0] += take;
@@ -449,8 +465,9 @@ mod tests {
         // far/LF1: episodes of 100, 300, 1000 steps).
         let schedule = ScheduleConfig {
             kind: ScheduleKind::Episode,
-            envs: 2,
-            steps_per_env: 250,
+            num_envs: 2,
+            rollout_steps: 250,
+            min_steps_per_iteration: 1,
         };
         let spec = RunSpec {
             world: &world,
@@ -495,8 +512,10 @@ mod tests {
         let world = world();
         let student = student(&world);
         let episodes = episodes(0.5);
+        // min_steps_per_iteration 1: one episode per environment.
         let schedule = ScheduleConfig {
-            envs: 16,
+            num_envs: 16,
+            min_steps_per_iteration: 1,
             ..ScheduleConfig::default()
         };
         let spec = RunSpec {
@@ -541,7 +560,40 @@ mod tests {
     }
 
     #[test]
-    fn same_seed_same_trace_and_episodes_reach_the_teacher_once() {
+    fn iteration_schedule_runs_whole_episodes_up_to_the_minimum() {
+        let world = world();
+        let student = student(&world);
+        let episodes = episodes(0.0);
+        // 4 envs, at least 1000 steps: near episodes of 100 steps need 3 rounds (1200 steps),
+        // far ones (1000 steps) one round (4000 steps).
+        let schedule = ScheduleConfig {
+            num_envs: 4,
+            min_steps_per_iteration: 1000,
+            ..ScheduleConfig::default()
+        };
+        let spec = RunSpec {
+            world: &world,
+            student: &student,
+            episodes: &episodes,
+            schedule: &schedule,
+            kind: ScheduleKind::Iteration,
+            budget: f64::INFINITY,
+            max_iterations: 2,
+        };
+        let mut t = Recorder {
+            n: 2,
+            next: 0,
+            seen: Vec::new(),
+        };
+        let trace = run(&spec, &mut t, &[TaskId(0), TaskId(2)], 0);
+        let costs: Vec<f64> = trace.iterations.iter().map(|r| r.cost).collect();
+        assert_eq!(costs, vec![1200.0, 5200.0], "LF1 costs 1 per step");
+        assert_eq!(trace.iterations[0].decisions, vec![1, 0]);
+        assert_eq!(trace.iterations[1].decisions, vec![0, 1]);
+    }
+
+    #[test]
+    fn same_seed_same_trace_and_several_tasks_per_iteration() {
         let world = world();
         let student = student(&world);
         let episodes = episodes(0.1);
@@ -569,7 +621,7 @@ mod tests {
         assert_ne!(a, go(6));
         // Many tasks per iteration: the teacher gets more than one outcome per iteration.
         let obs: u32 = a.iterations.iter().map(|r| r.observations).sum();
-        assert!(obs as usize > 2 * a.iterations.len(), "{obs}");
+        assert!(obs as f64 > 1.5 * a.iterations.len() as f64, "{obs}");
         let last = a.iterations.last().unwrap();
         assert!(last.cost >= 2e5 && a.iterations[a.iterations.len() - 2].cost < 2e5);
     }
