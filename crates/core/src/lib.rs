@@ -5,8 +5,10 @@
 //!
 //! - [`task`]: `TaskId` and `Task`, the names every other part uses.
 //! - [`curriculum`]: difficulty × fidelity names → tasks (fidelity-major ids) and the target.
-//! - [`teacher`]: the TSCL family (Window, Online, Naive, Sampling), uniform and fixed teachers,
-//!   cost-aware meta-rewards (FICL), Boltzmann / ε-greedy policies.
+//! - [`teacher`]: the TSCL family (Window, Online, Naive, Sampling) and absolute learning
+//!   progress — the Q-value ones one generic teacher over a progress signal — uniform and fixed
+//!   teachers, cost-aware meta-rewards (FICL), Boltzmann / ε-greedy policies with an exploration
+//!   floor and a unit-free temperature; synthetic students, schedules and the teacher bench.
 //! - [`cost`]: per-task sampling-cost tracking (measured moving average or a fixed table).
 //! - [`env`]: the allocation-free `Env` contract.
 //! - [`vec_env`]: N environments stepped in parallel with auto-reset and episode statistics.
