@@ -607,50 +607,30 @@ mod tests {
             .collect();
         its[6].decisions = vec![9, 1];
         its[7].decisions = vec![8, 2];
-        let trace = Trace {
-            initial_returns: vec![0.0, 0.0],
-            iterations: its.clone(),
+        let score_of = |its: &[IterationRecord]| {
+            let trace = Trace {
+                initial_returns: vec![0.0, 0.0],
+                iterations: its.to_vec(),
+            };
+            score(&trace, &metrics, 1000.0)
         };
         // Task 0 holds 17 of 20 = 85% and its return is flat (0.5 → 0.5): collapse. The target
         // never reaches 0.9 (at most 0.7): the budget.
-        let s = score(&trace, &metrics, 1000.0);
+        let s = score_of(&its);
         assert!(s.collapsed);
         assert_eq!((s.cost_to_target, s.reached), (1000.0, false));
         assert_eq!((s.iterations, s.observations), (8, 8));
         assert!((s.final_target_return - 0.7).abs() < 1e-15);
         // Task 0 rising by 0.02 over the quarter (from the end of iteration 5): not flat.
         its[7].returns[0] = 0.52;
-        let s = score(
-            &Trace {
-                iterations: its.clone(),
-                ..trace.clone()
-            },
-            &metrics,
-            1000.0,
-        );
-        assert!(!s.collapsed);
+        assert!(!score_of(&its).collapsed);
         // 75% is below the 80% share: no collapse either.
         its[7].returns[0] = 0.5;
         its[7].decisions = vec![6, 4];
-        let s = score(
-            &Trace {
-                iterations: its.clone(),
-                ..trace.clone()
-            },
-            &metrics,
-            1000.0,
-        );
-        assert!(!s.collapsed);
+        assert!(!score_of(&its).collapsed);
         // The target reaches 0.9 at iteration 5 (cost 60).
         its[5].target_return = 0.95;
-        let s = score(
-            &Trace {
-                iterations: its,
-                ..trace
-            },
-            &metrics,
-            1000.0,
-        );
+        let s = score_of(&its);
         assert_eq!((s.cost_to_target, s.reached), (60.0, true));
     }
 

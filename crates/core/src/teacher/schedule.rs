@@ -411,6 +411,16 @@ mod tests {
         seen: Vec<Outcome>,
     }
 
+    impl Recorder {
+        fn new(n: usize) -> Self {
+            Self {
+                n,
+                next: 0,
+                seen: Vec::new(),
+            }
+        }
+    }
+
     impl Teacher for Recorder {
         fn name(&self) -> &'static str {
             "recorder"
@@ -436,31 +446,51 @@ mod tests {
         }
     }
 
-    fn world() -> Curriculum {
-        Curriculum::from_config(&CurriculumConfig::ficl()).unwrap()
+    /// The 3×3 world with costs 1, 2, 4 per fidelity (no cost noise) and episodes of 100, 300,
+    /// 1000 steps with per-episode noise `noise`.
+    struct Fixture {
+        world: Curriculum,
+        student: SyntheticStudent,
+        episodes: EpisodeConfig,
+        schedule: ScheduleConfig,
     }
 
-    fn student(world: &Curriculum) -> SyntheticStudent {
-        let cfg = StudentConfig {
-            costs: vec![1.0, 2.0, 4.0],
-            ..StudentConfig::default()
-        };
-        SyntheticStudent::new(&cfg, world).unwrap()
-    }
+    impl Fixture {
+        fn new(noise: f64, schedule: ScheduleConfig) -> Self {
+            let world = Curriculum::from_config(&CurriculumConfig::ficl()).unwrap();
+            let cfg = StudentConfig {
+                costs: vec![1.0, 2.0, 4.0],
+                ..StudentConfig::default()
+            };
+            let student = SyntheticStudent::new(&cfg, &world).unwrap();
+            let episodes = EpisodeConfig {
+                steps: vec![100, 300, 1000],
+                noise: vec![noise; 3],
+                ..EpisodeConfig::default()
+            };
+            Self {
+                world,
+                student,
+                episodes,
+                schedule,
+            }
+        }
 
-    fn episodes(noise: f64) -> EpisodeConfig {
-        EpisodeConfig {
-            steps: vec![100, 300, 1000],
-            noise: vec![noise; 3],
-            ..EpisodeConfig::default()
+        fn spec(&self, kind: ScheduleKind, budget: f64, max_iterations: u64) -> RunSpec<'_> {
+            RunSpec {
+                world: &self.world,
+                student: &self.student,
+                episodes: &self.episodes,
+                schedule: &self.schedule,
+                kind,
+                budget,
+                max_iterations,
+            }
         }
     }
 
     #[test]
     fn episode_schedule_by_hand() {
-        let world = world();
-        let student = student(&world);
-        let episodes = episodes(0.0);
         // 2 envs × 250 steps; the recorder deals tasks 0, 1, 2, 0, 1, 2, … (near/LF1, mid/LF1,
         // far/LF1: episodes of 100, 300, 1000 steps).
         let schedule = ScheduleConfig {
@@ -469,21 +499,10 @@ mod tests {
             rollout_steps: 250,
             min_steps_per_iteration: 1,
         };
-        let spec = RunSpec {
-            world: &world,
-            student: &student,
-            episodes: &episodes,
-            schedule: &schedule,
-            kind: ScheduleKind::Episode,
-            budget: f64::INFINITY,
-            max_iterations: 2,
-        };
+        let f = Fixture::new(0.0, schedule);
+        let spec = f.spec(ScheduleKind::Episode, f64::INFINITY, 2);
         let tasks: Vec<TaskId> = (0..3).map(TaskId).collect();
-        let mut t = Recorder {
-            n: 3,
-            next: 0,
-            seen: Vec::new(),
-        };
+        let mut t = Recorder::new(3);
         let trace = run(&spec, &mut t, &tasks, 0);
         // Iteration 0: env 0 starts task 0 (100 steps) → done at 100, draws 2 (1000 steps),
         // runs 150 of it. Env 1 starts task 1 (300 steps), runs 250. One finished episode
@@ -509,49 +528,36 @@ mod tests {
 
     #[test]
     fn iteration_schedule_and_mean_noise() {
-        let world = world();
-        let student = student(&world);
-        let episodes = episodes(0.5);
         // min_steps_per_iteration 1: one episode per environment.
         let schedule = ScheduleConfig {
             num_envs: 16,
             min_steps_per_iteration: 1,
             ..ScheduleConfig::default()
         };
-        let spec = RunSpec {
-            world: &world,
-            student: &student,
-            episodes: &episodes,
-            schedule: &schedule,
-            kind: ScheduleKind::Iteration,
-            budget: 16.0 * (100.0 + 300.0 * 2.0) * 50.0,
-            max_iterations: 10_000,
-        };
+        let f = Fixture::new(0.5, schedule);
         // Tasks 0 (near/LF1) and 4 (mid/LF2) alternately: 50 iterations of each reach the
         // budget exactly.
+        let budget = 16.0 * (100.0 + 300.0 * 2.0) * 50.0;
         let tasks = [TaskId(0), TaskId(4)];
-        let mut t = Recorder {
-            n: 2,
-            next: 0,
-            seen: Vec::new(),
-        };
-        let trace = run(&spec, &mut t, &tasks, 3);
+        let trace = run(
+            &f.spec(ScheduleKind::Iteration, budget, 10_000),
+            &mut Recorder::new(2),
+            &tasks,
+            3,
+        );
         assert_eq!(trace.iterations.len(), 100);
         assert!(trace.iterations.iter().all(|r| r.observations == 1));
         // The first outcome of each task is at return 0: its noise is the mean of 16 episodes,
         // σ/4. Over many seeds its standard deviation is 0.5/4.
         let firsts: Vec<f64> = (0..400)
             .map(|seed| {
-                let mut t = Recorder {
-                    n: 2,
-                    next: 0,
-                    seen: Vec::new(),
-                };
-                let spec = RunSpec {
-                    max_iterations: 1,
-                    ..spec.clone()
-                };
-                run(&spec, &mut t, &tasks, seed);
+                let mut t = Recorder::new(2);
+                run(
+                    &f.spec(ScheduleKind::Iteration, budget, 1),
+                    &mut t,
+                    &tasks,
+                    seed,
+                );
                 t.seen[0].mean_return
             })
             .collect();
@@ -561,9 +567,6 @@ mod tests {
 
     #[test]
     fn iteration_schedule_runs_whole_episodes_up_to_the_minimum() {
-        let world = world();
-        let student = student(&world);
-        let episodes = episodes(0.0);
         // 4 envs, at least 1000 steps: near episodes of 100 steps need 3 rounds (1200 steps),
         // far ones (1000 steps) one round (4000 steps).
         let schedule = ScheduleConfig {
@@ -571,21 +574,9 @@ mod tests {
             min_steps_per_iteration: 1000,
             ..ScheduleConfig::default()
         };
-        let spec = RunSpec {
-            world: &world,
-            student: &student,
-            episodes: &episodes,
-            schedule: &schedule,
-            kind: ScheduleKind::Iteration,
-            budget: f64::INFINITY,
-            max_iterations: 2,
-        };
-        let mut t = Recorder {
-            n: 2,
-            next: 0,
-            seen: Vec::new(),
-        };
-        let trace = run(&spec, &mut t, &[TaskId(0), TaskId(2)], 0);
+        let f = Fixture::new(0.0, schedule);
+        let spec = f.spec(ScheduleKind::Iteration, f64::INFINITY, 2);
+        let trace = run(&spec, &mut Recorder::new(2), &[TaskId(0), TaskId(2)], 0);
         let costs: Vec<f64> = trace.iterations.iter().map(|r| r.cost).collect();
         assert_eq!(costs, vec![1200.0, 5200.0], "LF1 costs 1 per step");
         assert_eq!(trace.iterations[0].decisions, vec![1, 0]);
@@ -594,26 +585,15 @@ mod tests {
 
     #[test]
     fn same_seed_same_trace_and_several_tasks_per_iteration() {
-        let world = world();
-        let student = student(&world);
-        let episodes = episodes(0.1);
-        let schedule = ScheduleConfig::default();
-        let spec = RunSpec {
-            world: &world,
-            student: &student,
-            episodes: &episodes,
-            schedule: &schedule,
-            kind: ScheduleKind::Episode,
-            budget: 2e5,
-            max_iterations: 10_000,
-        };
+        let f = Fixture::new(0.1, ScheduleConfig::default());
+        let spec = f.spec(ScheduleKind::Episode, 2e5, 10_000);
         let tasks: Vec<TaskId> = (0..9).map(TaskId).collect();
         let cfg = TeacherConfig {
             floor: 0.1,
             ..TeacherConfig::default()
         };
         let go = |seed| {
-            let mut t = build_teacher(&cfg, &world).unwrap();
+            let mut t = build_teacher(&cfg, &f.world).unwrap();
             run(&spec, t.as_mut(), &tasks, seed)
         };
         let a = go(5);

@@ -429,6 +429,15 @@ mod tests {
         );
     }
 
+    /// Units of practice per task id of the 3×3 curriculum, 0 where not listed.
+    fn units(on: &[(usize, f64)]) -> Vec<f64> {
+        let mut u = vec![0.0; 9];
+        for &(task, n) in on {
+            u[task] = n;
+        }
+        u
+    }
+
     #[test]
     fn mixed_practice_by_hand() {
         let c = Curriculum::from_config(&CurriculumConfig::ficl()).unwrap();
@@ -437,10 +446,7 @@ mod tests {
         cfg.transfer_fidelity = 0.25;
         let mut s = SyntheticStudent::new(&cfg, &c).unwrap();
         // 2 units on near/LF1 (id 0), 1 on mid/HF (id 7).
-        let mut units = vec![0.0; 9];
-        units[0] = 2.0;
-        units[7] = 1.0;
-        s.practise(&units);
+        s.practise(&units(&[(0, 2.0), (7, 1.0)]));
         // near/LF1: 2 + 1·0.5·0.25² = 2.03125; mid/HF: 1 + 2·0.5·0.25² = 1.0625;
         // far/LF2 (id 5): 2·0.25·0.25 + 1·0.5·0.25 = 0.25.
         assert_eq!(s.practice[0], 2.03125);
@@ -452,12 +458,10 @@ mod tests {
             SyntheticStudent::new(&cfg, &c).unwrap(),
             SyntheticStudent::new(&cfg, &c).unwrap(),
         );
-        let mut one = vec![0.0; 9];
-        one[4] = 1.0;
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         for _ in 0..5 {
             a.train(TaskId(4), &mut rng);
-            b.practise(&one);
+            b.practise(&units(&[(4, 1.0)]));
         }
         for (x, y) in a.practice.iter().zip(&b.practice) {
             assert!(
@@ -478,10 +482,7 @@ mod tests {
         cfg.transfer_fidelity = 0.0;
         let mut s = SyntheticStudent::new(&cfg, &c).unwrap();
         // mid/LF1 (id 1) with near/LF1 at e = 0: absorbs 0.25 of each unit.
-        let mut units = vec![0.0; 9];
-        units[1] = 2.0;
-        units[0] = 4.0;
-        s.practise(&units);
+        s.practise(&units(&[(1, 2.0), (0, 4.0)]));
         assert_eq!(s.practice[1], 0.5);
         assert_eq!(
             s.practice[0], 4.0,
@@ -489,9 +490,7 @@ mod tests {
         );
         // Now near/LF1 has a return e0 > 0: mid absorbs 0.25 + 0.75·e0 of a unit.
         let e0 = s.true_return(TaskId(0));
-        let mut one = vec![0.0; 9];
-        one[1] = 1.0;
-        s.practise(&one);
+        s.practise(&units(&[(1, 1.0)]));
         assert!((s.practice[1] - (0.5 + 0.25 + 0.75 * e0)).abs() < 1e-15);
         // train() absorbs the same way.
         let mut t = SyntheticStudent::new(&cfg, &c).unwrap();
