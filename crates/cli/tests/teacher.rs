@@ -492,7 +492,7 @@ fn bad_bench_configs_name_the_field() {
             "episodes.return_scale must be finite and > 0 (got -0.1)",
         ),
         (
-            "budget = 650.0",
+            "budget = 800.0",
             "budget = 0.0",
             "regime[1].budget must be finite and > 0 (got 0)",
         ),
