@@ -487,7 +487,7 @@ fn bad_bench_configs_name_the_field() {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("teacher-bench-bad");
     let cases = [
         (
-            "return_scale = 0.1",
+            "return_scale = 0.11",
             "return_scale = -0.1",
             "episodes.return_scale must be finite and > 0 (got -0.1)",
         ),

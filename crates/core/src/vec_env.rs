@@ -515,17 +515,14 @@ impl<E: Env> VecEnv<E> {
             // One thread: step on the calling thread, sparing the hand-off to a pool thread and
             // back on every step (significant next to physics-only steps of ~50 ns).
             (0..self.slots.len()).try_for_each(|i| {
-                step_slot(
-                    i,
-                    &mut self.slots[i],
-                    &actions[i * al..(i + 1) * al],
-                    &mut self.vectors[i * vl..(i + 1) * vl],
-                    &mut self.images[i * il..(i + 1) * il],
-                    &mut self.final_vectors[i * vl..(i + 1) * vl],
-                    &mut self.final_images[i * il..(i + 1) * il],
-                    auto,
-                    timing,
-                )
+                let buffers = SlotBuffers {
+                    action: &actions[i * al..(i + 1) * al],
+                    vector: &mut self.vectors[i * vl..(i + 1) * vl],
+                    image: &mut self.images[i * il..(i + 1) * il],
+                    final_vector: &mut self.final_vectors[i * vl..(i + 1) * vl],
+                    final_image: &mut self.final_images[i * il..(i + 1) * il],
+                };
+                step_slot(i, &mut self.slots[i], buffers, auto, timing)
             })
         } else {
             self.step_parallel(actions, auto, timing)
@@ -566,7 +563,14 @@ impl<E: Env> VecEnv<E> {
                         im: &mut [u8],
                         fv: &mut [f32],
                         fim: &mut [u8]| {
-                step_slot(i, slot, a, v, im, fv, fim, auto, timing)
+                let buffers = SlotBuffers {
+                    action: a,
+                    vector: v,
+                    image: im,
+                    final_vector: fv,
+                    final_image: fim,
+                };
+                step_slot(i, slot, buffers, auto, timing)
             };
             if il == 0 {
                 self.slots
@@ -687,31 +691,26 @@ impl<E: Env> VecEnv<E> {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// One environment's slices of the `VecEnv`'s buffers for one step.
+struct SlotBuffers<'a> {
+    action: &'a [f32],
+    vector: &'a mut [f32],
+    image: &'a mut [u8],
+    final_vector: &'a mut [f32],
+    final_image: &'a mut [u8],
+}
+
+/// Steps one environment (auto-resetting it when its episode ended and `auto_reset`), timing it
+/// into `slot.seconds` when `timing`.
 #[inline]
 fn step_slot<E: Env>(
     i: usize,
     slot: &mut Slot<E>,
-    action: &[f32],
-    vector: &mut [f32],
-    image: &mut [u8],
-    final_vector: &mut [f32],
-    final_image: &mut [u8],
+    buffers: SlotBuffers<'_>,
     auto_reset: bool,
     timing: bool,
 ) -> Result<(), VecEnvError> {
-    let (r, seconds) = timed(timing, || {
-        step_slot_untimed(
-            i,
-            slot,
-            action,
-            vector,
-            image,
-            final_vector,
-            final_image,
-            auto_reset,
-        )
-    });
+    let (r, seconds) = timed(timing, || advance_slot(i, slot, buffers, auto_reset));
     slot.seconds = seconds;
     r
 }
@@ -727,18 +726,20 @@ fn timed<T>(timing: bool, f: impl FnOnce() -> T) -> (T, f64) {
     (r, t0.elapsed().as_secs_f64())
 }
 
-#[allow(clippy::too_many_arguments)]
 #[inline]
-fn step_slot_untimed<E: Env>(
+fn advance_slot<E: Env>(
     i: usize,
     slot: &mut Slot<E>,
-    action: &[f32],
-    vector: &mut [f32],
-    image: &mut [u8],
-    final_vector: &mut [f32],
-    final_image: &mut [u8],
+    buffers: SlotBuffers<'_>,
     auto_reset: bool,
 ) -> Result<(), VecEnvError> {
+    let SlotBuffers {
+        action,
+        vector,
+        image,
+        final_vector,
+        final_image,
+    } = buffers;
     if !slot.active {
         slot.reward = 0.0;
         slot.terminated = false;

@@ -225,10 +225,9 @@ pub fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
     }
 }
 
-/// Mean and 95% band of an eval metric against cumulative training seconds, over seeds.
-pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
-    let series: Vec<Vec<(f64, f64)>> = runs
-        .iter()
+/// Per run with any finite value: (cumulative training seconds, metric) of its evaluations.
+fn eval_series(runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Vec<Vec<(f64, f64)>> {
+    runs.iter()
         .map(|r| {
             r.evals
                 .iter()
@@ -237,7 +236,12 @@ pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curv
                 .collect()
         })
         .filter(|s: &Vec<(f64, f64)>| !s.is_empty())
-        .collect();
+        .collect()
+}
+
+/// Mean and 95% band of an eval metric against cumulative training seconds, over seeds.
+pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
+    let series = eval_series(runs, metric);
     let mut curve = Curve {
         label: format!("{label} (n={})", series.len()),
         raw: series.iter().flatten().copied().collect(),
@@ -281,17 +285,7 @@ pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curv
 /// seconds, over seeds (rliable's sample-efficiency curve), on the same grid as [`band`].
 pub fn iqm_band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
     let mut curve = band(label, runs, metric);
-    let series: Vec<Vec<(f64, f64)>> = runs
-        .iter()
-        .map(|r| {
-            r.evals
-                .iter()
-                .map(|e| (e.cum_train_s, metric(e)))
-                .filter(|p| p.1.is_finite())
-                .collect()
-        })
-        .filter(|s: &Vec<(f64, f64)>| !s.is_empty())
-        .collect();
+    let series = eval_series(runs, metric);
     for (k, &x) in curve.x.iter().enumerate() {
         let ys: Vec<f64> = series.iter().map(|s| interpolate(s, x)).collect();
         // Fewer resamples per grid point than for the tables: ~60 points per curve.
@@ -803,7 +797,10 @@ mod tests {
         assert!(md.contains("| ficl | 2 | 0.7000 ± 1.2706 |"), "{md}");
         assert!(md.contains("| hf-noncl | 1 | 0.2000 |"), "{md}");
         // Headline: IQM of two final returns (0.6, 0.8) is their mean; resamples span both.
-        assert!(md.contains("| ficl | 2 | 0.7000 [0.6000, 0.8000] |"), "{md}");
+        assert!(
+            md.contains("| ficl | 2 | 0.7000 [0.6000, 0.8000] |"),
+            "{md}"
+        );
         assert!(md.contains("| P(row > column) | hf-noncl | ficl |"), "{md}");
         assert!(md.contains("| ficl | 1.00 [1.00, 1.00] | – |"), "{md}");
         assert!(md.contains("| hf-noncl | – | 0.00 [0.00, 0.00] |"), "{md}");
