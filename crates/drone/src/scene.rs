@@ -216,12 +216,14 @@ fn push_worker(scene: &mut Scene, x: f32, y: f32, g: f32) {
         },
         trousers,
     ));
+    // A high-visibility vest: as bright in the shade as in the sun, at every fidelity.
     let vest = Material {
         color: VEST_RED,
         pattern: Pattern::CrossPatch {
             patch: VEST_WHITE,
             cross: VEST_RED,
         },
+        glow: 1.0,
     };
     scene.push(all(
         Shape::Box {

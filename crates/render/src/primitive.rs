@@ -48,11 +48,17 @@ pub enum Pattern {
     CrossPatch { patch: [f32; 3], cross: [f32; 3] },
 }
 
-/// Surface appearance: linear RGB albedo in [0, 1] and an optional pattern.
+/// Surface appearance: linear RGB albedo in [0, 1], an optional pattern, and how bright the
+/// surface stays out of the sun.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Material {
     pub color: [f32; 3],
     pub pattern: Pattern,
+    /// Lit shading never makes the surface darker than `glow` × its albedo, in [0, 1]: 0 for
+    /// ordinary surfaces, 1 for a fluorescent, retroreflective high-visibility fabric that
+    /// looks as bright in shade as in full sun. Flat shading shows the albedo anyway.
+    #[serde(default)]
+    pub glow: f32,
 }
 
 impl Material {
@@ -60,6 +66,7 @@ impl Material {
         Self {
             color,
             pattern: Pattern::Plain,
+            glow: 0.0,
         }
     }
 }

@@ -257,6 +257,7 @@ fn shade_with(
         None => scene.trace(o, d, t_max, profile.max_detail, false),
     };
     let mut on_ground = false;
+    let mut glow = 0.0;
     let (t, albedo, n) = if let Some(h) = hit {
         let p = o + d * h.t;
         let prim = &scene.primitives()[h.primitive as usize];
@@ -265,6 +266,7 @@ fn shade_with(
             n = -n; // seen from inside: light the face towards the viewer
         }
         let mut albedo = prim.material.color;
+        glow = prim.material.glow;
         if profile.surface_patterns {
             albedo = pattern(&prim.shape, prim.material.pattern, h.part, p, albedo);
         }
@@ -312,7 +314,7 @@ fn shade_with(
                     diffuse = 0.0;
                 }
             }
-            let k = AMBIENT + DIFFUSE * diffuse;
+            let k = (AMBIENT + DIFFUSE * diffuse).max(glow);
             [albedo[0] * k, albedo[1] * k, albedo[2] * k]
         }
     };
@@ -340,7 +342,7 @@ fn pattern(shape: &Shape, pattern: Pattern, part: Part, p: V3, base: [f32; 3]) -
     let ph = if h == 0 { p.x } else { p.y };
     let du = ph - 0.5 * (min[h] + max[h]);
     let dv = p.z - 0.5 * (min[2] + max[2]);
-    let half = 0.3 * (max[h] - min[h]).min(max[2] - min[2]);
+    let half = 0.2 * (max[h] - min[h]).min(max[2] - min[2]);
     let (au, av) = (du.abs(), dv.abs());
     if au > half || av > half {
         return base;
@@ -422,6 +424,26 @@ mod tests {
         for k in 0..3 {
             assert!((c[k] - red[k] * AMBIENT).abs() < 1e-5);
         }
+        // A glowing (high-visibility) material keeps glow × its albedo in the shade.
+        for (glow, want) in [(1.0, 1.0), (0.8, 0.8), (0.2, AMBIENT)] {
+            let mut s = scene.clone();
+            s.clear();
+            s.push(Primitive::always(
+                Shape::Box {
+                    min: [5.0, -2.0, -1.0],
+                    max: [6.0, 2.0, 1.0],
+                },
+                Material {
+                    glow,
+                    ..Material::plain(red)
+                },
+            ));
+            s.build();
+            let c = shade(&s, &lit, V3::default(), d);
+            for k in 0..3 {
+                assert!((c[k] - red[k] * want).abs() < 1e-5, "glow {glow}: {c:?}");
+            }
+        }
     }
 
     #[test]
@@ -479,10 +501,15 @@ mod tests {
             pattern(&shape, pat, face, V3::new(0.0, 0.0, 0.5), base),
             [1.0, 0.0, 0.0]
         );
-        // Inside the patch, off the arms: the patch colour.
+        // The patch's half side is 0.2 × the face's smaller side (1.0 here), the cross's arms
+        // 0.28 × that wide. Inside the patch, off the arms: the patch colour; beyond: the base.
         assert_eq!(
-            pattern(&shape, pat, face, V3::new(0.0, 0.3, 0.8), base),
+            pattern(&shape, pat, face, V3::new(0.0, 0.12, 0.62), base),
             [1.0; 3]
+        );
+        assert_eq!(
+            pattern(&shape, pat, face, V3::new(0.0, 0.25, 0.5), base),
+            base
         );
         // Near the edge: the base colour.
         assert_eq!(
