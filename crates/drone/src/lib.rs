@@ -22,7 +22,8 @@
 //!
 //! Modules (an episode uses them in this order): [`config`] (constants), [`episode`] (goal,
 //! offsets, Tmax per episode), [`dynamics`] (eq. 4.3–4.11), [`camera`] (the image seam), [`env`]
-//! (reward, termination, observation: the `Env` impl).
+//! (reward, termination, observation: the `Env` impl); then [`forest_camera`] and [`scene`] (the
+//! camera ficl-render draws) and [`scenario`] (a curriculum's environments with those cameras).
 
 pub mod camera;
 pub mod config;
@@ -30,6 +31,7 @@ pub mod dynamics;
 pub mod env;
 pub mod episode;
 pub mod forest_camera;
+pub mod scenario;
 pub mod scene;
 
 pub use camera::{BlackCamera, Camera, CameraFactory};
@@ -38,4 +40,5 @@ pub use dynamics::{DroneState, Dynamics};
 pub use env::{DroneEnv, ACTION_LEN, OBS_LEN};
 pub use episode::{time_limit, EpisodeParams};
 pub use forest_camera::{ForestCamera, RenderConfig, FIDELITY_NAMES};
+pub use scenario::Scenario;
 pub use scene::{build_forest, ForestConfig};

@@ -1,63 +1,35 @@
-//! The drone scenario assembled from a run config: curriculum → drone tasks → environments with
-//! forest cameras, the teacher, and the PPO student.
+//! The drone scenario assembled from a run config: the teacher, the PPO student, and the
+//! environments of `ficl_drone::Scenario` (curriculum → drone tasks → environments with forest
+//! cameras, which lives in ficl-drone so it can be built without the learner).
 //!
-//! The curriculum speaks in level *names*; the drone knows its difficulty levels by index in
-//! `drone.difficulties`, the camera its fidelity profiles by the curriculum's fidelity names.
-//! This file is the translation: task `id` of the curriculum becomes a drone `Task` with the
-//! drone's difficulty index and the curriculum's fidelity index. It is the experiment crate's
-//! only drone-specific file.
+//! This file adapts that to the runner's types (`EnvFactory`, `RunSetup`, `anyhow` errors). It
+//! is the experiment crate's only drone-specific file.
 
 use anyhow::{anyhow, Result};
-use ficl_core::curriculum::{Curriculum, CurriculumConfig};
+use ficl_core::curriculum::Curriculum;
 use ficl_core::env::ObsSpec;
 use ficl_core::teacher::build_teacher;
-use ficl_core::Task;
-use ficl_drone::{DroneConfig, DroneEnv, ForestCamera, ACTION_LEN, FIDELITY_NAMES, OBS_LEN};
+use ficl_drone::{DroneConfig, DroneEnv, Scenario, ACTION_LEN};
 
 use crate::config::ExperimentConfig;
 use crate::ppo_student::PpoStudent;
 use crate::runner::{EnvFactory, RunSetup};
-
-/// The drone tasks of `curriculum`: same ids, drone difficulty indices, curriculum fidelity
-/// indices (the camera maps those through the curriculum's fidelity names).
-pub fn drone_tasks(curriculum: &Curriculum, drone: &DroneConfig) -> Result<Vec<Task>> {
-    curriculum
-        .tasks()
-        .map(|t| {
-            let name = &curriculum.difficulties()[t.difficulty];
-            let d = drone.difficulty_index(name).ok_or_else(|| {
-                anyhow!("curriculum difficulty {name:?} is not in drone.difficulties")
-            })?;
-            Ok(Task {
-                id: t.id,
-                difficulty: d,
-                fidelity: t.fidelity,
-            })
-        })
-        .collect()
-}
 
 /// A factory of `n` drone environments with forest cameras for `curriculum`'s tasks.
 pub fn env_factory(
     config: &ExperimentConfig,
     curriculum: &Curriculum,
 ) -> Result<EnvFactory<DroneEnv>> {
-    let tasks = drone_tasks(curriculum, &config.drone)?;
-    let drone = config.drone.clone();
-    let (h, w) = (drone.image.height, drone.image.width);
-    let cameras = ForestCamera::factory(&config.render, h, w, curriculum.fidelities())
-        .map_err(|e| anyhow!("{}", e.0))?;
+    let scenario =
+        Scenario::new(&config.drone, &config.render, curriculum).map_err(|e| anyhow!("{}", e.0))?;
     Ok(Box::new(move |n| {
-        DroneEnv::many(&drone, &tasks, n, Some(&cameras)).map_err(|e| anyhow!("{}", e.0))
+        scenario.envs(n).map_err(|e| anyhow!("{}", e.0))
     }))
 }
 
 /// The observation every drone environment of `config` produces.
 pub fn obs_spec(drone: &DroneConfig) -> ObsSpec {
-    ObsSpec {
-        vector_len: OBS_LEN,
-        image: Some((drone.image.height, drone.image.width)),
-    }
+    ficl_drone::scenario::obs_spec(drone)
 }
 
 /// Everything a drone run is made of.
@@ -80,10 +52,5 @@ pub fn build_run(config: ExperimentConfig, config_name: &str) -> Result<RunSetup
 /// The full curriculum for the generalisation matrix: every drone difficulty level × every
 /// fidelity level, whatever the run trained on (fidelity invariance is measured, not assumed).
 pub fn full_curriculum(drone: &DroneConfig) -> Result<Curriculum> {
-    let cc = CurriculumConfig {
-        difficulties: drone.difficulties.iter().map(|d| d.name.clone()).collect(),
-        fidelities: FIDELITY_NAMES.iter().map(|s| s.to_string()).collect(),
-        target: None,
-    };
-    Ok(Curriculum::from_config(&cc)?)
+    Ok(ficl_drone::scenario::full_curriculum(drone)?)
 }

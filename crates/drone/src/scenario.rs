@@ -1,0 +1,204 @@
+//! `Scenario`: a curriculum's drone environments with forest cameras, built from the drone and
+//! render configs alone.
+//!
+//! The curriculum speaks in level *names*; the drone knows its difficulty levels by index in
+//! `drone.difficulties`, the camera its fidelity profiles by the curriculum's fidelity names.
+//! This file is the translation: task `id` of the curriculum becomes a drone `Task` with the
+//! drone's difficulty index and the curriculum's fidelity index. It lives here, not in the
+//! experiment crate, so that anything that needs the environments (the trainer, the Python
+//! package) gets them without the learner's dependencies. It builds environments; it does not
+//! step them, and it knows no teacher and no student.
+//!
+//! ```
+//! use ficl_core::{Curriculum, CurriculumConfig};
+//! use ficl_drone::{DroneConfig, RenderConfig, Scenario};
+//!
+//! let mut drone = DroneConfig::default();
+//! (drone.image.height, drone.image.width) = (16, 16);
+//! let curriculum = Curriculum::from_config(&CurriculumConfig::ficl()).unwrap();
+//! let scenario = Scenario::new(&drone, &RenderConfig::default(), &curriculum).unwrap();
+//! let envs = scenario.envs(4).unwrap();
+//! assert_eq!(envs.len(), 4);
+//! ```
+
+use ficl_core::curriculum::{Curriculum, CurriculumConfig};
+use ficl_core::env::ObsSpec;
+use ficl_core::Task;
+
+use crate::config::{ConfigError, DroneConfig};
+use crate::env::{DroneEnv, OBS_LEN};
+use crate::forest_camera::{ForestCamera, RenderConfig, FIDELITY_NAMES};
+
+/// Everything needed to build any number of drone environments with cameras for one curriculum.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    drone: DroneConfig,
+    tasks: Vec<Task>,
+    /// Every environment gets a clone of this validated camera (each owns its scene).
+    camera: ForestCamera,
+}
+
+impl Scenario {
+    /// Validates `drone` and `render` against `curriculum`: every curriculum difficulty must be a
+    /// drone difficulty level, every fidelity a render profile name (`LF1`, `LF2`, `HF`). Images
+    /// are `drone.image.height × drone.image.width`.
+    pub fn new(
+        drone: &DroneConfig,
+        render: &RenderConfig,
+        curriculum: &Curriculum,
+    ) -> Result<Self, ConfigError> {
+        drone.validate()?;
+        let tasks = drone_tasks(curriculum, drone)?;
+        let (h, w) = (drone.image.height, drone.image.width);
+        let camera = ForestCamera::new(render, h, w, curriculum.fidelities())?;
+        Ok(Self {
+            drone: drone.clone(),
+            tasks,
+            camera,
+        })
+    }
+
+    /// `n` environments with cameras, ready for a `VecEnv`.
+    pub fn envs(&self, n: usize) -> Result<Vec<DroneEnv>, ConfigError> {
+        (0..n)
+            .map(|_| DroneEnv::with_camera(&self.drone, &self.tasks, Box::new(self.camera.clone())))
+            .collect()
+    }
+
+    /// The drone tasks, indexed like the curriculum's (see [`drone_tasks`]).
+    pub fn tasks(&self) -> &[Task] {
+        &self.tasks
+    }
+
+    /// The drone config the environments are built with.
+    pub fn drone(&self) -> &DroneConfig {
+        &self.drone
+    }
+
+    /// The observation every environment produces.
+    pub fn obs_spec(&self) -> ObsSpec {
+        obs_spec(&self.drone)
+    }
+}
+
+/// The drone tasks of `curriculum`: same ids, drone difficulty indices, curriculum fidelity
+/// indices (the camera maps those through the curriculum's fidelity names).
+pub fn drone_tasks(curriculum: &Curriculum, drone: &DroneConfig) -> Result<Vec<Task>, ConfigError> {
+    curriculum
+        .tasks()
+        .map(|t| {
+            let name = &curriculum.difficulties()[t.difficulty];
+            let d = drone.difficulty_index(name).ok_or_else(|| {
+                ConfigError(format!(
+                    "curriculum difficulty {name:?} is not in drone.difficulties"
+                ))
+            })?;
+            Ok(Task {
+                id: t.id,
+                difficulty: d,
+                fidelity: t.fidelity,
+            })
+        })
+        .collect()
+}
+
+/// The observation every drone environment of `drone` with a camera produces.
+pub fn obs_spec(drone: &DroneConfig) -> ObsSpec {
+    ObsSpec {
+        vector_len: OBS_LEN,
+        image: Some((drone.image.height, drone.image.width)),
+    }
+}
+
+/// The full curriculum: every drone difficulty level × every fidelity level, in the drone
+/// config's and [`FIDELITY_NAMES`]' order (for the generalisation matrix, or any user who wants
+/// every task).
+pub fn full_curriculum(drone: &DroneConfig) -> Result<Curriculum, ficl_core::ConfigError> {
+    let cc = CurriculumConfig {
+        difficulties: drone.difficulties.iter().map(|d| d.name.clone()).collect(),
+        fidelities: FIDELITY_NAMES.iter().map(|s| s.to_string()).collect(),
+        target: None,
+    };
+    Curriculum::from_config(&cc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ficl_core::env::Env;
+    use ficl_core::TaskId;
+    use rand::SeedableRng;
+
+    fn small() -> DroneConfig {
+        let mut drone = DroneConfig::default();
+        (drone.image.height, drone.image.width) = (8, 12);
+        drone
+    }
+
+    #[test]
+    fn tasks_keep_curriculum_ids_with_drone_difficulty_indices() {
+        let cc = CurriculumConfig {
+            difficulties: vec!["far".into(), "near".into()],
+            fidelities: vec!["HF".into()],
+            target: None,
+        };
+        let curriculum = Curriculum::from_config(&cc).unwrap();
+        let tasks = drone_tasks(&curriculum, &small()).unwrap();
+        assert_eq!(
+            tasks,
+            vec![
+                Task {
+                    id: TaskId(0),
+                    difficulty: 2,
+                    fidelity: 0
+                },
+                Task {
+                    id: TaskId(1),
+                    difficulty: 0,
+                    fidelity: 0
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn unknown_levels_are_errors_naming_them() {
+        let cc = CurriculumConfig {
+            difficulties: vec!["nearish".into()],
+            fidelities: vec!["HF".into()],
+            target: None,
+        };
+        let c = Curriculum::from_config(&cc).unwrap();
+        let e = Scenario::new(&small(), &RenderConfig::default(), &c).unwrap_err();
+        assert_eq!(
+            e.0,
+            "curriculum difficulty \"nearish\" is not in drone.difficulties"
+        );
+        let cc = CurriculumConfig {
+            difficulties: vec!["near".into()],
+            fidelities: vec!["MF".into()],
+            target: None,
+        };
+        let c = Curriculum::from_config(&cc).unwrap();
+        let e = Scenario::new(&small(), &RenderConfig::default(), &c).unwrap_err();
+        assert!(e.0.contains("unknown fidelity level \"MF\""), "{}", e.0);
+    }
+
+    #[test]
+    fn envs_render_images_of_the_configured_size_for_every_task() {
+        let drone = small();
+        let curriculum = full_curriculum(&drone).unwrap();
+        assert_eq!(curriculum.len(), 9);
+        let scenario = Scenario::new(&drone, &RenderConfig::default(), &curriculum).unwrap();
+        assert_eq!(scenario.obs_spec(), obs_spec(&drone));
+        let mut envs = scenario.envs(2).unwrap();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+        let mut v = [0.0f32; OBS_LEN];
+        let mut im = vec![0u8; 8 * 12 * 3];
+        for t in curriculum.tasks() {
+            envs[1].reset(t.id, &mut rng, &mut v, &mut im).unwrap();
+            assert_eq!(envs[1].obs_spec().image, Some((8, 12)));
+            assert!(im.iter().any(|&b| b != 0), "task {} drew nothing", t.id);
+        }
+    }
+}
