@@ -1,0 +1,390 @@
+"""The drone scenario as gymnasium environments: :class:`DroneVectorEnv` and :class:`DroneEnv`.
+
+Both wrap ``ficl._ficl.VecEnvCore``, N Rust environments with forest cameras stepped in parallel
+with the GIL released. Observations are ``{"image": uint8 (H, W, 3), "state": float32 (8,)}``
+(the state is eq. 4.1 of the thesis, relative position to the noisy goal, velocity, pitch, yaw,
+unnormalised); actions are ``float32 (5,)`` in [-1, 1] (x, y, z thrust, pitch rate, yaw rate).
+
+The vector environment resets a finished sub-environment inside the same ``step`` (gymnasium's
+``SAME_STEP`` autoreset mode): the returned observation is the new episode's first, and the
+finished episode's last one is in ``infos["final_obs"]`` (with ``infos["final_info"]`` holding its
+return, length, time limit, goal flag and task). Every sub-environment can train on its own task:
+``set_task(i, task)`` (from its next episode on) or ``reset(options={"task": ...})`` /
+``reset(options={"tasks": [...]})``.
+
+Seeds: environment ``i`` draws every random number of its episodes from ChaCha8 seeded with
+``seed``, stream ``i``; ``reset(seed=s)`` re-seeds all of them the same way, so a seed fixes
+every episode whatever the thread count. The single :class:`DroneEnv` is sub-environment 0 of
+such a vector (so ``DroneEnv`` with seed ``s`` replays the episodes of ``make_vec(seed=s)``'s
+first environment while both get the same actions and tasks).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from typing import Any, Optional
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from ficl import _ficl
+from ficl._tasks import TaskSpec, TaskTable
+
+STATE_LEN: int = _ficl.STATE_LEN
+ACTION_LEN: int = _ficl.ACTION_LEN
+
+
+def _config_kwargs(config: Optional[object]) -> dict[str, str]:
+    """``config`` (TOML text or a dict of ``drone``/``render``/``curriculum`` tables) as the
+    core's keyword arguments."""
+    if config is None:
+        return {}
+    if isinstance(config, str):
+        return {"toml": config}
+    if isinstance(config, Mapping):
+        return {"json": json.dumps(config)}
+    raise TypeError(f"config must be TOML text or a dict (got {type(config).__name__})")
+
+
+def _image_hw(image_size: object) -> tuple[int, int]:
+    if isinstance(image_size, (int, np.integer)) and not isinstance(image_size, (bool, np.bool_)):
+        hw = (int(image_size), int(image_size))
+    elif (
+        isinstance(image_size, (tuple, list))
+        and len(image_size) == 2
+        and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in image_size)
+    ):
+        hw = (int(image_size[0]), int(image_size[1]))
+    else:
+        raise TypeError(f"image_size must be an int or a (height, width) pair (got {image_size!r})")
+    for v in hw:
+        if not 1 <= v <= _ficl.MAX_IMAGE_SIZE:
+            raise ValueError(
+                f"image_size must be in 1..{_ficl.MAX_IMAGE_SIZE} pixels per side (got {image_size!r})"
+            )
+    return hw
+
+
+def _check_int(name: str, value: object, low: int, high: Optional[int] = None) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an int (got {value!r})")
+    value = int(value)
+    if value < low or (high is not None and value > high):
+        bound = f"{low}..{high}" if high is not None else f">= {low}"
+        raise ValueError(f"{name} must be {bound} (got {value})")
+    return value
+
+
+def _check_seed(seed: object) -> Optional[int]:
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(
+            f"seed must be an int or None (got {seed!r}); environment i's stream is derived "
+            "from it, so one seed covers all of them"
+        )
+    if not 0 <= int(seed) < 2**64:
+        raise ValueError(f"seed must be in 0..2**64-1 (got {seed})")
+    return int(seed)
+
+
+def check_actions(actions: object, num_envs: Optional[int]) -> np.ndarray:
+    """``actions`` as a C-contiguous float32 ``(num_envs, 5)`` array (``num_envs=None``: one
+    action of shape ``(5,)``, returned as ``(1, 5)``), or a clear exception: ``TypeError`` for a
+    non-floating dtype, ``ValueError`` for a wrong shape or a NaN/inf."""
+    a = np.asarray(actions)
+    name = "action" if num_envs is None else "actions"
+    if a.dtype.kind != "f":
+        raise TypeError(f"{name} must be floating-point (float32) values, got dtype {a.dtype}")
+    want = (ACTION_LEN,) if num_envs is None else (num_envs, ACTION_LEN)
+    if a.shape != want:
+        raise ValueError(f"{name} must have shape {want}, got {a.shape}")
+    a = np.ascontiguousarray(a.reshape(-1, ACTION_LEN), dtype=np.float32)
+    if not np.isfinite(a).all():
+        env, comp = np.argwhere(~np.isfinite(a))[0]
+        where = f"[{comp}]" if num_envs is None else f"[{env}, {comp}]"
+        raise ValueError(f"{name}{where} is not finite (got {a[env, comp]}); nothing was stepped")
+    return a
+
+
+def observation_space(height: int, width: int) -> spaces.Dict:
+    """The observation space of one environment."""
+    return spaces.Dict(
+        {
+            "image": spaces.Box(0, 255, (height, width, 3), np.uint8),
+            "state": spaces.Box(-np.inf, np.inf, (STATE_LEN,), np.float32),
+        }
+    )
+
+
+def action_space() -> spaces.Box:
+    """The action space of one environment."""
+    return spaces.Box(-1.0, 1.0, (ACTION_LEN,), np.float32)
+
+
+class DroneVectorEnv(VectorEnv):
+    """``num_envs`` drone environments with cameras, stepped together in Rust.
+
+    ``difficulty``/``fidelity`` (or ``task``) is every environment's first task; ``image_size`` is
+    an int (square) or ``(height, width)``; ``threads`` = 0 uses one thread per core; ``config``
+    is TOML text or a dict with optional ``drone``, ``render`` and ``curriculum`` tables (the
+    ``[drone]``/``[render]``/``[curriculum]`` of a run config; ``image_size`` wins over
+    ``drone.image``).
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"]}
+
+    def __init__(
+        self,
+        difficulty: str = "far",
+        fidelity: str = "HF",
+        num_envs: int = 8,
+        image_size: Any = 64,
+        seed: int = 0,
+        threads: int = 0,
+        config: Optional[object] = None,
+        render_mode: Optional[str] = None,
+        task: Optional[TaskSpec] = None,
+    ):
+        self._core = _make_core(num_envs, image_size, seed, threads, config, autoreset=True)
+        self.tasks = TaskTable(self._core.tasks(), self._core.target)
+        first = self.tasks.id(task if task is not None else (difficulty, fidelity))
+        for i in range(self._core.num_envs):
+            self._core.set_task(i, first)
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
+        self.render_mode = render_mode
+        h, w = self._core.image_shape
+        self.num_envs = self._core.num_envs
+        self.single_observation_space = observation_space(h, w)
+        self.single_action_space = action_space()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.metadata = dict(self.metadata)
+        self._images: Optional[np.ndarray] = None
+
+    # Tasks -------------------------------------------------------------------------------
+
+    def set_task(self, env_index: int, task: TaskSpec) -> None:
+        """Sub-environment ``env_index`` starts episodes of ``task`` from its next reset on."""
+        i = _check_int("env_index", env_index, 0, self.num_envs - 1)
+        self._core.set_task(i, self.tasks.id(task))
+
+    def next_tasks(self) -> list[int]:
+        """The task id each sub-environment's next episode will have."""
+        return self._core.next_tasks()
+
+    def task_id(self, task: TaskSpec) -> int:
+        """The id of ``task`` in this environment's curriculum."""
+        return self.tasks.id(task)
+
+    # gymnasium API -----------------------------------------------------------------------
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        """Resets every sub-environment (or those of ``options["reset_mask"]``).
+
+        ``options``: ``"task"`` (one task for every reset environment), ``"tasks"`` (one per
+        sub-environment), ``"reset_mask"`` (bool array ``(num_envs,)``). ``infos["task"]`` is each
+        sub-environment's current task id.
+        """
+        seed = _check_seed(seed)
+        options = dict(options or {})
+        unknown = set(options) - {"task", "tasks", "reset_mask"}
+        if unknown:
+            raise ValueError(
+                f"unknown reset options {sorted(unknown)} (known: task, tasks, reset_mask)"
+            )
+        envs = None
+        if "reset_mask" in options:
+            mask = np.asarray(options["reset_mask"])
+            if mask.dtype != np.bool_ or mask.shape != (self.num_envs,):
+                raise ValueError(
+                    f"options['reset_mask'] must be a bool array of shape ({self.num_envs},)"
+                )
+            envs = [int(i) for i in np.flatnonzero(mask)]
+            if not envs:
+                raise ValueError("options['reset_mask'] must select at least one environment")
+        targets = envs if envs is not None else range(self.num_envs)
+        if "task" in options and "tasks" in options:
+            raise ValueError("give options['task'] or options['tasks'], not both")
+        if "task" in options:
+            task = self.tasks.id(options["task"])
+            for i in targets:
+                self._core.set_task(i, task)
+        if "tasks" in options:
+            tasks = list(options["tasks"])
+            if len(tasks) != self.num_envs:
+                raise ValueError(
+                    f"options['tasks'] must list one task per environment ({self.num_envs}), "
+                    f"got {len(tasks)}"
+                )
+            for i, t in enumerate([self.tasks.id(t) for t in tasks]):
+                self._core.set_task(i, t)
+        state, image, task = self._core.reset(envs=envs, seed=seed)
+        self._images = image
+        return {"image": image, "state": state}, {"task": task}
+
+    def step(self, actions):
+        """Steps every sub-environment; see the module docs for ``final_obs``/``final_info``."""
+        a = check_actions(actions, self.num_envs)
+        state, image, reward, terminated, truncated, task, finished = self._core.step(a)
+        self._images = image
+        infos: dict[str, Any] = {"task": task}
+        env, fstate, fimage, ret, length, limit, reached, ftask = finished
+        if len(env):
+            n = self.num_envs
+            mask = np.zeros(n, dtype=np.bool_)
+            mask[env] = True
+            final_obs = np.full(n, None, dtype=object)
+            for j, i in enumerate(env):
+                final_obs[i] = {"image": fimage[j], "state": fstate[j]}
+
+            def column(values, dtype):
+                out = np.zeros(n, dtype=dtype)
+                out[env] = values
+                return out
+
+            final_info = {
+                "episode_return": column(ret, np.float64),
+                "episode_length": column(length, np.int64),
+                "time_limit": column(limit, np.int64),
+                "goal_reached": column(reached, np.bool_),
+                "task": column(ftask, np.int64),
+            }
+            for key in list(final_info):
+                final_info[f"_{key}"] = mask
+            infos.update(final_obs=final_obs, _final_obs=mask, final_info=final_info, _final_info=mask)
+        return {"image": image, "state": state}, reward, terminated, truncated, infos
+
+    def render(self):
+        """The current camera images, one per sub-environment (``render_mode="rgb_array"``)."""
+        if self.render_mode != "rgb_array" or self._images is None:
+            return None
+        return tuple(self._images.copy())
+
+    def close_extras(self, **kwargs):
+        self._core = None
+
+
+def _make_core(num_envs, image_size, seed, threads, config, autoreset):
+    num_envs = _check_int("num_envs", num_envs, 1, _ficl.MAX_ENVS)
+    h, w = _image_hw(image_size)
+    seed = _check_seed(seed)
+    threads = _check_int("threads", threads, 0, 1024)
+    return _ficl.VecEnvCore(
+        num_envs=num_envs,
+        height=h,
+        width=w,
+        task=0,
+        seed=0 if seed is None else seed,
+        threads=threads,
+        autoreset=autoreset,
+        **_config_kwargs(config),
+    )
+
+
+class DroneEnv(gymnasium.Env):
+    """One drone environment with a camera (what ``gymnasium.make("ficl/Drone-v0")`` builds).
+
+    The arguments are :class:`DroneVectorEnv`'s; it steps on the calling thread. Episodes end by
+    reaching the goal (terminated) or at the episode's time limit Tmax (truncated); then call
+    ``reset``. ``reset(options={"task": ...})`` changes the task.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        difficulty: str = "far",
+        fidelity: str = "HF",
+        image_size: Any = 64,
+        seed: int = 0,
+        config: Optional[object] = None,
+        render_mode: Optional[str] = None,
+        task: Optional[TaskSpec] = None,
+    ):
+        self._core = _make_core(1, image_size, seed, 1, config, autoreset=False)
+        self.tasks = TaskTable(self._core.tasks(), self._core.target)
+        self._core.set_task(0, self.tasks.id(task if task is not None else (difficulty, fidelity)))
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
+        self.render_mode = render_mode
+        h, w = self._core.image_shape
+        self.observation_space = observation_space(h, w)
+        self.action_space = action_space()
+        self._running = False
+        self._image: Optional[np.ndarray] = None
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        super().reset(seed=seed)
+        seed = _check_seed(seed)
+        options = dict(options or {})
+        unknown = set(options) - {"task"}
+        if unknown:
+            raise ValueError(f"unknown reset options {sorted(unknown)} (known: task)")
+        if "task" in options:
+            self._core.set_task(0, self.tasks.id(options["task"]))
+        state, image, task = self._core.reset(seed=seed)
+        self._running = True
+        self._image = image[0]
+        return {"image": image[0], "state": state[0]}, {"task": int(task[0])}
+
+    def step(self, action):
+        if not self._running:
+            raise RuntimeError("the episode is over (or never started): call reset() first")
+        a = check_actions(action, None)
+        state, image, reward, terminated, truncated, task, finished = self._core.step(a)
+        info: dict[str, Any] = {"task": int(task[0])}
+        if len(finished[0]):
+            self._running = False
+            _, _, _, ret, length, limit, reached, _ = finished
+            info.update(
+                episode_return=float(ret[0]),
+                episode_length=int(length[0]),
+                time_limit=int(limit[0]),
+                goal_reached=bool(reached[0]),
+            )
+        self._image = image[0]
+        obs = {"image": image[0], "state": state[0]}
+        return obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
+
+    def task_id(self, task: TaskSpec) -> int:
+        """The id of ``task`` in this environment's curriculum."""
+        return self.tasks.id(task)
+
+    def render(self):
+        """The current camera image (``render_mode="rgb_array"``)."""
+        if self.render_mode != "rgb_array" or self._image is None:
+            return None
+        return self._image.copy()
+
+
+def make_vec(
+    difficulty: str = "far",
+    fidelity: str = "HF",
+    num_envs: int = 8,
+    image_size: Any = 64,
+    seed: int = 0,
+    threads: int = 0,
+    **kwargs: Any,
+) -> DroneVectorEnv:
+    """A :class:`DroneVectorEnv` (a ``gymnasium.vector.VectorEnv``); see its docs."""
+    return DroneVectorEnv(
+        difficulty=difficulty,
+        fidelity=fidelity,
+        num_envs=num_envs,
+        image_size=image_size,
+        seed=seed,
+        threads=threads,
+        **kwargs,
+    )
+
+
+def make(difficulty: str = "far", fidelity: str = "HF", image_size: Any = 64, **kwargs: Any) -> DroneEnv:
+    """A single :class:`DroneEnv` (``gymnasium.make("ficl/Drone-v0", ...)`` adds gymnasium's
+    checking wrappers around the same thing)."""
+    return DroneEnv(difficulty=difficulty, fidelity=fidelity, image_size=image_size, **kwargs)
