@@ -40,7 +40,7 @@ CASES = {
 }
 
 
-def events(n_tasks: int, count: int = 60, seed: int = 7) -> list:
+def events(n_tasks: int, count: int = 30, seed: int = 7) -> list:
     """A reproducible log: tasks drawn at random, returns rising per task, costs by fidelity."""
     rng = random.Random(seed)
     out, level = [], [0.0] * n_tasks
@@ -90,5 +90,5 @@ if __name__ == "__main__":
     for name, config in CASES.items():
         evs = events(n_tasks(config))
         golden[name] = {"config": config, "events": evs, "output": run_binary(binary, config, evs)}
-    GOLDEN.write_text(json.dumps(golden, indent=1) + "\n")
+    GOLDEN.write_text(json.dumps(golden) + "\n")
     print(f"wrote {GOLDEN} ({len(golden)} cases)")

@@ -108,7 +108,7 @@ impl VecEnvCore {
 
     /// (state, image, tasks) of every environment now.
     fn observation<'py>(&self, py: Python<'py>, s: &State) -> PyResult<Bound<'py, PyTuple>> {
-        let tasks: Vec<i64> = s.vec.envs().map(|e| e.task().0 as i64).collect();
+        let tasks: Vec<i64> = (0..self.n).map(|i| s.vec.env_task(i).0 as i64).collect();
         PyTuple::new(
             py,
             [
@@ -186,9 +186,7 @@ impl VecEnvCore {
         {
             let mut s = me.state()?;
             s.next = vec![task; num_envs];
-            for i in 0..num_envs {
-                s.vec.set_env_task(i, task);
-            }
+            s.vec.set_task(task);
         }
         Ok(me)
     }
@@ -227,8 +225,7 @@ impl VecEnvCore {
         let task = self.check_task(task)?;
         let mut s = self.state()?;
         s.next[env] = task;
-        s.vec.set_env_task(env, task);
-        Ok(())
+        s.vec.set_env_task(env, task).map_err(value_error)
     }
 
     /// Starts a new episode in the environments `envs` (all when `None`), each of its next
@@ -363,23 +360,3 @@ impl VecEnvCore {
     }
 }
 
-// TEMPORARY until main's VecEnv has per-environment tasks (set_env_task, reset_envs, Deferred).
-trait PendingApi {
-    fn set_env_task(&mut self, env: usize, task: TaskId);
-    fn reset_envs(
-        &mut self,
-        tasks: &[(usize, TaskId)],
-    ) -> Result<(), ficl_core::vec_env::VecEnvError>;
-}
-impl PendingApi for VecEnv<DroneEnv> {
-    fn set_env_task(&mut self, _env: usize, task: TaskId) {
-        self.set_task(task);
-    }
-    fn reset_envs(
-        &mut self,
-        tasks: &[(usize, TaskId)],
-    ) -> Result<(), ficl_core::vec_env::VecEnvError> {
-        assert_eq!(tasks.len(), self.len());
-        self.reset_all(tasks[0].1)
-    }
-}
