@@ -356,6 +356,10 @@ class DroneEnv(gymnasium.Env):
         """The id of ``task`` in this environment's curriculum."""
         return self.tasks.id(task)
 
+    def next_task(self) -> int:
+        """The task id of the next episode (the one ``reset()`` without a task option starts)."""
+        return self._core.next_tasks()[0]
+
     def render(self):
         """The current camera image (``render_mode="rgb_array"``)."""
         if self.render_mode != "rgb_array" or self._image is None:

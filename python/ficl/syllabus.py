@@ -9,8 +9,9 @@ with the iteration's index (the slope's x-axis) and the task's cost. Costs come 
 for every task (then a cost-aware teacher behaves like plain TSCL unless its config fixes a cost
 table: ``cost = { fixed = [...] }`` in ``[teacher]``).
 
-:class:`FiclCurriculum` needs ``syllabus-rl`` (which needs torch); :class:`EpisodeBatcher` does
-not, so the translation is tested without it.
+:class:`FiclCurriculum` and :class:`DroneTaskWrapper` (Syllabus' task interface for
+:class:`ficl.DroneEnv`, so Syllabus' sync wrappers can hand it tasks) need ``syllabus-rl`` (which
+needs torch); :class:`EpisodeBatcher` does not, so the translation is tested without it.
 """
 
 from __future__ import annotations
@@ -66,12 +67,14 @@ class EpisodeBatcher:
 
 try:
     from syllabus.core import Curriculum as _Curriculum
+    from syllabus.core import TaskWrapper as _TaskWrapper
     from syllabus.task_space import DiscreteTaskSpace
 
     HAVE_SYLLABUS = True
 except ImportError:  # syllabus-rl is optional (it needs torch and ray).
     HAVE_SYLLABUS = False
     _Curriculum = object  # type: ignore[assignment,misc]
+    _TaskWrapper = object  # type: ignore[assignment,misc]
 
 
 class FiclCurriculum(_Curriculum):  # type: ignore[misc,valid-type]
@@ -119,3 +122,26 @@ class FiclCurriculum(_Curriculum):  # type: ignore[misc,valid-type]
     def update_on_episode(self, episode_return, length, task, progress, env_id=None) -> None:
         super().update_on_episode(episode_return, length, task, progress, env_id)
         self.batcher.add(int(task), episode_return)
+
+
+class DroneTaskWrapper(_TaskWrapper):  # type: ignore[misc,valid-type]
+    """Syllabus' ``TaskWrapper`` for a :class:`ficl.DroneEnv`: ``change_task(i)`` makes the next
+    episode one of task id ``i`` (Syllabus' sync wrappers call it through ``reset(new_task=i)``)."""
+
+    def __init__(self, env):
+        if not HAVE_SYLLABUS:
+            raise ImportError("ficl.syllabus.DroneTaskWrapper needs syllabus-rl: pip install syllabus-rl")
+        super().__init__(env)
+        self.task = env.unwrapped.next_task()
+
+    def change_task(self, new_task):
+        self.task = int(new_task)
+
+    def reset(self, new_task=None, **kwargs):
+        if new_task is not None:
+            self.change_task(new_task)
+        options = dict(kwargs.pop("options", None) or {})
+        options["task"] = self.task
+        obs, info = self.env.reset(options=options, **kwargs)
+        info["task_completion"] = 0.0
+        return obs, info

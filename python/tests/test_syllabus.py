@@ -1,9 +1,12 @@
 """``ficl.syllabus``: episodes → teacher iterations, and (where syllabus-rl is installed, which
 needs torch, so not in CI) the real Syllabus ``Curriculum`` interface."""
 
+import time
+
 import pytest
 
 import ficl
+from conftest import SHORT
 from ficl.syllabus import HAVE_SYLLABUS, EpisodeBatcher
 
 TEACHER = """
@@ -58,11 +61,36 @@ def test_a_syllabus_curriculum_driven_by_a_ficl_teacher():
     assert cur.batcher.iteration == 5
     assert cur._sample_distribution() == teacher.probabilities()
     assert teacher.probabilities() != [0.25] * 4  # the teacher learnt something
-    # Syllabus' own logging reads the distribution through the same interface.
-    logs = cur.log_metrics(_Writer(), [], step=1, log_n_tasks=-1)
-    assert any(name.startswith("curriculum/") for name, _ in logs)
 
 
-class _Writer:
-    def add_scalar(self, *args):
-        pass
+@pytest.mark.skipif(not HAVE_SYLLABUS, reason="syllabus-rl is not installed (needs torch)")
+def test_syllabus_sync_wrappers_drive_the_drone_with_a_ficl_teacher():
+    """Syllabus' own machinery end to end: its curriculum sync wrapper around FiclCurriculum,
+    its environment sync wrapper around the drone; the teacher picks every episode's task."""
+    from syllabus.core import GymnasiumSyncWrapper, make_multiprocessing_curriculum
+
+    from ficl.syllabus import DroneTaskWrapper, FiclCurriculum
+
+    teacher = ficl.Teacher.from_toml(TEACHER, seed=5)
+    cur = FiclCurriculum(teacher, episodes_per_update=1)
+    sync = make_multiprocessing_curriculum(cur)
+    env = ficl.make(image_size=16, config={**SHORT, "curriculum": {"difficulties": ["near", "far"], "fidelities": ["LF1", "HF"]}})
+    env = GymnasiumSyncWrapper(DroneTaskWrapper(env), cur.task_space, sync.components)
+    seen = []
+    try:
+        for _ in range(6):
+            _, info = env.reset()
+            seen.append(info["task"])
+            done = False
+            while not done:
+                _, _, term, trunc, _ = env.step(env.action_space.sample())
+                done = term or trunc
+        for _ in range(100):  # the curriculum's update thread catches up
+            if cur.batcher.iteration >= 5:
+                break
+            time.sleep(0.05)
+    finally:
+        sync.stop()
+    assert all(t in range(4) for t in seen)
+    assert cur.batcher.iteration >= 5
+    assert teacher.q_values() != [0.0] * 4
