@@ -151,14 +151,7 @@ class DroneVectorEnv(VectorEnv):
         task: Optional[TaskSpec] = None,
     ):
         self._core = _make_core(num_envs, image_size, seed, threads, config, autoreset=True)
-        self.tasks = TaskTable(self._core.tasks(), self._core.target)
-        first = self.tasks.id(task if task is not None else (difficulty, fidelity))
-        for i in range(self._core.num_envs):
-            self._core.set_task(i, first)
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
-        self.render_mode = render_mode
-        h, w = self._core.image_shape
+        h, w = _attach(self, task if task is not None else (difficulty, fidelity), render_mode)
         self.num_envs = self._core.num_envs
         self.single_observation_space = observation_space(h, w)
         self.single_action_space = action_space()
@@ -287,6 +280,19 @@ def _make_core(num_envs, image_size, seed, threads, config, autoreset):
     )
 
 
+def _attach(env, first: TaskSpec, render_mode: Optional[str]) -> tuple[int, int]:
+    """What both environments set up around their core: the task table, every
+    sub-environment's first task, the render mode; returns the image (height, width)."""
+    env.tasks = TaskTable(env._core.tasks(), env._core.target)
+    task = env.tasks.id(first)
+    for i in range(env._core.num_envs):
+        env._core.set_task(i, task)
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
+    env.render_mode = render_mode
+    return env._core.image_shape
+
+
 class DroneEnv(gymnasium.Env):
     """One drone environment with a camera (what ``gymnasium.make("ficl/Drone-v0")`` builds).
 
@@ -308,12 +314,7 @@ class DroneEnv(gymnasium.Env):
         task: Optional[TaskSpec] = None,
     ):
         self._core = _make_core(1, image_size, seed, 1, config, autoreset=False)
-        self.tasks = TaskTable(self._core.tasks(), self._core.target)
-        self._core.set_task(0, self.tasks.id(task if task is not None else (difficulty, fidelity)))
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
-        self.render_mode = render_mode
-        h, w = self._core.image_shape
+        h, w = _attach(self, task if task is not None else (difficulty, fidelity), render_mode)
         self.observation_space = observation_space(h, w)
         self.action_space = action_space()
         self._running = False
