@@ -181,3 +181,30 @@ def test_a_1000_step_random_rollout():
         episodes += int((terminated | truncated).sum())
         assert np.isfinite(reward).all()
     assert episodes > 0
+
+
+def test_stepping_releases_the_gil():
+    """While one thread is inside a long step, another keeps running Python code."""
+    import threading
+    import time
+
+    env = ficl.make_vec(num_envs=1, threads=1, image_size=512, fidelity="HF")
+    env.reset(seed=0)
+    action = np.zeros((1, 5), np.float32)
+    timing = {}
+
+    def stepper():
+        for _ in range(3):
+            start = time.perf_counter()
+            env.step(action)
+            timing.setdefault("step", []).append(time.perf_counter() - start)
+
+    t = threading.Thread(target=stepper)
+    last, gap = time.perf_counter(), 0.0
+    t.start()
+    while t.is_alive():
+        now = time.perf_counter()
+        gap, last = max(gap, now - last), now
+    t.join()
+    # Holding the GIL would stall this loop for a whole step at least once.
+    assert gap < 0.5 * min(timing["step"]), (gap, timing["step"])
