@@ -7,8 +7,8 @@ environment; a finished environment's info has ``terminal_observation`` (its las
 the returned one is already the next episode's first), ``TimeLimit.truncated`` (the time limit
 ended it and the goal was not reached) and ``episode`` (``{"r", "l", "t"}``, as SB3's ``Monitor``
 writes it, so ``rollout/ep_rew_mean`` is logged without wrapping). ``seed(s)`` + ``reset()``
-re-seeds; ``env_method("set_task", task, indices=[i])`` (or :meth:`SB3VecEnv.set_task`)
-changes a task.
+re-seeds; ``env_method("set_task", task, indices=[i])``, :meth:`SB3VecEnv.set_task` or
+``set_options({"task": task})`` + ``reset()`` change tasks.
 
 Importing this module does not need SB3: without it the class has a stand-in base with the same
 attributes (so the conventions are testable anywhere); SB3's algorithms need SB3 installed.
@@ -49,6 +49,14 @@ except ImportError:  # SB3 is optional: the class still works, as a plain object
             self._seeds = [seed + i for i in range(self.num_envs)]
             return self._seeds
 
+        def set_options(self, options=None):
+            if options is None:
+                options = {}
+            if isinstance(options, dict):
+                self._options = [dict(options) for _ in range(self.num_envs)]
+            else:
+                self._options = [dict(o) for o in options]
+
         def step(self, actions):
             self.step_async(actions)
             return self.step_wait()
@@ -76,6 +84,12 @@ class SB3VecEnv(_Base):
     def reset(self):
         # SB3's seed(s) asks for seeds s, s+1, …: our environments derive their streams from one.
         seed = self._seeds[0]
+        for i, options in enumerate(self._options):
+            unknown = set(options) - {"task"}
+            if unknown:
+                raise ValueError(f"unknown reset options {sorted(unknown)} (known: task)")
+            if "task" in options:
+                self.venv.set_task(i, options["task"])
         obs, info = self.venv.reset(seed=seed)
         self._seeds = [None] * self.num_envs
         self._options = [{} for _ in range(self.num_envs)]

@@ -47,3 +47,10 @@ def test_seed_then_reset_replays_and_tasks_change_through_env_method():
     assert [info["task"] for info in a.reset_infos] == [3, 0, 6]
     assert a.get_attr("num_envs") == [3, 3, 3]
     assert a.env_is_wrapped(object) == [False] * 3
+
+
+def test_set_options_task_applies_at_the_next_reset():
+    env = make()
+    env.set_options({"task": "far/LF2"})
+    env.reset()
+    assert [info["task"] for info in env.reset_infos] == [5, 5, 5]

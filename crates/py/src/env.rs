@@ -157,7 +157,6 @@ impl VecEnvCore {
             None => ScenarioTables::default(),
         };
         (tables.drone.image.height, tables.drone.image.width) = (height, width);
-        tables.render.validate().map_err(value_error)?;
         let curriculum = match &tables.curriculum {
             Some(cc) => Curriculum::from_config(cc).map_err(value_error)?,
             None => ficl_drone::scenario::full_curriculum(&tables.drone).map_err(value_error)?,
