@@ -10,7 +10,8 @@ use clap::Subcommand;
 
 #[derive(Subcommand)]
 pub enum BenchCommand {
-    /// Physics-only environment steps per second (single thread and VecEnv).
+    /// Physics-only environment steps per second (single thread and VecEnv); with --camera, the
+    /// rendering VecEnv of the Python package per fidelity level.
     Env(env::BenchEnvArgs),
     /// Milliseconds per frame and frames per second for each fidelity level.
     Render(render::BenchRenderArgs),
