@@ -315,19 +315,18 @@ fn resume_continues_the_iteration_count_without_duplicates() {
 
 const NO_ANNEAL: &str = "ppo.anneal_lr=false";
 
-#[test]
-fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
-    // Episodes are drawn from (seed, iteration), the agent's and the teacher's state are in the
-    // checkpoint, and fixed costs remove the clock: stopping at iteration 2 and resuming to 4
-    // must write the same logs as running to 4 at once. (Learning-rate annealing is off: it
-    // follows the budget, which is what differs between the two legs.)
+/// Stopping at iteration 2 and resuming to 4 must write the same logs as running to 4 at once:
+/// episodes are drawn from (seed, iteration), the agent's and the teacher's state (and, with the
+/// episode schedule, the episodes in progress) are in the checkpoint, and fixed costs remove
+/// the clock. (Learning-rate annealing is off: it follows the budget, which is what differs
+/// between the two legs.)
+fn assert_resume_equals_uninterrupted(extra: &[&str]) {
     let fixed_run = |dir: &Path, budget: &str| {
-        train_smoke(
-            dir,
-            &[
-                "--seed", "6", "--set", FIXED, "--set", NO_ANNEAL, "--set", budget,
-            ],
-        )
+        let mut args = vec![
+            "--seed", "6", "--set", FIXED, "--set", NO_ANNEAL, "--set", budget,
+        ];
+        args.extend_from_slice(extra);
+        train_smoke(dir, &args)
     };
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     let whole = fixed_run(a.path(), "run.budget.iterations=4");
@@ -338,7 +337,7 @@ fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
             .arg(&split)
             .args(["--set", "run.budget.iterations=4"]),
     );
-    for f in ["iterations.csv", "eval.csv"] {
+    for f in ["iterations.csv", "teacher.csv", "eval.csv"] {
         let x = std::fs::read_to_string(whole.join(f)).unwrap();
         let y = std::fs::read_to_string(split.join(f)).unwrap();
         for (k, (lx, ly)) in x.lines().zip(y.lines()).enumerate() {
@@ -351,6 +350,65 @@ fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
         }
         assert_eq!(x.lines().count(), y.lines().count(), "{f}: row count");
     }
+}
+
+#[test]
+fn resumed_run_with_fixed_costs_equals_an_uninterrupted_one() {
+    assert_resume_equals_uninterrupted(&[]);
+}
+
+#[test]
+fn episode_schedule_resumed_with_fixed_costs_equals_an_uninterrupted_one() {
+    // Episodes of the drone (with its rendered camera) span the cut at iteration 2.
+    assert_resume_equals_uninterrupted(&[
+        "--set",
+        "run.schedule=episode",
+        "--set",
+        "run.rollout_steps=48",
+    ]);
+}
+
+#[test]
+fn recost_turns_a_cost_blind_run_into_the_thesis_regime_and_refuses_ficl() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cmd = ficl();
+    cmd.args(["train", "--no-progress", "--method", "hf-tscl", "--config"])
+        .arg(smoke())
+        .arg("--out")
+        .arg(tmp.path());
+    run_ok(&mut cmd);
+    let src = run_dirs(tmp.path()).pop().unwrap();
+    let out = run_ok(
+        ficl()
+            .args(["recost", "--regime", "thesis", "--run"])
+            .arg(&src)
+            .arg("--out")
+            .arg(tmp.path().join("thesis")),
+    );
+    let dir = PathBuf::from(String::from_utf8(out.stdout).unwrap().trim());
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(config.contains("method = \"hf-tscl-thesis\""), "{config}");
+    let before = read_iterations(&src.join("iterations.csv")).unwrap();
+    let after = read_iterations(&dir.join("iterations.csv")).unwrap();
+    assert_eq!(before.len(), after.len());
+    for (b, a) in before.iter().zip(&after) {
+        assert_eq!(a.steps, b.steps, "the same run");
+        assert_eq!(a.mean_return, b.mean_return);
+        assert!(
+            (a.cost_per_step - 0.035).abs() < 1e-12,
+            "{}",
+            a.cost_per_step
+        );
+        assert!((a.update_s - 0.00125 * a.steps as f64).abs() < 1e-12);
+    }
+    // FICL's teacher divides by the costs: its decisions would change, so it is refused.
+    let ficl_dir = train_smoke(&tmp.path().join("ficl"), &[]);
+    let err = run_err(
+        ficl()
+            .args(["recost", "--regime", "thesis", "--run"])
+            .arg(&ficl_dir),
+    );
+    assert!(err.contains("cost-aware"), "{err}");
 }
 
 #[test]

@@ -26,11 +26,16 @@ use anyhow::{bail, Context, Result};
 
 use crate::machine::Machine;
 use crate::metrics::{
-    read_evals, read_generalisation, read_iterations, EvalRow, GenRow, IterationRow,
+    read_evals, read_generalisation, read_iterations, read_teacher, EvalRow, GenRow, IterationRow,
+    TeacherRow,
 };
 use crate::plots::{self, Curve, Heat, Scatter, Stack};
-use crate::run_dir::{CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE};
-use crate::stats::MeanCi;
+use crate::run_dir::{
+    CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE, TEACHER_FILE,
+};
+use crate::stats::{
+    bootstrap_ci, iqm, probability_of_improvement_ci, MeanCi, BOOTSTRAP_REPS, BOOTSTRAP_SEED,
+};
 use crate::summary::{best_frac_tmax, best_return, Summary};
 
 /// Everything the report needs from one run directory.
@@ -43,6 +48,9 @@ pub struct RunData {
     pub difficulties: Vec<String>,
     pub fidelities: Vec<String>,
     pub iterations: Vec<IterationRow>,
+    /// The teacher's observations (`teacher.csv`; for run directories written before it
+    /// existed, the iterations themselves).
+    pub teacher: Vec<TeacherRow>,
     pub evals: Vec<EvalRow>,
     pub generalisation: Vec<GenRow>,
     pub machine: Option<Machine>,
@@ -104,6 +112,11 @@ impl RunData {
         } else {
             Vec::new()
         };
+        let teacher = if dir.join(TEACHER_FILE).is_file() {
+            read_teacher(&dir.join(TEACHER_FILE))?
+        } else {
+            iterations.iter().filter_map(teacher_row_of).collect()
+        };
         let generalisation = if dir.join(GENERALISATION_FILE).is_file() {
             read_generalisation(&dir.join(GENERALISATION_FILE))?
         } else {
@@ -117,11 +130,28 @@ impl RunData {
             difficulties: names("difficulties"),
             fidelities: names("fidelities"),
             iterations,
+            teacher,
             evals: read_evals(&dir.join(EVAL_FILE))?,
             generalisation,
             machine: summary.map(|s| s.machine),
         })
     }
+}
+
+/// The teacher's observation in an iteration of the thesis schedule (which had one task).
+fn teacher_row_of(it: &IterationRow) -> Option<TeacherRow> {
+    Some(TeacherRow {
+        iteration: it.iteration,
+        cum_steps: it.cum_steps,
+        task: it.task?,
+        difficulty: it.difficulty.clone(),
+        fidelity: it.fidelity.clone(),
+        episodes: it.episodes,
+        mean_return: it.mean_return,
+        cost_per_step: it.cost_per_step,
+        q: it.q.clone(),
+        p: it.p.clone(),
+    })
 }
 
 /// Run directories under `dir` (up to three levels deep), sorted by path.
@@ -247,6 +277,39 @@ pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curv
     curve
 }
 
+/// IQM and 95% stratified-bootstrap band of an eval metric against cumulative training
+/// seconds, over seeds (rliable's sample-efficiency curve), on the same grid as [`band`].
+pub fn iqm_band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
+    let mut curve = band(label, runs, metric);
+    let series: Vec<Vec<(f64, f64)>> = runs
+        .iter()
+        .map(|r| {
+            r.evals
+                .iter()
+                .map(|e| (e.cum_train_s, metric(e)))
+                .filter(|p| p.1.is_finite())
+                .collect()
+        })
+        .filter(|s: &Vec<(f64, f64)>| !s.is_empty())
+        .collect();
+    for (k, &x) in curve.x.iter().enumerate() {
+        let ys: Vec<f64> = series.iter().map(|s| interpolate(s, x)).collect();
+        // Fewer resamples per grid point than for the tables: ~60 points per curve.
+        let e = bootstrap_ci(&[ys], iqm, BOOTSTRAP_REPS / 4, BOOTSTRAP_SEED + k as u64);
+        (curve.mean[k], curve.lo[k], curve.hi[k]) = (e.value, e.lo, e.hi);
+    }
+    curve
+}
+
+/// `IQM [lo, hi]` of `xs` (one value per seed), or `n/a`.
+fn iqm_cell(xs: &[f64], digits: usize) -> String {
+    let v: Vec<f64> = xs.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return "n/a".into();
+    }
+    bootstrap_ci(&[v], iqm, BOOTSTRAP_REPS, BOOTSTRAP_SEED).display(digits)
+}
+
 fn ci_cell(xs: &[f64], digits: usize) -> String {
     MeanCi::of(xs).map_or("n/a".into(), |m| m.display(digits))
 }
@@ -305,6 +368,60 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         "- rebuilt from the runs' CSV files by `ficl report {}`; numbers are mean ± 95% CI over \
          seeds (Student t), a value alone where there is one seed\n",
         dir.display()
+    )?;
+
+    writeln!(
+        md,
+        "## Headline: interquartile means with bootstrap intervals\n"
+    )?;
+    writeln!(md, "As recommended by Agarwal et al. 2021 (rliable, SPEC §8.4): the interquartile mean (IQM) over seeds with a 95% percentile interval from {BOOTSTRAP_REPS} stratified-bootstrap resamples (seed {BOOTSTRAP_SEED}, so rebuilding the report gives the same intervals). Target task; *final* = the last evaluation, *best* = the evaluation with the highest mean return; cost = cumulative training seconds until the best evaluation.\n")?;
+    writeln!(md, "| method | seeds | final mean return | final success rate | best mean return | train s to best return | env steps to best return |")?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- |")?;
+    let finals = |rs: &[&RunData], f: fn(&EvalRow) -> f64| -> Vec<f64> {
+        rs.iter().filter_map(|r| r.evals.last().map(f)).collect()
+    };
+    for (m, rs) in &groups {
+        let br: Vec<_> = rs.iter().filter_map(|r| best_return(&r.evals)).collect();
+        writeln!(
+            md,
+            "| {m} | {} | {} | {} | {} | {} | {} |",
+            rs.len(),
+            iqm_cell(&finals(rs, |e| e.mean_return), 4),
+            iqm_cell(&finals(rs, |e| e.success_rate), 2),
+            iqm_cell(&br.iter().map(|p| p.value).collect::<Vec<_>>(), 4),
+            iqm_cell(&br.iter().map(|p| p.train_s).collect::<Vec<_>>(), 1),
+            iqm_cell(
+                &br.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(),
+                0
+            ),
+        )?;
+    }
+    if groups.len() > 1 {
+        writeln!(md, "\nProbability of improvement P(row > column) of the final mean return on the target task, over pairs of seeds (ties ½), with its 95% bootstrap interval:\n")?;
+        let names: Vec<&str> = groups.iter().map(|(m, _)| m.as_str()).collect();
+        writeln!(md, "| P(row > column) | {} |", names.join(" | "))?;
+        writeln!(md, "| --- |{}", " --- |".repeat(names.len()))?;
+        for (m, rs) in &groups {
+            let x = finals(rs, |e| e.mean_return);
+            let cells: Vec<String> = groups
+                .iter()
+                .map(|(other, os)| {
+                    if other == m {
+                        return "–".into();
+                    }
+                    let y = finals(os, |e| e.mean_return);
+                    if x.is_empty() || y.is_empty() {
+                        return "n/a".into();
+                    }
+                    probability_of_improvement_ci(&x, &y, BOOTSTRAP_REPS, BOOTSTRAP_SEED).display(2)
+                })
+                .collect();
+            writeln!(md, "| {m} | {} |", cells.join(" | "))?;
+        }
+    }
+    writeln!(
+        md,
+        "\nThe tables below give mean ± 95% CI (Student t) as a second view.\n"
     )?;
 
     writeln!(md, "## RQ1: cost to reach convergence\n")?;
@@ -396,14 +513,14 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     }
 
     writeln!(md, "\n## Measured sampling cost per step\n")?;
-    writeln!(md, "Rollout seconds (simulation, rendering, policy inference) per environment step, mean over the iterations that trained on the task, all seeds.\n")?;
-    writeln!(md, "| method | task | iterations | ms per step |")?;
+    writeln!(md, "Rollout seconds (simulation, rendering, policy inference) per environment step, as the teacher saw them: mean over its observations of the task, all seeds.\n")?;
+    writeln!(md, "| method | task | observations | ms per step |")?;
     writeln!(md, "| --- | --- | --- | --- |")?;
     for (m, rs) in &groups {
         let mut per: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
         for r in rs {
-            for it in &r.iterations {
-                per.entry(it.task).or_default().push(it.cost_per_step * 1e3);
+            for t in &r.teacher {
+                per.entry(t.task).or_default().push(t.cost_per_step * 1e3);
             }
         }
         for (task, v) in per {
@@ -422,6 +539,18 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         "Target task: evaluation mean return vs training seconds (mean, 95% CI; dots: runs)",
         "cumulative training seconds (sampling + updates)",
         "mean episodic return",
+        &footer,
+        &curves,
+    )?;
+    let curves: Vec<Curve> = groups
+        .iter()
+        .map(|(m, rs)| iqm_band(m, rs, |e| e.mean_return))
+        .collect();
+    plots::line_with_bands(
+        &dir.join("eval_return_iqm.png"),
+        "Target task: IQM of the evaluation mean return vs training seconds (95% bootstrap band)",
+        "cumulative training seconds (sampling + updates)",
+        "mean episodic return (IQM over seeds)",
         &footer,
         &curves,
     )?;
@@ -454,6 +583,10 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         &scatters,
     )?;
     writeln!(md, "\n## Figures\n")?;
+    writeln!(
+        md,
+        "![sample efficiency: IQM of the evaluation return](eval_return_iqm.png)\n"
+    )?;
     writeln!(md, "![evaluation return](eval_return.png)\n")?;
     writeln!(md, "![fraction of Tmax](frac_tmax.png)\n")?;
     writeln!(md, "![teacher probabilities](teacher_probs.png)\n")?;
@@ -481,13 +614,28 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// Mean teacher probabilities per iteration index over a method's seeds.
+/// The teacher's probabilities after each iteration (after its last observation), as
+/// (iteration, p).
+fn probabilities_by_iteration(run: &RunData) -> Vec<(u64, &[f64])> {
+    let mut out: Vec<(u64, &[f64])> = Vec::new();
+    for t in &run.teacher {
+        match out.last_mut() {
+            Some(last) if last.0 == t.iteration => last.1 = &t.p,
+            _ => out.push((t.iteration, &t.p)),
+        }
+    }
+    out
+}
+
+/// Mean teacher probabilities per iteration index over a method's seeds (`teacher.csv`).
 fn teacher_stack(method: &str, runs: &[&RunData]) -> Stack {
-    let n_iter = runs.iter().map(|r| r.iterations.len()).min().unwrap_or(0);
-    let n_tasks = runs
+    let per_run: Vec<Vec<(u64, &[f64])>> =
+        runs.iter().map(|r| probabilities_by_iteration(r)).collect();
+    let n_iter = per_run.iter().map(Vec::len).min().unwrap_or(0);
+    let n_tasks = per_run
         .first()
-        .and_then(|r| r.iterations.first())
-        .map_or(0, |it| it.p.len());
+        .and_then(|r| r.first())
+        .map_or(0, |(_, p)| p.len());
     let mut stack = Stack {
         label: method.to_string(),
         ..Stack::default()
@@ -496,27 +644,26 @@ fn teacher_stack(method: &str, runs: &[&RunData]) -> Stack {
         let label = runs[0].task_label(k);
         let heights = (0..n_iter)
             .map(|j| {
-                runs.iter()
-                    .map(|r| r.iterations[j].p.get(k).copied().unwrap_or(0.0))
+                per_run
+                    .iter()
+                    .map(|r| r[j].1.get(k).copied().unwrap_or(0.0))
                     .sum::<f64>()
                     / runs.len() as f64
             })
             .collect();
         stack.layers.push((label, heights));
     }
-    stack.x = (0..n_iter)
-        .map(|j| runs[0].iterations[j].iteration as f64)
-        .collect();
+    stack.x = (0..n_iter).map(|j| per_run[0][j].0 as f64).collect();
     stack
 }
 
 fn cost_scatter(method: &str, runs: &[&RunData]) -> Scatter {
     let mut per: BTreeMap<usize, Vec<(f64, f64)>> = BTreeMap::new();
     for r in runs {
-        for it in &r.iterations {
-            per.entry(it.task)
+        for t in &r.teacher {
+            per.entry(t.task)
                 .or_default()
-                .push((it.iteration as f64, it.cost_per_step));
+                .push((t.iteration as f64, t.cost_per_step));
         }
     }
     Scatter {
@@ -655,6 +802,11 @@ mod tests {
         assert!(md.contains("| ficl | 2 | 9.0 ± 38.1 |"), "{md}");
         assert!(md.contains("| ficl | 2 | 0.7000 ± 1.2706 |"), "{md}");
         assert!(md.contains("| hf-noncl | 1 | 0.2000 |"), "{md}");
+        // Headline: IQM of two final returns (0.6, 0.8) is their mean; resamples span both.
+        assert!(md.contains("| ficl | 2 | 0.7000 [0.6000, 0.8000] |"), "{md}");
+        assert!(md.contains("| P(row > column) | hf-noncl | ficl |"), "{md}");
+        assert!(md.contains("| ficl | 1.00 [1.00, 1.00] | – |"), "{md}");
+        assert!(md.contains("| hf-noncl | – | 0.00 [0.00, 0.00] |"), "{md}");
         let noncl = md.find("| hf-noncl | 1").unwrap();
         assert!(noncl < md.find("| ficl | 2").unwrap(), "order given first");
         assert!(
@@ -663,6 +815,7 @@ mod tests {
         );
         for f in [
             "eval_return.png",
+            "eval_return_iqm.png",
             "frac_tmax.png",
             "teacher_probs.png",
             "cost_per_step.png",

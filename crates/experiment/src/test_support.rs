@@ -87,6 +87,25 @@ impl Env for LineEnv {
     fn goal_reached(&self) -> bool {
         self.reached
     }
+    fn save_episode(&self) -> Result<Vec<u8>, EnvError> {
+        let words = [self.x.to_bits(), self.goal.to_bits(), self.t, self.tmax];
+        Ok(words.iter().flat_map(|w| w.to_le_bytes()).collect())
+    }
+    fn restore_episode(
+        &mut self,
+        bytes: &[u8],
+        vector: &mut [f32],
+        _: &mut [u8],
+    ) -> Result<(), EnvError> {
+        let word = |k: usize| u32::from_le_bytes(bytes[4 * k..4 * k + 4].try_into().unwrap());
+        self.x = f32::from_bits(word(0));
+        self.goal = f32::from_bits(word(1));
+        self.t = word(2);
+        self.tmax = word(3);
+        self.reached = false;
+        vector[0] = self.goal - self.x;
+        Ok(())
+    }
 }
 
 /// A student whose gain `w` moves towards 1 at every update (so evaluations improve).
@@ -183,12 +202,15 @@ pub(crate) fn config(budget: Budget, fixed: bool) -> ExperimentConfig {
             budget,
             eval_every: 2,
             eval_every_train_s: None,
+            eval_every_env_steps: None,
             eval_episodes: 3,
             num_envs: 2,
             schedule: crate::config::Schedule::Iteration,
             min_steps_per_iteration: 20,
             rollout_steps: 16,
             threads: 1,
+            cost_regime: Default::default(),
+            teacher_cost: Default::default(),
             fixed_cost: fixed.then_some(FixedCost {
                 sample_s_per_step: sample,
                 update_s_per_step: 0.0001,
@@ -211,7 +233,7 @@ pub(crate) fn config(budget: Budget, fixed: bool) -> ExperimentConfig {
 
 pub(crate) fn setup(config: ExperimentConfig, student: NudgeStudent) -> RunSetup<LineEnv> {
     let curriculum = Curriculum::from_config(&config.curriculum).unwrap();
-    let teacher = build_teacher(&TeacherConfig::default(), &curriculum).unwrap();
+    let teacher = build_teacher(&config.teacher, &curriculum).unwrap();
     let tasks: Vec<Task> = curriculum.tasks().collect();
     RunSetup {
         config,
