@@ -70,6 +70,8 @@ def test_image_size_and_other_sizes_out_of_range():
     for size in ("64", 64.0, (64,), True):
         with pytest.raises(TypeError, match="image_size must be an int or a"):
             ficl.make_vec(num_envs=1, image_size=size)
+    with pytest.raises(ValueError, match=r"512 images of 2048×2048 take 6.0 GiB per batch"):
+        ficl.make_vec(num_envs=512, image_size=2048)
     with pytest.raises(ValueError, match="num_envs must be 1..4096"):
         ficl.make_vec(num_envs=0, image_size=16)
     with pytest.raises(TypeError, match="seed must be an int or None"):

@@ -31,6 +31,9 @@ use crate::teacher::task_table;
 pub const MAX_IMAGE_SIZE: usize = 4096;
 /// Most environments in one vector (a guard against a typo allocating gigabytes).
 pub const MAX_ENVS: usize = 4096;
+/// Most bytes in one batch of images (`num_envs · h · w · 3`): the `VecEnv` holds two such
+/// buffers and every step copies one out, and a failed allocation would abort the interpreter.
+pub const MAX_BATCH_BYTES: usize = 1 << 31;
 
 /// The tables an environment is built from; all optional.
 #[derive(Default, Deserialize)]
@@ -151,6 +154,13 @@ impl VecEnvCore {
                     "image_size must be in 1..={MAX_IMAGE_SIZE} pixels per side (got {name} {v})"
                 )));
             }
+        }
+        let bytes = num_envs * height * width * 3;
+        if bytes > MAX_BATCH_BYTES {
+            return Err(PyValueError::new_err(format!(
+                "num_envs × image size is too large: {num_envs} images of {height}×{width} take {:.1} GiB per batch (at most 2 GiB)",
+                bytes as f64 / (1u64 << 30) as f64
+            )));
         }
         let mut tables: ScenarioTables = match document(toml, json)? {
             Some(doc) => parse(doc, "environment config")?,
