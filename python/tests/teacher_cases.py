@@ -35,6 +35,9 @@ CASES = {
     "sampling": CURRICULUM + "[teacher]\nkind = \"sampling\"\nwindow = 5\n",
     "uniform": CURRICULUM + "[teacher]\nkind = \"uniform\"\n",
     "fixed": CURRICULUM + "[teacher]\nkind = \"fixed\"\ntask = 4\n",
+    "learning-progress": CURRICULUM
+    + "[teacher]\nkind = \"learning_progress\"\nalpha = 1.0\ntemperature_scale = \"running\"\n"
+    + "temperature = 0.1\nfloor = 0.1\nlp_fast = 0.4\nlp_slow = 0.1\n",
     "hf-tscl": '[curriculum]\ndifficulties = ["near", "mid", "far"]\nfidelities = ["HF"]\n'
     + "[teacher]\ncost_aware = false\nbeta = 2.0\n",
 }
