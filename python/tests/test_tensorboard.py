@@ -1,15 +1,20 @@
-"""Event files from ficl's Rust writer, read back by the real ``tensorboard`` package.
+"""Event files from ficl's Rust writer (and from ``ficl train``), read back by the real
+``tensorboard`` package.
 
 Two of tensorboard's readers: the legacy ``EventAccumulator`` (scalars as ``simple_value``) and
 the plugin ``EventAccumulator`` that the TensorBoard server uses (scalars migrated to tensors
 with the scalar plugin's metadata), so the files show up in TensorBoard's Scalars tab.
 """
 
+import csv
 import math
+import subprocess
 
 import pytest
 
 import ficl
+from conftest import REPO
+from teacher_cases import find_binary
 
 pytest.importorskip("tensorboard")
 from tensorboard.backend.event_processing import event_accumulator, plugin_event_accumulator  # noqa: E402
@@ -72,3 +77,44 @@ def test_closed_writer_and_bad_tags_raise(tmp_path):
     with pytest.raises(ValueError, match="closed"):
         w.add_scalar("a", 1.0, 0)
     w.close()  # closing twice is fine
+
+
+CLEANRL_TAGS = [
+    "charts/episodic_return",
+    "charts/episodic_length",
+    "charts/SPS",
+    "charts/learning_rate",
+    "losses/value_loss",
+    "losses/policy_loss",
+    "losses/entropy",
+    "losses/approx_kl",
+    "losses/clipfrac",
+    "losses/explained_variance",
+]
+
+
+@pytest.mark.skipif(find_binary() is None, reason="no release ficl binary in this checkout")
+def test_ficl_train_logs_cleanrl_names_on_the_env_step_axis(tmp_path):
+    """`ficl train` (the smoke comparison's FICL method, 3 iterations) writes event files that
+    tensorboard reads: CleanRL's charts and losses, the evaluation and the teacher, by env step."""
+    subprocess.run(
+        [find_binary(), "train", "--no-progress", "--method", "ficl", "--config",
+         str(REPO / "configs" / "smoke.toml"), "--out", str(tmp_path)],
+        check=True, capture_output=True,
+    )
+    (run_dir,) = [p for p in tmp_path.iterdir() if p.is_dir()]
+    acc = event_accumulator.EventAccumulator(str(run_dir))
+    acc.Reload()
+    tags = set(acc.Tags()["scalars"])
+    expected = set(CLEANRL_TAGS) | {"eval/mean_return", "eval/mean_frac_tmax"}
+    expected |= {f"teacher/{k}_{d}_{f}" for k in "pq" for d in ("near", "mid", "far") for f in ("LF1", "LF2", "HF")}
+    assert expected <= tags, expected - tags
+    with open(run_dir / "iterations.csv") as f:
+        rows = list(csv.DictReader(f))
+    sps = acc.Scalars("charts/SPS")
+    assert [e.step for e in sps] == [int(r["cum_steps"]) for r in rows]
+    for e, r in zip(sps, rows):
+        assert math.isclose(e.value, float(r["steps_per_s"]), rel_tol=1e-6)
+    with open(run_dir / "eval.csv") as f:
+        evals = list(csv.DictReader(f))
+    assert [e.step for e in acc.Scalars("eval/mean_return")] == [int(r["cum_steps"]) for r in evals]

@@ -7,12 +7,21 @@
 //! checkpoint does not describe) are dropped, and the teacher's observations are read back from
 //! `teacher.csv` so the teacher can replay them. Every row is flushed as it is written, and
 //! checkpoints are written atomically, so a killed run loses at most the iteration in progress.
+//!
+//! The same rows also go to TensorBoard event files in the run directory, on the env-step
+//! axis, with CleanRL's names: `charts/episodic_return`, `charts/episodic_length`,
+//! `charts/SPS`, `charts/learning_rate`, `losses/{value_loss, policy_loss, entropy, approx_kl,
+//! clipfrac, explained_variance}`, plus `eval/{mean_return, mean_frac_tmax, success_rate}` and
+//! `teacher/p_<task>`, `teacher/q_<task>` (task as `difficulty_fidelity`). A resumed run opens a
+//! new event file; TensorBoard reads them all.
 
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
+use ficl_core::curriculum::Curriculum;
 use ficl_core::teacher::Outcome;
 use ficl_core::TaskId;
+use ficl_tensorboard::EventWriter;
 
 use crate::checkpoint::{self, RunnerState};
 use crate::config::ExperimentConfig;
@@ -30,6 +39,9 @@ pub struct RunLogs {
     iteration_sink: CsvSink,
     teacher_sink: CsvSink,
     eval_sink: CsvSink,
+    tensorboard: EventWriter,
+    /// `difficulty_fidelity` of each task id, for the teacher's TensorBoard tags.
+    task_tags: Vec<String>,
     pub iterations: Vec<IterationRow>,
     pub evals: Vec<EvalRow>,
 }
@@ -49,8 +61,9 @@ impl RunLogs {
         out: &Path,
         config: &ExperimentConfig,
         config_name: &str,
-        n_tasks: usize,
+        curriculum: &Curriculum,
     ) -> Result<RunLogs> {
+        let n_tasks = curriculum.len();
         let rc = &config.run;
         let dir = RunDir::create(out, &rc.method, config_name, rc.seed)?;
         let text = toml::to_string(config).context("while serialising the resolved config")?;
@@ -59,6 +72,8 @@ impl RunLogs {
             iteration_sink: CsvSink::create(&dir.iterations(), &iteration_columns(n_tasks))?,
             teacher_sink: CsvSink::create(&dir.teacher(), &teacher_columns(n_tasks))?,
             eval_sink: CsvSink::create(&dir.eval(), &eval_columns())?,
+            tensorboard: open_tensorboard(&dir)?,
+            task_tags: task_tags(curriculum),
             dir,
             iterations: Vec::new(),
             evals: Vec::new(),
@@ -66,7 +81,8 @@ impl RunLogs {
     }
 
     /// Reopens the run in `path` at its `last` checkpoint.
-    pub fn resume(path: &Path, n_tasks: usize) -> Result<(RunLogs, Resumed)> {
+    pub fn resume(path: &Path, curriculum: &Curriculum) -> Result<(RunLogs, Resumed)> {
+        let n_tasks = curriculum.len();
         let dir = RunDir::open(path)?;
         let last = dir.checkpoint("last");
         if !last.is_file() {
@@ -104,6 +120,8 @@ impl RunLogs {
             iteration_sink,
             teacher_sink,
             eval_sink,
+            tensorboard: open_tensorboard(&dir)?,
+            task_tags: task_tags(curriculum),
             evals: read_evals(&dir.eval())?,
             iterations,
             dir,
@@ -122,6 +140,38 @@ impl RunLogs {
 
     pub fn write_iteration(&mut self, row: IterationRow) -> Result<()> {
         self.iteration_sink.write_iteration(&row)?;
+        let u = &row.update;
+        let mut scalars = vec![
+            ("charts/SPS", row.steps_per_s),
+            ("charts/learning_rate", u.learning_rate),
+            ("losses/value_loss", u.value_loss),
+            ("losses/policy_loss", u.policy_loss),
+            ("losses/entropy", u.entropy),
+            ("losses/approx_kl", u.approx_kl),
+            ("losses/clipfrac", u.clipfrac),
+            ("losses/explained_variance", u.explained_variance),
+        ];
+        if row.episodes > 0 {
+            scalars.push(("charts/episodic_return", row.mean_return));
+            scalars.push(("charts/episodic_length", row.mean_length));
+        }
+        let teacher: Vec<(String, f64)> = self
+            .task_tags
+            .iter()
+            .zip(row.p.iter().zip(&row.q))
+            .flat_map(|(task, (&p, &q))| {
+                [
+                    (format!("teacher/p_{task}"), p),
+                    (format!("teacher/q_{task}"), q),
+                ]
+            })
+            .collect();
+        let mut all: Vec<(&str, f32)> = scalars.iter().map(|&(t, v)| (t, v as f32)).collect();
+        all.extend(teacher.iter().map(|(t, v)| (t.as_str(), *v as f32)));
+        self.tensorboard
+            .add_scalars(row.cum_steps as i64, &all)
+            .and_then(|()| self.tensorboard.flush())
+            .context("while writing the TensorBoard event file")?;
         self.iterations.push(row);
         Ok(())
     }
@@ -132,6 +182,15 @@ impl RunLogs {
 
     pub fn write_eval(&mut self, row: EvalRow) -> Result<()> {
         self.eval_sink.write_eval(&row)?;
+        let scalars = [
+            ("eval/mean_return", row.mean_return as f32),
+            ("eval/mean_frac_tmax", row.mean_frac_tmax as f32),
+            ("eval/success_rate", row.success_rate as f32),
+        ];
+        self.tensorboard
+            .add_scalars(row.cum_steps as i64, &scalars)
+            .and_then(|()| self.tensorboard.flush())
+            .context("while writing the TensorBoard event file")?;
         self.evals.push(row);
         Ok(())
     }
@@ -148,6 +207,26 @@ impl RunLogs {
     pub fn write_summary(&self, summary: &Summary) -> Result<()> {
         write_atomic(&self.dir.summary(), summary.to_json().as_bytes())
     }
+}
+
+fn open_tensorboard(dir: &RunDir) -> Result<EventWriter> {
+    EventWriter::create(dir.root()).with_context(|| {
+        format!(
+            "while creating a TensorBoard event file in {}",
+            dir.root().display()
+        )
+    })
+}
+
+/// `difficulty_fidelity` of every task id.
+fn task_tags(curriculum: &Curriculum) -> Vec<String> {
+    curriculum
+        .tasks()
+        .map(|t| {
+            let d = &curriculum.difficulties()[t.difficulty];
+            format!("{d}_{}", curriculum.fidelities()[t.fidelity])
+        })
+        .collect()
 }
 
 /// A run directory written before `teacher.csv` existed (iteration schedule only): its

@@ -154,14 +154,13 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
         mut student,
         make_envs,
     } = setup;
-    let n_tasks = curriculum.len();
     let (mut logs, state) = match &start {
         Start::Fresh(out) => (
-            RunLogs::create(out, &config, &config_name, n_tasks)?,
+            RunLogs::create(out, &config, &config_name, &curriculum)?,
             RunnerState::default(),
         ),
         Start::Resume(path) => {
-            let (logs, resumed) = RunLogs::resume(path, n_tasks)?;
+            let (logs, resumed) = RunLogs::resume(path, &curriculum)?;
             student
                 .load_bytes(&resumed.student)
                 .context("while restoring the student from checkpoints/last.ckpt")?;
