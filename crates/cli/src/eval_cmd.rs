@@ -1,9 +1,10 @@
 //! `ficl eval`: a run's checkpoint on every difficulty × fidelity — the generalisation matrix,
-//! written to the run's `generalisation.csv` and printed as a table.
+//! written to the run's `generalisation.csv` and printed as a table; with `--blank-camera`, the
+//! vision reliance of its best and final policies instead (SPEC §8.5, `vision.csv`).
 
 use std::path::PathBuf;
 
-use ficl_experiment::eval::{generalisation, table, TaskSelection};
+use ficl_experiment::eval::{generalisation, table, vision_reliance, TaskSelection};
 
 use crate::train_cmd::stop_flag;
 
@@ -21,6 +22,10 @@ pub struct EvalArgs {
     /// Deterministic episodes per task.
     #[arg(long, default_value_t = 20)]
     episodes: usize,
+    /// Vision reliance: the best_return and last policies on the target task with the camera
+    /// and with it blanked (one sky colour), and their difference; writes vision.csv.
+    #[arg(long)]
+    blank_camera: bool,
 }
 
 pub fn run_cmd(args: EvalArgs) -> anyhow::Result<()> {
@@ -28,6 +33,30 @@ pub fn run_cmd(args: EvalArgs) -> anyhow::Result<()> {
         anyhow::bail!("--episodes must be >= 1");
     }
     let stop = stop_flag();
+    if args.blank_camera {
+        let rows = vision_reliance(&args.run, args.episodes, &stop)?;
+        println!(
+            "target task of {}: mean return (success rate)\n",
+            args.run.display()
+        );
+        println!(
+            "| checkpoint | camera on | camera blank | on − blank |\n| --- | --- | --- | --- |"
+        );
+        for pair in rows.chunks(2) {
+            let (on, blank) = (&pair[0], &pair[1]);
+            println!(
+                "| {} | {:.4} ({:.0}%) | {:.4} ({:.0}%) | {:+.4} |",
+                on.checkpoint,
+                on.mean_return,
+                100.0 * on.success_rate,
+                blank.mean_return,
+                100.0 * blank.success_rate,
+                on.mean_return - blank.mean_return
+            );
+        }
+        println!("\nwritten to {}", args.run.join("vision.csv").display());
+        return Ok(());
+    }
     let rows = generalisation(
         &args.run,
         &args.checkpoint,

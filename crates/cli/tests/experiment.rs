@@ -505,6 +505,44 @@ fn eval_writes_the_generalisation_matrix() {
 }
 
 #[test]
+fn eval_blank_camera_writes_vision_reliance_and_the_report_shows_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = train_smoke(tmp.path(), &["--set", "run.budget.iterations=1"]);
+    let out = run_ok(
+        ficl()
+            .args(["eval", "--blank-camera", "--episodes", "2", "--run"])
+            .arg(&dir),
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("| checkpoint | camera on | camera blank | on − blank |"),
+        "{stdout}"
+    );
+    let rows = ficl_experiment::metrics::read_vision(&dir.join("vision.csv")).unwrap();
+    let keys: Vec<(&str, &str)> = rows
+        .iter()
+        .map(|r| (r.checkpoint.as_str(), r.camera.as_str()))
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            ("best_return", "on"),
+            ("best_return", "blank"),
+            ("last", "on"),
+            ("last", "blank")
+        ]
+    );
+    assert!(rows.iter().all(|r| r.episodes == 2));
+    run_ok(ficl().arg("report").arg(tmp.path()));
+    let report = std::fs::read_to_string(tmp.path().join("report.md")).unwrap();
+    assert!(
+        report.contains("## Is the camera used? Vision reliance"),
+        "{report}"
+    );
+    assert!(report.contains("| ficl | best_return | 1 |"), "{report}");
+}
+
+#[test]
 fn bad_configs_fail_with_messages_that_name_the_problem() {
     let tmp = tempfile::tempdir().unwrap();
     let typo = tmp.path().join("typo.toml");

@@ -36,6 +36,14 @@ pub struct RenderConfig {
     pub forest: ForestConfig,
 }
 
+/// The one colour of a blanked camera (SPEC §8.5): the sky's horizon colour, as the renderer
+/// quantises it, so a blank image looks like an empty view rather than a black screen.
+pub fn blank_sky_rgb() -> [u8; 3] {
+    ficl_render::Environment::default()
+        .sky_horizon
+        .map(|v| (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
+}
+
 impl Default for RenderConfig {
     fn default() -> Self {
         Self {

@@ -39,6 +39,6 @@ pub use config::{ConfigError, DifficultyLevel, DroneConfig};
 pub use dynamics::{DroneState, Dynamics};
 pub use env::{DroneEnv, ACTION_LEN, OBS_LEN};
 pub use episode::{time_limit, EpisodeParams};
-pub use forest_camera::{ForestCamera, RenderConfig, FIDELITY_NAMES};
+pub use forest_camera::{blank_sky_rgb, ForestCamera, RenderConfig, FIDELITY_NAMES};
 pub use scenario::Scenario;
 pub use scene::{build_forest, ForestConfig};

@@ -24,7 +24,7 @@ use indicatif::MultiProgress;
 use serde::{Deserialize, Serialize};
 
 use crate::config::ExperimentConfig;
-use crate::eval::{generalisation, TaskSelection};
+use crate::eval::{generalisation, vision_reliance, TaskSelection};
 use crate::load::load_compare;
 use crate::machine::Machine;
 use crate::report::build_report;
@@ -114,7 +114,10 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
             });
         }
     }
-    let gen_episodes = setup.config.compare.generalisation_episodes as usize;
+    let post = PostRun {
+        generalisation_episodes: setup.config.compare.generalisation_episodes as usize,
+        vision_episodes: setup.config.compare.vision_episodes as usize,
+    };
     let n_jobs = options.jobs.max(1);
     let queue = Arc::new(Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>()));
     let total = queue.lock().map(|q| q.len()).unwrap_or(0);
@@ -141,14 +144,7 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         );
         let mut run_options = options.run.clone();
         run_options.multi = multi.clone();
-        match run_one(
-            &runs_dir,
-            &name,
-            job,
-            &run_options,
-            options.resume,
-            gen_episodes,
-        ) {
+        match run_one(&runs_dir, &name, job, &run_options, options.resume, post) {
             Ok(()) => {}
             Err(e) => {
                 eprintln!("compare {name}: {e:#}");
@@ -200,13 +196,20 @@ fn existing_run(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Option<
     found.pop()
 }
 
+/// The evaluations after a run's training (0 episodes: skipped).
+#[derive(Clone, Copy)]
+struct PostRun {
+    generalisation_episodes: usize,
+    vision_episodes: usize,
+}
+
 fn run_one(
     runs_dir: &Path,
     name: &str,
     job: Job,
     options: &RunOptions,
     resume: bool,
-    gen_episodes: usize,
+    post: PostRun,
 ) -> Result<()> {
     let mut start = Start::Fresh(runs_dir.to_path_buf());
     if resume {
@@ -229,15 +232,19 @@ fn run_one(
         .with_context(|| format!("while building {} seed {}", job.method, job.seed))?;
     let outcome = run(setup, start, options.clone())
         .map_err(|e| anyhow!("{} seed {}: {e:#}", job.method, job.seed))?;
-    if gen_episodes > 0 && !outcome.interrupted {
+    if post.generalisation_episodes > 0 && !outcome.interrupted {
         generalisation(
             &outcome.dir,
             "best_return",
             &TaskSelection::All,
-            gen_episodes,
+            post.generalisation_episodes,
             &options.stop,
         )
         .with_context(|| format!("generalisation matrix of {}", outcome.dir.display()))?;
+    }
+    if post.vision_episodes > 0 && !outcome.interrupted {
+        vision_reliance(&outcome.dir, post.vision_episodes, &options.stop)
+            .with_context(|| format!("vision reliance of {}", outcome.dir.display()))?;
     }
     Ok(())
 }

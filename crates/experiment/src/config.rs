@@ -452,6 +452,11 @@ pub struct CompareSection {
     /// Default 0.
     #[serde(default)]
     pub generalisation_episodes: i64,
+    /// After training, evaluate each run's best_return and final policies on the target task
+    /// with the camera and with it blanked, this many episodes each (vision reliance, SPEC
+    /// §8.5, `vision.csv`); 0 skips it. Default 0.
+    #[serde(default)]
+    pub vision_episodes: i64,
 }
 
 fn default_seeds() -> Vec<u64> {
@@ -476,6 +481,12 @@ impl CompareSection {
         }
         if self.seeds.is_empty() {
             bail!("compare.seeds must list at least one seed");
+        }
+        if self.vision_episodes < 0 {
+            bail!(
+                "compare.vision_episodes must be >= 0 (got {})",
+                self.vision_episodes
+            );
         }
         if self.generalisation_episodes < 0 {
             bail!(

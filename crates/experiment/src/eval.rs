@@ -17,8 +17,9 @@ use ficl_core::TaskId;
 use ficl_drone::ACTION_LEN;
 
 use crate::checkpoint;
+use crate::config::ExperimentConfig;
 use crate::load::load_experiment;
-use crate::metrics::{write_generalisation, GenRow};
+use crate::metrics::{write_generalisation, write_vision, GenRow, VisionRow};
 use crate::ppo_student::PpoStudent;
 use crate::rollout::{evaluate, EvalPlan};
 use crate::run_dir::RunDir;
@@ -97,21 +98,7 @@ pub fn generalisation(
     episodes: usize,
     stop: &AtomicBool,
 ) -> Result<Vec<GenRow>> {
-    let rd = RunDir::open(dir)?;
-    let config = load_experiment(&rd.config(), &[]).context("the run's config.toml")?;
-    let path = rd.checkpoint(name);
-    if !path.is_file() {
-        bail!(
-            "{} has no checkpoint {name:?} (expected {}; the run keeps best_return, best_frac_tmax, last)",
-            dir.display(),
-            path.display()
-        );
-    }
-    let (_, bytes) = checkpoint::read(&path)?;
-    let mut student = PpoStudent::from_config(&config, obs_spec(&config.drone), ACTION_LEN)?;
-    student
-        .load_bytes(&bytes)
-        .with_context(|| format!("while loading {}", path.display()))?;
+    let (rd, config, mut student) = load_checkpoint(dir, name)?;
     let run_curriculum = Curriculum::from_config(&config.curriculum)?;
     let curriculum = match selection {
         TaskSelection::All => full_curriculum(&config.drone)?,
@@ -134,10 +121,68 @@ pub fn generalisation(
             num_envs: config.run.num_envs as usize,
             threads: config.run.threads as usize,
             seed: eval_seed(config.run.seed),
+            blank_camera: None,
         },
         stop,
     )?;
     write_generalisation(&rd.generalisation(), &rows)?;
+    Ok(rows)
+}
+
+/// The run in `dir` with its checkpoint `name` loaded into a fresh student.
+fn load_checkpoint(dir: &Path, name: &str) -> Result<(RunDir, ExperimentConfig, PpoStudent)> {
+    let rd = RunDir::open(dir)?;
+    let config = load_experiment(&rd.config(), &[]).context("the run's config.toml")?;
+    let path = rd.checkpoint(name);
+    if !path.is_file() {
+        bail!(
+            "{} has no checkpoint {name:?} (expected {}; the run keeps best_return, best_frac_tmax, last)",
+            dir.display(),
+            path.display()
+        );
+    }
+    let (_, bytes) = checkpoint::read(&path)?;
+    let mut student = PpoStudent::from_config(&config, obs_spec(&config.drone), ACTION_LEN)?;
+    student
+        .load_bytes(&bytes)
+        .with_context(|| format!("while loading {}", path.display()))?;
+    Ok((rd, config, student))
+}
+
+/// Vision reliance (SPEC §8.5) of the run in `dir`: its `best_return` and final (`last`)
+/// policies on the target task, `episodes` deterministic episodes with the camera and as many
+/// with it blanked (every image one sky colour, [`ficl_drone::blank_sky_rgb`]), on the same
+/// episodes (the same seed). Writes `vision.csv`; rows in that order.
+pub fn vision_reliance(dir: &Path, episodes: usize, stop: &AtomicBool) -> Result<Vec<VisionRow>> {
+    let mut rows = Vec::new();
+    for name in ["best_return", "last"] {
+        let (rd, config, mut student) = load_checkpoint(dir, name)?;
+        let curriculum = Curriculum::from_config(&config.curriculum)?;
+        let make_envs = env_factory(&config, &curriculum)?;
+        for blank in [None, Some(ficl_drone::blank_sky_rgb())] {
+            let plan = EvalPlan {
+                task: curriculum.target(),
+                episodes,
+                num_envs: config.run.num_envs as usize,
+                threads: config.run.threads as usize,
+                seed: eval_seed(config.run.seed),
+                blank_camera: blank,
+            };
+            let Some(s) = evaluate(&mut student, &*make_envs, &plan, stop)? else {
+                bail!("interrupted");
+            };
+            rows.push(VisionRow {
+                checkpoint: name.to_string(),
+                camera: if blank.is_some() { "blank" } else { "on" }.to_string(),
+                episodes: s.episodes,
+                mean_return: s.mean_return,
+                std_return: s.std_return,
+                mean_frac_tmax: s.mean_frac_tmax,
+                success_rate: s.success_rate,
+            });
+        }
+        write_vision(&rd.vision(), &rows)?;
+    }
     Ok(rows)
 }
 
@@ -209,6 +254,7 @@ mod tests {
                 num_envs: 2,
                 threads: 1,
                 seed: 5,
+                blank_camera: None,
             },
             &AtomicBool::new(false),
         )

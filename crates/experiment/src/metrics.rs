@@ -543,6 +543,38 @@ pub fn read_generalisation(path: &Path) -> Result<Vec<GenRow>> {
     .1)
 }
 
+/// One row of `vision.csv` (SPEC §8.5): a checkpoint on the target task with the camera `on`
+/// or `blank`. Columns are the field names, in order (serde).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct VisionRow {
+    pub checkpoint: String,
+    pub camera: String,
+    pub episodes: u64,
+    pub mean_return: f64,
+    pub std_return: f64,
+    pub mean_frac_tmax: f64,
+    pub success_rate: f64,
+}
+
+/// Writes `vision.csv` (atomically).
+pub fn write_vision(path: &Path, rows: &[VisionRow]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    let bytes = w.into_inner().context("while encoding vision.csv")?;
+    write_atomic(path, &bytes)
+}
+
+/// Reads `vision.csv`.
+pub fn read_vision(path: &Path) -> Result<Vec<VisionRow>> {
+    let mut r = csv::Reader::from_path(path)
+        .with_context(|| format!("while opening {}", path.display()))?;
+    r.deserialize()
+        .collect::<Result<Vec<VisionRow>, _>>()
+        .with_context(|| format!("while reading {}", path.display()))
+}
+
 /// `eval.csv`'s header as owned strings.
 pub fn eval_columns() -> Vec<String> {
     EVAL_COLUMNS.iter().map(|s| s.to_string()).collect()

@@ -26,12 +26,13 @@ use anyhow::{bail, Context, Result};
 
 use crate::machine::Machine;
 use crate::metrics::{
-    read_evals, read_generalisation, read_iterations, read_teacher, EvalRow, GenRow, IterationRow,
-    TeacherRow,
+    read_evals, read_generalisation, read_iterations, read_teacher, read_vision, EvalRow, GenRow,
+    IterationRow, TeacherRow, VisionRow,
 };
 use crate::plots::{self, Curve, Heat, Scatter, Stack};
 use crate::run_dir::{
     CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE, TEACHER_FILE,
+    VISION_FILE,
 };
 use crate::stats::{
     bootstrap_ci, iqm, probability_of_improvement_ci, MeanCi, BOOTSTRAP_REPS, BOOTSTRAP_SEED,
@@ -53,6 +54,8 @@ pub struct RunData {
     pub teacher: Vec<TeacherRow>,
     pub evals: Vec<EvalRow>,
     pub generalisation: Vec<GenRow>,
+    /// `vision.csv`, when the run was evaluated with a blanked camera.
+    pub vision: Vec<VisionRow>,
     pub machine: Option<Machine>,
 }
 
@@ -133,6 +136,11 @@ impl RunData {
             teacher,
             evals: read_evals(&dir.join(EVAL_FILE))?,
             generalisation,
+            vision: if dir.join(VISION_FILE).is_file() {
+                read_vision(&dir.join(VISION_FILE))?
+            } else {
+                Vec::new()
+            },
             machine: summary.map(|s| s.machine),
         })
     }
@@ -446,6 +454,7 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
             ci_cell(&total, 1),
         )?;
     }
+    vision_section(&mut md, &groups)?;
     writeln!(md, "\n## RQ2: converged quality on the target task\n")?;
     writeln!(md, "| method | seeds | best mean return | frac Tmax at best return | min mean frac Tmax | final mean return | final frac Tmax | final success rate |")?;
     writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |")?;
@@ -619,6 +628,54 @@ fn probabilities_by_iteration(run: &RunData) -> Vec<(u64, &[f64])> {
         }
     }
     out
+}
+
+/// "Is the camera used?" (SPEC §8.5): per method and checkpoint, the target-task return with
+/// the camera, with it blanked, and their difference per seed, as IQM with bootstrap intervals.
+/// Nothing when no run has a `vision.csv`.
+fn vision_section(md: &mut String, groups: &[(String, Vec<&RunData>)]) -> Result<()> {
+    if groups
+        .iter()
+        .all(|(_, rs)| rs.iter().all(|r| r.vision.is_empty()))
+    {
+        return Ok(());
+    }
+    writeln!(md, "\n## Is the camera used? Vision reliance\n")?;
+    writeln!(md, "Each run's best-return and final policies on the target task with the camera and with it blanked (every image one sky colour), on the same episodes (`ficl eval --blank-camera`, `vision.csv`). *Reliance* = return with camera − return blanked, per seed. IQM over seeds with 95% bootstrap intervals. A reliance near 0 means the policy does not use the image, and then fidelity cannot matter to what it learnt.\n")?;
+    writeln!(
+        md,
+        "| method | checkpoint | seeds | return, camera | return, blank | reliance |"
+    )?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- |")?;
+    for (m, rs) in groups {
+        for checkpoint in ["best_return", "last"] {
+            let of = |r: &RunData, camera: &str| {
+                r.vision
+                    .iter()
+                    .find(|v| v.checkpoint == checkpoint && v.camera == camera)
+                    .map(|v| v.mean_return)
+            };
+            let pairs: Vec<(f64, f64)> = rs
+                .iter()
+                .filter_map(|r| Some((of(r, "on")?, of(r, "blank")?)))
+                .collect();
+            if pairs.is_empty() {
+                continue;
+            }
+            let on: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+            let blank: Vec<f64> = pairs.iter().map(|p| p.1).collect();
+            let reliance: Vec<f64> = pairs.iter().map(|p| p.0 - p.1).collect();
+            writeln!(
+                md,
+                "| {m} | {checkpoint} | {} | {} | {} | {} |",
+                pairs.len(),
+                iqm_cell(&on, 4),
+                iqm_cell(&blank, 4),
+                iqm_cell(&reliance, 4)
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// Mean teacher probabilities per iteration index over a method's seeds (`teacher.csv`).

@@ -256,7 +256,8 @@ impl EvalStats {
 }
 
 /// What one evaluation runs: `episodes` deterministic episodes of `task`, at most `num_envs`
-/// environments at a time on `threads` threads, environments seeded with `seed`.
+/// environments at a time on `threads` threads, environments seeded with `seed`; with
+/// `blank_camera`, the policy sees every image as this one RGB colour (SPEC §8.5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct EvalPlan {
     pub task: TaskId,
@@ -264,6 +265,7 @@ pub struct EvalPlan {
     pub num_envs: usize,
     pub threads: usize,
     pub seed: u64,
+    pub blank_camera: Option<[u8; 3]>,
 }
 
 /// Runs `plan` with `student` on fresh environments and aggregates the episodes; `None` when
@@ -282,6 +284,7 @@ pub fn evaluate<E: Env>(
         num_envs,
         threads,
         seed,
+        blank_camera,
     } = *plan;
     let n = num_envs.min(episodes).max(1);
     let mut vec = VecEnv::new(make_envs(n)?, threads, seed)?;
@@ -293,6 +296,11 @@ pub fn evaluate<E: Env>(
         while batch.gather(&vec) {
             if stop.load(Ordering::Relaxed) {
                 return Ok(None);
+            }
+            if let Some(rgb) = blank_camera {
+                for px in batch.images.chunks_exact_mut(3) {
+                    px.copy_from_slice(&rgb);
+                }
             }
             let act = student.act(&batch.vectors, &batch.images, batch.idx.len(), true)?;
             batch.scatter(&act.actions, vec.action_len());
@@ -440,5 +448,141 @@ mod tests {
         let total = c[0].unwrap() * 100.0 + c[2].unwrap() * 200.0;
         assert!((total - r.wall_s).abs() < 1e-12);
         assert_eq!(r.sample_s(&clock), 1.2);
+    }
+
+    /// A 1-pixel camera that shows how far the goal is (red = 10 per unit); the student steers
+    /// by the picture alone, so a blanked camera must change what it does.
+    struct PixelEnv {
+        x: f32,
+        t: u32,
+    }
+
+    impl Env for PixelEnv {
+        fn obs_spec(&self) -> ficl_core::env::ObsSpec {
+            ficl_core::env::ObsSpec {
+                vector_len: 1,
+                image: Some((1, 1)),
+            }
+        }
+        fn action_len(&self) -> usize {
+            1
+        }
+        fn reset(
+            &mut self,
+            _: TaskId,
+            _: &mut dyn rand::RngCore,
+            v: &mut [f32],
+            im: &mut [u8],
+        ) -> Result<(), ficl_core::env::EnvError> {
+            (self.x, self.t) = (0.0, 0);
+            self.observe(v, im);
+            Ok(())
+        }
+        fn step(
+            &mut self,
+            a: &[f32],
+            v: &mut [f32],
+            im: &mut [u8],
+        ) -> Result<ficl_core::env::Step, ficl_core::env::EnvError> {
+            self.x += a[0];
+            self.t += 1;
+            self.observe(v, im);
+            Ok(ficl_core::env::Step {
+                reward: a[0],
+                terminated: false,
+                truncated: self.t >= 5,
+            })
+        }
+        fn time_limit(&self) -> u32 {
+            5
+        }
+        fn goal_reached(&self) -> bool {
+            false
+        }
+    }
+
+    impl PixelEnv {
+        fn observe(&self, v: &mut [f32], im: &mut [u8]) {
+            v[0] = 0.0;
+            im.copy_from_slice(&[(10.0 * (10.0 - self.x)) as u8, 0, 0]);
+        }
+    }
+
+    /// Acts `red / 100`: forward while the picture shows the goal far away.
+    struct LookingStudent;
+
+    impl Student for LookingStudent {
+        fn act(
+            &mut self,
+            _: &[f32],
+            images: &[u8],
+            n: usize,
+            _: bool,
+        ) -> Result<crate::student::Act> {
+            let actions: Vec<f32> = images
+                .chunks(3)
+                .take(n)
+                .map(|p| p[0] as f32 / 100.0)
+                .collect();
+            Ok(crate::student::Act {
+                samples: actions.clone(),
+                log_probs: vec![0.0; n],
+                values: vec![0.0; n],
+                actions,
+            })
+        }
+        fn record(&mut self, _: usize, _: &StepRecord) -> Result<()> {
+            Ok(())
+        }
+        fn cut(&mut self, _: usize, _: &[f32], _: &[u8]) -> Result<()> {
+            Ok(())
+        }
+        fn update(&mut self, _: f64) -> Result<crate::metrics::UpdateMetrics> {
+            Ok(Default::default())
+        }
+        fn to_bytes(&self) -> Result<Vec<u8>> {
+            Ok(Vec::new())
+        }
+        fn load_bytes(&mut self, _: &[u8]) -> Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_blank_camera_shows_the_policy_one_colour() {
+        let make = |n: usize| -> Result<Vec<PixelEnv>> {
+            Ok((0..n).map(|_| PixelEnv { x: 0.0, t: 0 }).collect())
+        };
+        let plan = EvalPlan {
+            task: TaskId(0),
+            episodes: 2,
+            num_envs: 2,
+            threads: 1,
+            seed: 0,
+            blank_camera: None,
+        };
+        let stop = AtomicBool::new(false);
+        let seen = evaluate(&mut LookingStudent, &make, &plan, &stop)
+            .unwrap()
+            .unwrap();
+        // Red 100, 90, 81, 72, 65 (10 × (10 − x), truncated to a byte) as x = 0, 1, 1.9, 2.71,
+        // 3.43: actions 1.0 + 0.9 + 0.81 + 0.72 + 0.65.
+        assert!(
+            (seen.mean_return - 4.08).abs() < 1e-5,
+            "{}",
+            seen.mean_return
+        );
+        let blank = EvalPlan {
+            blank_camera: Some([50, 200, 200]),
+            ..plan
+        };
+        let blind = evaluate(&mut LookingStudent, &make, &blank, &stop)
+            .unwrap()
+            .unwrap();
+        assert!(
+            (blind.mean_return - 2.5).abs() < 1e-6,
+            "5 × 0.5: {}",
+            blind.mean_return
+        );
     }
 }

@@ -471,6 +471,7 @@ impl<'a, E: Env> OuterLoop<'a, E> {
             num_envs: rc.num_envs as usize,
             threads: rc.threads as usize,
             seed: eval_seed(rc.seed),
+            blank_camera: None,
         };
         let Some(ev) = evaluate(student, self.make_envs, &plan, &self.stop)? else {
             return Ok(None);
