@@ -154,6 +154,69 @@ fn compare_smoke_end_to_end_then_report_rebuilds() {
 }
 
 #[test]
+fn compare_recosts_cost_blind_runs_and_evaluates_vision_then_resume_keeps_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let smoke_text = std::fs::read_to_string(smoke()).unwrap();
+    let methods = format!(
+        "methods = [{:?}, {:?}]\nseeds = [1]\nrecost = [\"thesis\"]\nvision_episodes = 1",
+        configs().join("hf-tscl.toml").display().to_string(),
+        configs().join("ficl.toml").display().to_string()
+    );
+    let text = smoke_text
+        .replace("name = \"smoke\"", "name = \"arms\"")
+        .replace(
+            "methods = [\"ficl.toml\", \"hf-tscl.toml\", \"hf-noncl.toml\"]\nseeds = [1, 2]",
+            &methods,
+        );
+    assert!(
+        text.contains("recost"),
+        "the smoke config's [compare] table changed: {text}"
+    );
+    let config = tmp.path().join("arms.toml");
+    std::fs::write(&config, text).unwrap();
+    let compare = |extra: &[&str]| {
+        run_ok(
+            ficl()
+                .args(["compare", "--no-progress", "--config"])
+                .arg(&config)
+                .arg("--out")
+                .arg(tmp.path())
+                .args(extra),
+        )
+    };
+    compare(&[]);
+    let runs = run_dirs(&tmp.path().join("arms/runs"));
+    let names: Vec<String> = runs
+        .iter()
+        .map(|r| {
+            r.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .split("__")
+                .next()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    let mut sorted = names.clone();
+    sorted.sort();
+    assert_eq!(
+        sorted,
+        ["ficl", "hf-tscl", "hf-tscl-thesis"],
+        "FICL is cost-aware: not re-costed"
+    );
+    for r in &runs {
+        let trained = r.join("checkpoints/last.ckpt").is_file();
+        assert_eq!(trained, r.join("vision.csv").is_file(), "{}", r.display());
+    }
+    let report = std::fs::read_to_string(tmp.path().join("arms/report.md")).unwrap();
+    assert!(report.contains("| hf-tscl-thesis |"), "{report}");
+    // Resuming a finished comparison keeps every run and adds nothing.
+    compare(&["--resume"]);
+    assert_eq!(run_dirs(&tmp.path().join("arms/runs")).len(), 3);
+}
+
+#[test]
 fn compare_with_two_jobs_runs_every_cell() {
     let tmp = tempfile::tempdir().unwrap();
     run_ok(

@@ -23,12 +23,13 @@ use anyhow::{anyhow, bail, Context, Result};
 use indicatif::MultiProgress;
 use serde::{Deserialize, Serialize};
 
-use crate::config::ExperimentConfig;
+use crate::config::{CostRegime, ExperimentConfig};
 use crate::eval::{generalisation, vision_reliance, TaskSelection};
 use crate::load::load_compare;
 use crate::machine::Machine;
+use crate::recost::{cost_blind, recost};
 use crate::report::build_report;
-use crate::run_dir::{write_atomic, CONFIG_FILE};
+use crate::run_dir::{write_atomic, CONFIG_FILE, GENERALISATION_FILE, VISION_FILE};
 use crate::runner::{run, RunOptions, Start};
 use crate::scenario::build_run;
 use crate::summary::Summary;
@@ -117,6 +118,7 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
     let post = PostRun {
         generalisation_episodes: setup.config.compare.generalisation_episodes as usize,
         vision_episodes: setup.config.compare.vision_episodes as usize,
+        recost: setup.config.compare.recost.clone(),
     };
     let n_jobs = options.jobs.max(1);
     let queue = Arc::new(Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>()));
@@ -144,7 +146,7 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         );
         let mut run_options = options.run.clone();
         run_options.multi = multi.clone();
-        match run_one(&runs_dir, &name, job, &run_options, options.resume, post) {
+        match run_one(&runs_dir, &name, job, &run_options, options.resume, &post) {
             Ok(()) => {}
             Err(e) => {
                 eprintln!("compare {name}: {e:#}");
@@ -196,11 +198,13 @@ fn existing_run(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Option<
     found.pop()
 }
 
-/// The evaluations after a run's training (0 episodes: skipped).
-#[derive(Clone, Copy)]
+/// What follows a run's training: evaluations (0 episodes: skipped) and re-costed copies.
+#[derive(Clone)]
 struct PostRun {
     generalisation_episodes: usize,
     vision_episodes: usize,
+    /// Cost regimes to re-cost every cost-blind run under (`compare.recost`).
+    recost: Vec<CostRegime>,
 }
 
 fn run_one(
@@ -209,7 +213,7 @@ fn run_one(
     job: Job,
     options: &RunOptions,
     resume: bool,
-    post: PostRun,
+    post: &PostRun,
 ) -> Result<()> {
     let mut start = Start::Fresh(runs_dir.to_path_buf());
     if resume {
@@ -221,30 +225,70 @@ fn run_one(
                     "compare {name}: {} seed {} already finished; kept",
                     job.method, job.seed
                 );
-                return Ok(());
+                return after_training(&dir, runs_dir, name, &job, post, options);
             }
             if dir.join("checkpoints/last.ckpt").is_file() {
                 start = Start::Resume(dir);
             }
         }
     }
-    let setup = build_run(job.config, name)
+    let setup = build_run(job.config.clone(), name)
         .with_context(|| format!("while building {} seed {}", job.method, job.seed))?;
     let outcome = run(setup, start, options.clone())
         .map_err(|e| anyhow!("{} seed {}: {e:#}", job.method, job.seed))?;
-    if post.generalisation_episodes > 0 && !outcome.interrupted {
+    if outcome.interrupted {
+        return Ok(());
+    }
+    after_training(&outcome.dir, runs_dir, name, &job, post, options)
+}
+
+/// The post-run evaluations and re-costed copies of the finished run in `dir`, each only if
+/// it is not there yet (so a resumed comparison completes what an interrupted one left).
+fn after_training(
+    dir: &Path,
+    runs_dir: &Path,
+    name: &str,
+    job: &Job,
+    post: &PostRun,
+    options: &RunOptions,
+) -> Result<()> {
+    if post.generalisation_episodes > 0 && !dir.join(GENERALISATION_FILE).is_file() {
         generalisation(
-            &outcome.dir,
+            dir,
             "best_return",
             &TaskSelection::All,
             post.generalisation_episodes,
             &options.stop,
         )
-        .with_context(|| format!("generalisation matrix of {}", outcome.dir.display()))?;
+        .with_context(|| format!("generalisation matrix of {}", dir.display()))?;
     }
-    if post.vision_episodes > 0 && !outcome.interrupted {
-        vision_reliance(&outcome.dir, post.vision_episodes, &options.stop)
-            .with_context(|| format!("vision reliance of {}", outcome.dir.display()))?;
+    if post.vision_episodes > 0 && !dir.join(VISION_FILE).is_file() {
+        vision_reliance(dir, post.vision_episodes, &options.stop)
+            .with_context(|| format!("vision reliance of {}", dir.display()))?;
+    }
+    if !cost_blind(&job.config) {
+        return Ok(());
+    }
+    for &regime in &post.recost {
+        let mut target = job.config.clone();
+        target.run.cost_regime = regime;
+        target.run.fixed_cost = None;
+        target.run.method = recost_label(&job.method, regime);
+        if existing_run(runs_dir, &target.run.method, name, job.seed).is_none() {
+            recost(dir, &target, runs_dir)
+                .with_context(|| format!("re-costing {} seed {}", job.method, job.seed))?;
+        }
     }
     Ok(())
+}
+
+/// The label of `method` re-costed under `regime`: its `-measured` suffix (if any) replaced by
+/// the regime's name (`hf-tscl-measured` → `hf-tscl-thesis`).
+pub fn recost_label(method: &str, regime: CostRegime) -> String {
+    let base = method.strip_suffix("-measured").unwrap_or(method);
+    let name = match regime {
+        CostRegime::Measured => "measured",
+        CostRegime::Thesis => "thesis",
+    };
+    format!("{base}-{name}")
 }

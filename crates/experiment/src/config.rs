@@ -457,6 +457,11 @@ pub struct CompareSection {
     /// §8.5, `vision.csv`); 0 skips it. Default 0.
     #[serde(default)]
     pub vision_episodes: i64,
+    /// Cost regimes under which every cost-blind run (HF TSCL, HF non-CL on steps budgets) is
+    /// also written re-costed (`ficl recost`), labelled `<method>-<regime>` (a `-measured`
+    /// suffix replaced), instead of being run again. Default none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub recost: Vec<CostRegime>,
 }
 
 fn default_seeds() -> Vec<u64> {

@@ -392,6 +392,20 @@ mod tests {
                 .collect();
             assert_eq!(labels, ["ficl", "hf-tscl", "hf-noncl"], "{name}");
         }
+        // The campaign: every arm its own label, cost-blind arms re-costable, the rest per regime.
+        let campaign = load_compare(&root.join("campaign.toml"), &[]).unwrap();
+        assert_eq!(campaign.methods.len(), 7);
+        for (path, c) in &campaign.methods {
+            let blind = crate::recost::cost_blind(c);
+            assert_eq!(blind, c.run.method.starts_with("hf-"), "{}", path.display());
+            let regime = c.run.regime_name();
+            assert!(
+                c.run.method.ends_with(regime),
+                "{} under {regime}",
+                c.run.method
+            );
+            assert_eq!(c.run.budget.env_steps, Some(300_000));
+        }
         // The three methods differ only in [run].method, [curriculum] and [teacher].
         let f = load_experiment(&root.join("ficl.toml"), &[]).unwrap();
         let h = load_experiment(&root.join("hf-noncl.toml"), &[]).unwrap();

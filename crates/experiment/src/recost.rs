@@ -119,21 +119,32 @@ pub fn recost(run: &Path, target: &ExperimentConfig, out: &Path) -> Result<PathB
     Ok(new.root().to_path_buf())
 }
 
+/// Whether a run of `config` can be re-costed: nothing it decides follows the costs or the clock.
+pub fn cost_blind(config: &ExperimentConfig) -> bool {
+    why_not_cost_blind(config).is_none()
+}
+
+/// Why a run of `config` cannot be re-costed, if it cannot.
+fn why_not_cost_blind(config: &ExperimentConfig) -> Option<&'static str> {
+    let t = &config.teacher;
+    let rc = &config.run;
+    if t.cost_aware && !matches!(t.kind, TeacherKind::Fixed | TeacherKind::Uniform) {
+        Some("its teacher is cost-aware, so its decisions depend on the costs: run it under each regime instead")
+    } else if rc.budget.train_seconds.is_some() {
+        Some("its budget is in training seconds (run.budget.train_seconds), which follow the clock; use env_steps or iterations")
+    } else if rc.eval_every_train_s.is_some() {
+        Some("its evaluations follow the training seconds (run.eval_every_train_s); use run.eval_every_env_steps")
+    } else if rc.schedule == Schedule::Episode && config.curriculum.fidelities.len() > 1 {
+        Some("it mixes fidelities on the episode schedule, whose logs do not keep steps per fidelity")
+    } else {
+        None
+    }
+}
+
 /// Why `source` cannot be re-costed into `target`, if it cannot.
 fn check_recostable(source: &ExperimentConfig, target: &ExperimentConfig) -> Result<()> {
-    let t = &source.teacher;
-    if t.cost_aware && !matches!(t.kind, TeacherKind::Fixed | TeacherKind::Uniform) {
-        bail!("its teacher is cost-aware, so its decisions depend on the costs: run it under each regime instead");
-    }
-    let rc = &source.run;
-    if rc.budget.train_seconds.is_some() {
-        bail!("its budget is in training seconds (run.budget.train_seconds), which follow the clock; use env_steps or iterations");
-    }
-    if rc.eval_every_train_s.is_some() {
-        bail!("its evaluations follow the training seconds (run.eval_every_train_s); use run.eval_every_env_steps");
-    }
-    if rc.schedule == Schedule::Episode && source.curriculum.fidelities.len() > 1 {
-        bail!("it mixes fidelities on the episode schedule, whose logs do not keep steps per fidelity");
+    if let Some(why) = why_not_cost_blind(source) {
+        bail!("{why}");
     }
     let (mut a, mut b) = (source.clone(), target.clone());
     for c in [&mut a, &mut b] {
