@@ -206,8 +206,7 @@ fn compare_recosts_cost_blind_runs_and_evaluates_vision_then_resume_keeps_them()
         "FICL is cost-aware: not re-costed"
     );
     for r in &runs {
-        let trained = r.join("checkpoints/last.ckpt").is_file();
-        assert_eq!(trained, r.join("vision.csv").is_file(), "{}", r.display());
+        assert!(r.join("vision.csv").is_file(), "{}: evaluated or carried over", r.display());
     }
     let report = std::fs::read_to_string(tmp.path().join("arms/report.md")).unwrap();
     assert!(report.contains("| hf-tscl-thesis |"), "{report}");
@@ -675,4 +674,30 @@ fn bad_configs_fail_with_messages_that_name_the_problem() {
         run_dirs(tmp.path()).is_empty(),
         "no run directory is created for a bad config"
     );
+}
+
+#[test]
+fn ficl_report_reproduces_the_committed_pilot_report() {
+    // docs/pilot-2026-12-15 holds the pilot's run directories without checkpoints and the
+    // report built from them: rebuilding it from those files alone gives the same tables.
+    let committed = configs().join("../docs/pilot-2026-12-15");
+    let tmp = tempfile::tempdir().unwrap();
+    let copy = tmp.path().join("pilot-2026-12-15");
+    let status = Command::new("cp")
+        .arg("-r")
+        .arg(&committed)
+        .arg(&copy)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    run_ok(ficl().arg("report").arg(&copy));
+    let strip = |text: String| -> Vec<String> {
+        text.lines()
+            .filter(|l| !l.contains("rebuilt from the runs' CSV files"))
+            .map(str::to_string)
+            .collect()
+    };
+    let want = strip(std::fs::read_to_string(committed.join("report.md")).unwrap());
+    let got = strip(std::fs::read_to_string(copy.join("report.md")).unwrap());
+    assert_eq!(got, want);
 }

@@ -23,7 +23,7 @@ use crate::metrics::{
     eval_columns, iteration_columns, read_evals, read_iterations, read_teacher, teacher_columns,
     CsvSink,
 };
-use crate::run_dir::{write_atomic, RunDir, GENERALISATION_FILE};
+use crate::run_dir::{write_atomic, RunDir, GENERALISATION_FILE, VISION_FILE};
 use crate::summary::Summary;
 
 /// Re-costs the finished run in `run` under the cost regime of `target` (a copy of the run's
@@ -102,9 +102,15 @@ pub fn recost(run: &Path, target: &ExperimentConfig, out: &Path) -> Result<PathB
     for e in &evals {
         sink.write_eval(e)?;
     }
-    let generalisation = dir.root().join(GENERALISATION_FILE);
-    if generalisation.is_file() {
-        std::fs::copy(&generalisation, new.generalisation())?;
+    // Evaluations after training do not depend on costs: they carry over as they are.
+    for (file, to) in [
+        (GENERALISATION_FILE, new.generalisation()),
+        (VISION_FILE, new.vision()),
+    ] {
+        let from = dir.root().join(file);
+        if from.is_file() {
+            std::fs::copy(&from, to)?;
+        }
     }
     let resummed = Summary::from_rows(
         &rc.method,
