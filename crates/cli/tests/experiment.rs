@@ -206,7 +206,11 @@ fn compare_recosts_cost_blind_runs_and_evaluates_vision_then_resume_keeps_them()
         "FICL is cost-aware: not re-costed"
     );
     for r in &runs {
-        assert!(r.join("vision.csv").is_file(), "{}: evaluated or carried over", r.display());
+        assert!(
+            r.join("vision.csv").is_file(),
+            "{}: evaluated or carried over",
+            r.display()
+        );
     }
     let report = std::fs::read_to_string(tmp.path().join("arms/report.md")).unwrap();
     assert!(report.contains("| hf-tscl-thesis |"), "{report}");

@@ -115,18 +115,28 @@ pub fn generalisation(
         &curriculum,
         &tasks,
         name,
-        &EvalPlan {
-            task: run_curriculum.target(),
-            episodes,
-            num_envs: config.run.num_envs as usize,
-            threads: config.run.threads as usize,
-            seed: eval_seed(config.run.seed),
-            blank_camera: None,
-        },
+        &target_plan(&config, run_curriculum.target(), episodes, None),
         stop,
     )?;
     write_generalisation(&rd.generalisation(), &rows)?;
     Ok(rows)
+}
+
+/// The run's own evaluation of `target` (its environments, threads and evaluation seed).
+fn target_plan(
+    config: &ExperimentConfig,
+    target: TaskId,
+    episodes: usize,
+    blank_camera: Option<[u8; 3]>,
+) -> EvalPlan {
+    EvalPlan {
+        task: target,
+        episodes,
+        num_envs: config.run.num_envs as usize,
+        threads: config.run.threads as usize,
+        seed: eval_seed(config.run.seed),
+        blank_camera,
+    }
 }
 
 /// The run in `dir` with its checkpoint `name` loaded into a fresh student.
@@ -160,14 +170,7 @@ pub fn vision_reliance(dir: &Path, episodes: usize, stop: &AtomicBool) -> Result
         let curriculum = Curriculum::from_config(&config.curriculum)?;
         let make_envs = env_factory(&config, &curriculum)?;
         for blank in [None, Some(ficl_drone::blank_sky_rgb())] {
-            let plan = EvalPlan {
-                task: curriculum.target(),
-                episodes,
-                num_envs: config.run.num_envs as usize,
-                threads: config.run.threads as usize,
-                seed: eval_seed(config.run.seed),
-                blank_camera: blank,
-            };
+            let plan = target_plan(&config, curriculum.target(), episodes, blank);
             let Some(s) = evaluate(&mut student, &*make_envs, &plan, stop)? else {
                 bail!("interrupted");
             };
