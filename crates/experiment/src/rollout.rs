@@ -155,6 +155,7 @@ pub fn collect_steps<E: Env>(
             (0..vec.len()).map(|e| (e, teacher.sample(rng))).collect();
         reset_timed(vec, &starts, &mut rollout)?;
     }
+    let mut starts: Vec<(usize, TaskId)> = Vec::with_capacity(vec.len());
     for _ in 0..steps {
         if stop.load(Ordering::Relaxed) {
             return Ok(None);
@@ -173,14 +174,12 @@ pub fn collect_steps<E: Env>(
         batch.record(vec, &act, student)?;
         rollout.steps += vec.len() as u64;
         // Phase two: the finished environments start their next episodes.
-        let (terminated, truncated) = (vec.terminated(), vec.truncated());
-        let finished: Vec<usize> = (0..vec.len())
-            .filter(|&e| terminated[e] || truncated[e])
-            .collect();
-        let starts: Vec<(usize, TaskId)> = finished
-            .into_iter()
-            .map(|e| (e, teacher.sample(rng)))
-            .collect();
+        starts.clear();
+        for e in 0..vec.len() {
+            if vec.terminated()[e] || vec.truncated()[e] {
+                starts.push((e, teacher.sample(rng)));
+            }
+        }
         reset_timed(vec, &starts, &mut rollout)?;
     }
     cut_all(vec, student)?;

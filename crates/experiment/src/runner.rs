@@ -303,80 +303,21 @@ impl<'a, E: Env> OuterLoop<'a, E> {
             let update = student
                 .update(rc.budget.fraction(&spent(&self.state)))
                 .with_context(|| format!("PPO update of iteration {i} failed"))?;
-            let sample_s = match task {
-                Some(task) => self.clock.sample_s(rollout.wall_s, task, rollout.steps),
-                None => rollout.sample_s(&self.clock),
+            let cost = IterationCost {
+                sample_s: match task {
+                    Some(task) => self.clock.sample_s(rollout.wall_s, task, rollout.steps),
+                    None => rollout.sample_s(&self.clock),
+                },
+                update_s: self
+                    .clock
+                    .update_s(t0.elapsed().as_secs_f64(), rollout.steps),
             };
-            let update_s = self
-                .clock
-                .update_s(t0.elapsed().as_secs_f64(), rollout.steps);
-            let cost_per_step = sample_s / rollout.steps.max(1) as f64;
 
             // 3. Observe.
-            let cum_steps = self.state.cum_steps + rollout.steps;
-            let update_share = match rc.teacher_cost {
-                TeacherCost::Sampling => 0.0,
-                TeacherCost::SamplingAndUpdate => update_s / rollout.steps.max(1) as f64,
-            };
-            let outcomes = match task {
-                Some(task) => {
-                    let cost = cost_per_step + update_share;
-                    vec![outcome_of(task, i, &rollout.episodes, cost)]
-                }
-                None => per_task_outcomes(i, &rollout, &self.clock, update_share),
-            };
-            for (outcome, episodes) in outcomes {
-                outcome
-                    .validate(teacher.n_tasks())
-                    .with_context(|| format!("iteration {i}: outcome for the teacher"))?;
-                teacher.observe(&outcome);
-                let (difficulty, fidelity) = self.level_names(Some(outcome.task))?;
-                logs.write_teacher(&TeacherRow {
-                    iteration: i,
-                    cum_steps,
-                    task: outcome.task.0,
-                    difficulty,
-                    fidelity,
-                    episodes,
-                    mean_return: outcome.mean_return,
-                    cost_per_step: outcome.cost,
-                    q: teacher.q_values(),
-                    p: teacher.probabilities(),
-                })?;
-            }
+            self.observe(i, &rollout, task, cost, teacher, logs)?;
 
             // 4. Log.
-            let s = &mut self.state;
-            s.iteration = i;
-            s.cum_steps = cum_steps;
-            s.cum_episodes += rollout.episodes.len() as u64;
-            s.cum_sample_s += sample_s;
-            s.cum_update_s += update_s;
-            let stats = EvalStats::of(&rollout.episodes);
-            let (difficulty, fidelity) = self.level_names(task)?;
-            let s = &self.state;
-            logs.write_iteration(IterationRow {
-                iteration: i,
-                task: task.map(|t| t.0),
-                difficulty,
-                fidelity,
-                steps: rollout.steps,
-                episodes: rollout.episodes.len() as u64,
-                mean_return: stats.mean_return,
-                mean_length: stats.mean_length,
-                success_rate: stats.success_rate,
-                cost_per_step,
-                sample_s,
-                update_s,
-                cum_sample_s: s.cum_sample_s,
-                cum_update_s: s.cum_update_s,
-                cum_train_s: s.cum_sample_s + s.cum_update_s,
-                cum_steps: s.cum_steps,
-                steps_per_s: rollout.steps as f64 / (sample_s + update_s).max(1e-12),
-                update,
-                q: teacher.q_values(),
-                p: teacher.probabilities(),
-            })?;
+            self.log_iteration(i, &rollout, task, cost, update, teacher, logs)?;
             self.bar.set_message(format!(
                 "it {i} · {} · eval {}",
                 self.label(task),
@@ -395,6 +336,95 @@ impl<'a, E: Env> OuterLoop<'a, E> {
                 .set_position(rc.budget.progress(&spent(&self.state)).1);
         }
         unreachable!("the iteration counter does not overflow")
+    }
+
+    /// The teacher observes iteration `i`: one outcome per task that finished episodes (the
+    /// iteration's task on the thesis schedule), each also a row of `teacher.csv`.
+    fn observe(
+        &self,
+        i: u64,
+        rollout: &Rollout,
+        task: Option<TaskId>,
+        cost: IterationCost,
+        teacher: &mut dyn Teacher,
+        logs: &mut RunLogs,
+    ) -> Result<()> {
+        let update_share = match self.config.run.teacher_cost {
+            TeacherCost::Sampling => 0.0,
+            TeacherCost::SamplingAndUpdate => cost.update_s / rollout.steps.max(1) as f64,
+        };
+        let outcomes = match task {
+            Some(task) => {
+                let c = cost.sample_s / rollout.steps.max(1) as f64 + update_share;
+                vec![outcome_of(task, i, &rollout.episodes, c)]
+            }
+            None => per_task_outcomes(i, rollout, &self.clock, update_share),
+        };
+        for (outcome, episodes) in outcomes {
+            outcome
+                .validate(teacher.n_tasks())
+                .with_context(|| format!("iteration {i}: outcome for the teacher"))?;
+            teacher.observe(&outcome);
+            let (difficulty, fidelity) = self.level_names(Some(outcome.task))?;
+            logs.write_teacher(&TeacherRow {
+                iteration: i,
+                cum_steps: self.state.cum_steps + rollout.steps,
+                task: outcome.task.0,
+                difficulty,
+                fidelity,
+                episodes,
+                mean_return: outcome.mean_return,
+                cost_per_step: outcome.cost,
+                q: teacher.q_values(),
+                p: teacher.probabilities(),
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Counts iteration `i` into the runner state and writes its row of `iterations.csv`.
+    #[allow(clippy::too_many_arguments)]
+    fn log_iteration(
+        &mut self,
+        i: u64,
+        rollout: &Rollout,
+        task: Option<TaskId>,
+        cost: IterationCost,
+        update: crate::metrics::UpdateMetrics,
+        teacher: &dyn Teacher,
+        logs: &mut RunLogs,
+    ) -> Result<()> {
+        let s = &mut self.state;
+        s.iteration = i;
+        s.cum_steps += rollout.steps;
+        s.cum_episodes += rollout.episodes.len() as u64;
+        s.cum_sample_s += cost.sample_s;
+        s.cum_update_s += cost.update_s;
+        let stats = EvalStats::of(&rollout.episodes);
+        let (difficulty, fidelity) = self.level_names(task)?;
+        let s = &self.state;
+        logs.write_iteration(IterationRow {
+            iteration: i,
+            task: task.map(|t| t.0),
+            difficulty,
+            fidelity,
+            steps: rollout.steps,
+            episodes: rollout.episodes.len() as u64,
+            mean_return: stats.mean_return,
+            mean_length: stats.mean_length,
+            success_rate: stats.success_rate,
+            cost_per_step: cost.sample_s / rollout.steps.max(1) as f64,
+            sample_s: cost.sample_s,
+            update_s: cost.update_s,
+            cum_sample_s: s.cum_sample_s,
+            cum_update_s: s.cum_update_s,
+            cum_train_s: s.cum_sample_s + s.cum_update_s,
+            cum_steps: s.cum_steps,
+            steps_per_s: rollout.steps as f64 / (cost.sample_s + cost.update_s).max(1e-12),
+            update,
+            q: teacher.q_values(),
+            p: teacher.probabilities(),
+        })
     }
 
     /// The collect phase of iteration `i` under the run's schedule, and the iteration's task
@@ -542,6 +572,13 @@ impl<'a, E: Env> OuterLoop<'a, E> {
             None => "mixed".into(),
         }
     }
+}
+
+/// What one iteration's sampling and update cost on the run's clock, seconds.
+#[derive(Clone, Copy)]
+struct IterationCost {
+    sample_s: f64,
+    update_s: f64,
 }
 
 /// The budget spent by the iterations `state` describes.
