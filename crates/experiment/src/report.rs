@@ -249,6 +249,37 @@ fn eval_series(runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Vec<Vec<(f64, 
 
 /// Mean and 95% band of an eval metric against cumulative training seconds, over seeds.
 pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
+    seed_curve(label, runs, metric, |_, ys| {
+        let m = MeanCi::of(ys)?;
+        let (lo, hi) = m.bounds();
+        Some((m.mean, lo, hi))
+    })
+}
+
+/// IQM and 95% stratified-bootstrap band of an eval metric against cumulative training
+/// seconds, over seeds (rliable's sample-efficiency curve), on the same grid as [`band`].
+pub fn iqm_band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
+    seed_curve(label, runs, metric, |k, ys| {
+        // Fewer resamples per grid point than for the tables: ~60 points per curve.
+        let e = bootstrap_ci(
+            &[ys.to_vec()],
+            iqm,
+            BOOTSTRAP_REPS / 4,
+            BOOTSTRAP_SEED + k as u64,
+        );
+        Some((e.value, e.lo, e.hi))
+    })
+}
+
+/// A metric's curve over seeds: every run's evaluations interpolated onto one grid (60 even
+/// steps up to the shortest run's end, plus every evaluation time), and at the `k`-th grid point
+/// `summary(k, values)` = (centre, lo, hi) of the runs' values there.
+fn seed_curve(
+    label: &str,
+    runs: &[&RunData],
+    metric: fn(&EvalRow) -> f64,
+    summary: impl Fn(usize, &[f64]) -> Option<(f64, f64, f64)>,
+) -> Curve {
     let series = eval_series(runs, metric);
     let mut curve = Curve {
         label: format!("{label} (n={})", series.len()),
@@ -262,7 +293,6 @@ pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curv
         .iter()
         .map(|s| s[s.len() - 1].0)
         .fold(f64::INFINITY, f64::min);
-    // The grid: 60 even steps plus every evaluation time, so each measured point is on it.
     let steps = if end > 0.0 { 60 } else { 0 };
     let mut grid: Vec<f64> = (0..=steps)
         .map(|k| {
@@ -278,27 +308,12 @@ pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curv
     grid.dedup();
     for x in grid {
         let ys: Vec<f64> = series.iter().map(|s| interpolate(s, x)).collect();
-        if let Some(m) = MeanCi::of(&ys) {
-            let (lo, hi) = m.bounds();
+        if let Some((mid, lo, hi)) = summary(curve.x.len(), &ys) {
             curve.x.push(x);
-            curve.mean.push(m.mean);
+            curve.mean.push(mid);
             curve.lo.push(lo);
             curve.hi.push(hi);
         }
-    }
-    curve
-}
-
-/// IQM and 95% stratified-bootstrap band of an eval metric against cumulative training
-/// seconds, over seeds (rliable's sample-efficiency curve), on the same grid as [`band`].
-pub fn iqm_band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
-    let mut curve = band(label, runs, metric);
-    let series = eval_series(runs, metric);
-    for (k, &x) in curve.x.iter().enumerate() {
-        let ys: Vec<f64> = series.iter().map(|s| interpolate(s, x)).collect();
-        // Fewer resamples per grid point than for the tables: ~60 points per curve.
-        let e = bootstrap_ci(&[ys], iqm, BOOTSTRAP_REPS / 4, BOOTSTRAP_SEED + k as u64);
-        (curve.mean[k], curve.lo[k], curve.hi[k]) = (e.value, e.lo, e.hi);
     }
     curve
 }
