@@ -27,6 +27,9 @@ pub struct CompareArgs {
     /// Continue an existing comparison folder: finished runs are kept, others continue.
     #[arg(long)]
     resume: bool,
+    /// Run only these methods (comma-separated labels); the report still covers every method.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
     /// No progress bars.
     #[arg(long)]
     no_progress: bool,
@@ -43,6 +46,7 @@ pub fn run_cmd(args: CompareArgs) -> anyhow::Result<()> {
         jobs: args.jobs,
         sets,
         resume: args.resume,
+        only: args.only,
         run: RunOptions {
             stop: stop_flag(),
             multi: None,

@@ -12,8 +12,11 @@
 //! Runs are ordered seed-major (all methods with the first seed, then the next seed), so a
 //! comparison stopped early still covers every method. `jobs = 1` (default) runs them one after
 //! another — the only setting under which measured costs compare fairly, since parallel runs
-//! share the cores; `jobs > 1` runs that many at once. With `resume`, runs whose summary says
-//! their budget was reached are kept, interrupted ones continue from `last`, missing ones start.
+//! share the cores; `jobs > 1` runs that many at once. With `resume`, a run whose summary says
+//! its budget was reached is kept if its post-run files are there or its checkpoints can make
+//! them; an interrupted one continues from `last`; one that can do neither (an unfinished run
+//! committed without checkpoints) is removed and starts again; missing ones start. `only`
+//! restricts the runs to some methods (the rest wait for another call).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -29,7 +32,10 @@ use crate::load::load_compare;
 use crate::machine::Machine;
 use crate::recost::{cost_blind, recost};
 use crate::report::build_report;
-use crate::run_dir::{write_atomic, CONFIG_FILE, GENERALISATION_FILE, VISION_FILE};
+use crate::run_dir::{
+    write_atomic, RunDir, CHECKPOINTS, CONFIG_FILE, GENERALISATION_FILE, TRAJECTORIES_FILE,
+    VISION_FILE,
+};
 use crate::runner::{run, RunOptions, Start};
 use crate::scenario::build_run;
 use crate::summary::Summary;
@@ -47,6 +53,8 @@ pub struct CompareOptions {
     pub sets: Vec<String>,
     /// Continue an existing comparison folder.
     pub resume: bool,
+    /// Run only these methods (labels); empty: all. The report still covers every method.
+    pub only: Vec<String>,
     pub run: RunOptions,
 }
 
@@ -103,9 +111,19 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         serde_json::to_string_pretty(&manifest)?.as_bytes(),
     )?;
 
+    if let Some(unknown) = options.only.iter().find(|m| !methods.contains(m)) {
+        bail!(
+            "--only {unknown:?} is not a method of {} (methods: {})",
+            path.display(),
+            methods.join(", ")
+        );
+    }
     let mut jobs = Vec::new();
     for &seed in &seeds {
         for (_, cfg) in &setup.methods {
+            if !options.only.is_empty() && !options.only.contains(&cfg.run.method) {
+                continue;
+            }
             let mut config = cfg.clone();
             config.run.seed = seed;
             jobs.push(Job {
@@ -218,17 +236,30 @@ fn run_one(
     let mut start = Start::Fresh(runs_dir.to_path_buf());
     if resume {
         if let Some(dir) = existing_run(runs_dir, &job.method, name, job.seed) {
-            let done = Summary::read(&dir.join("summary.json"))
+            let trained = Summary::read(&dir.join("summary.json"))
                 .is_ok_and(|s| s.stop_reason.starts_with("budget"));
-            if done {
+            let rd = RunDir::open(&dir)?;
+            let checkpoints = CHECKPOINTS.iter().all(|c| rd.checkpoint(c).is_file());
+            if trained && (post.complete(&dir) || checkpoints) {
                 eprintln!(
-                    "compare {name}: {} seed {} already finished; kept",
+                    "compare {name}: {} seed {} already trained; kept",
                     job.method, job.seed
                 );
                 return after_training(&dir, runs_dir, name, &job, post, options);
             }
-            if dir.join("checkpoints/last.ckpt").is_file() {
+            if !trained && rd.checkpoint("last").is_file() {
                 start = Start::Resume(dir);
+            } else {
+                // Unfinished and not resumable (e.g. committed without checkpoints): it starts
+                // again, and its directory goes so that the seed is not counted twice.
+                eprintln!(
+                    "compare {name}: {} seed {}: {} is unfinished (training or its post-run evaluations) and has no checkpoints to finish it; removed, starting again",
+                    job.method,
+                    job.seed,
+                    dir.display()
+                );
+                std::fs::remove_dir_all(&dir)
+                    .with_context(|| format!("while removing {}", dir.display()))?;
             }
         }
     }
@@ -240,6 +271,15 @@ fn run_one(
         return Ok(());
     }
     after_training(&outcome.dir, runs_dir, name, &job, post, options)
+}
+
+impl PostRun {
+    /// Whether the finished run in `dir` has every post-run file this comparison asks for.
+    fn complete(&self, dir: &Path) -> bool {
+        (self.generalisation_episodes == 0 || dir.join(GENERALISATION_FILE).is_file())
+            && (self.vision_episodes == 0
+                || (dir.join(VISION_FILE).is_file() && dir.join(TRAJECTORIES_FILE).is_file()))
+    }
 }
 
 /// The post-run evaluations and re-costed copies of the finished run in `dir`, each only if
@@ -262,7 +302,8 @@ fn after_training(
         )
         .with_context(|| format!("generalisation matrix of {}", dir.display()))?;
     }
-    if post.vision_episodes > 0 && !dir.join(VISION_FILE).is_file() {
+    let vision_done = dir.join(VISION_FILE).is_file() && dir.join(TRAJECTORIES_FILE).is_file();
+    if post.vision_episodes > 0 && !vision_done {
         vision_reliance(dir, post.vision_episodes, &options.stop)
             .with_context(|| format!("vision reliance of {}", dir.display()))?;
     }

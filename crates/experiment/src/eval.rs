@@ -14,18 +14,20 @@ use anyhow::{anyhow, bail, Context, Result};
 use ficl_core::curriculum::Curriculum;
 use ficl_core::env::Env;
 use ficl_core::TaskId;
-use ficl_drone::ACTION_LEN;
+use ficl_core::vec_env::VecEnv;
+use ficl_drone::{DroneEnv, ACTION_LEN};
 
 use crate::checkpoint;
 use crate::config::ExperimentConfig;
 use crate::load::load_experiment;
 use crate::metrics::{write_generalisation, write_vision, GenRow, VisionRow};
 use crate::ppo_student::PpoStudent;
-use crate::rollout::{evaluate, EvalPlan};
+use crate::rollout::{evaluate, evaluate_watched, EvalPlan};
 use crate::run_dir::RunDir;
 use crate::runner::eval_seed;
 use crate::scenario::{env_factory, full_curriculum, obs_spec};
 use crate::student::Student;
+use crate::trajectory::{write_trajectories, TrajectoryRecorder, TRAJECTORY_EPISODES};
 
 /// Which tasks to evaluate.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -162,7 +164,9 @@ fn load_checkpoint(dir: &Path, name: &str) -> Result<(RunDir, ExperimentConfig, 
 /// Vision reliance (SPEC §8.5) of the run in `dir`: its `best_return` and final (`last`)
 /// policies on the target task, `episodes` deterministic episodes with the camera and as many
 /// with it blanked (every image one sky colour, [`ficl_drone::blank_sky_rgb`]), on the same
-/// episodes (the same seed). Writes `vision.csv`; rows in that order.
+/// episodes (the same seed). Writes `vision.csv`, rows in that order, and the trajectories of
+/// the first [`TRAJECTORY_EPISODES`] episodes of `best_return` with the camera to
+/// `trajectories.csv`.
 pub fn vision_reliance(dir: &Path, episodes: usize, stop: &AtomicBool) -> Result<Vec<VisionRow>> {
     let mut rows = Vec::new();
     for name in ["best_return", "last"] {
@@ -171,9 +175,17 @@ pub fn vision_reliance(dir: &Path, episodes: usize, stop: &AtomicBool) -> Result
         let make_envs = env_factory(&config, &curriculum)?;
         for blank in [None, Some(ficl_drone::blank_sky_rgb())] {
             let plan = target_plan(&config, curriculum.target(), episodes, blank);
-            let Some(s) = evaluate(&mut student, &*make_envs, &plan, stop)? else {
+            let traced = name == "best_return" && blank.is_none();
+            let mut recorder = TrajectoryRecorder::new(if traced { TRAJECTORY_EPISODES } else { 0 });
+            let watch = &mut |round: usize, vec: &VecEnv<DroneEnv>, moved: &[bool]| {
+                recorder.watch(round, vec, moved)
+            };
+            let Some(s) = evaluate_watched(&mut student, &*make_envs, &plan, stop, watch)? else {
                 bail!("interrupted");
             };
+            if traced {
+                write_trajectories(&rd.trajectories(), &recorder.rows)?;
+            }
             rows.push(VisionRow {
                 checkpoint: name.to_string(),
                 camera: if blank.is_some() { "blank" } else { "on" }.to_string(),

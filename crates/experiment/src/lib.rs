@@ -49,7 +49,8 @@
 //!   layout and atomic writes; [`checkpoint`]: run checkpoints.
 //! - [`metrics`]: `iterations.csv`, `teacher.csv`, `eval.csv`, `generalisation.csv` columns.
 //! - [`summary`]: convergence points (SPEC §5) → `summary.json`.
-//! - [`eval`]: the generalisation matrix (`ficl eval`).
+//! - [`eval`]: the generalisation matrix (`ficl eval`) and vision reliance; [`trajectory`]: the
+//!   evaluation episodes' paths (`trajectories.csv`) the report draws.
 //! - [`compare`]: methods × seeds; [`recost`]: a cost-blind run under another cost regime.
 //! - [`stats`], [`report`], [`plots`], [`machine`]: mean ± 95% CI, `report.md`, PNG figures, and
 //!   the machine stamp every figure carries.
@@ -74,6 +75,7 @@ pub mod scenario;
 pub mod stats;
 pub mod student;
 pub mod summary;
+pub mod trajectory;
 #[cfg(test)]
 pub(crate) mod test_support;
 

@@ -277,6 +277,20 @@ pub fn evaluate<E: Env>(
     plan: &EvalPlan,
     stop: &AtomicBool,
 ) -> Result<Option<EvalStats>> {
+    evaluate_watched(student, make_envs, plan, stop, &mut |_, _, _| {})
+}
+
+/// [`evaluate`], calling `watch(round, envs, moved)` after every reset (all `true`) and every
+/// step (`moved[i]`: environment `i` was running before the step), so a caller can read the
+/// environments' states, e.g. trajectories. Round `r`'s environment `i` plays episode
+/// `r · envs + i` of the evaluation.
+pub fn evaluate_watched<E: Env>(
+    student: &mut dyn Student,
+    make_envs: &dyn Fn(usize) -> Result<Vec<E>>,
+    plan: &EvalPlan,
+    stop: &AtomicBool,
+    watch: &mut dyn FnMut(usize, &VecEnv<E>, &[bool]),
+) -> Result<Option<EvalStats>> {
     let EvalPlan {
         task,
         episodes,
@@ -290,8 +304,12 @@ pub fn evaluate<E: Env>(
     vec.set_auto_reset(AutoReset::Off);
     let mut collected: Vec<EpisodeStats> = Vec::with_capacity(episodes);
     let mut batch = Batch::new(&vec);
+    let mut moved = vec![true; vec.len()];
+    let mut round = 0;
     while collected.len() < episodes {
         vec.reset_all(task).context("evaluation")?;
+        moved.fill(true);
+        watch(round, &vec, &moved);
         while batch.gather(&vec) {
             if stop.load(Ordering::Relaxed) {
                 return Ok(None);
@@ -303,8 +321,11 @@ pub fn evaluate<E: Env>(
             }
             let act = student.act(&batch.vectors, &batch.images, batch.idx.len(), true)?;
             batch.scatter(&act.actions, vec.action_len());
+            moved.copy_from_slice(vec.active());
             vec.step(&batch.actions).context("evaluation")?;
+            watch(round, &vec, &moved);
         }
+        round += 1;
         let mut eps = vec.take_episodes();
         eps.sort_by_key(|e| e.env);
         let need = episodes - collected.len();

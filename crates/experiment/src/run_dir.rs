@@ -26,6 +26,7 @@ pub const TEACHER_FILE: &str = "teacher.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 pub const GENERALISATION_FILE: &str = "generalisation.csv";
 pub const VISION_FILE: &str = "vision.csv";
+pub const TRAJECTORIES_FILE: &str = "trajectories.csv";
 pub const CHECKPOINT_DIR: &str = "checkpoints";
 /// The three checkpoints a run keeps.
 pub const CHECKPOINTS: [&str; 3] = ["best_return", "best_frac_tmax", "last"];
@@ -81,6 +82,9 @@ impl RunDir {
     }
     pub fn vision(&self) -> PathBuf {
         self.root.join(VISION_FILE)
+    }
+    pub fn trajectories(&self) -> PathBuf {
+        self.root.join(TRAJECTORIES_FILE)
     }
     pub fn teacher(&self) -> PathBuf {
         self.root.join(TEACHER_FILE)

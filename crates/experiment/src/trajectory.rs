@@ -1,0 +1,136 @@
+//! `trajectories.csv`: where the drone flew in a run's evaluation episodes, so the report can
+//! draw the policy's behaviour from the run directory alone (checkpoints are not committed).
+//!
+//! One row per episode and step: `episode, step, x, y, z` (the drone's true world position,
+//! rounded to 1 cm; step 0 is the start). The step-0 row of each episode also carries the true
+//! goal (`goal_*`) and the target the agent is told (`target_*` = goal + observation offset);
+//! those columns are empty on the other rows.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use ficl_core::vec_env::VecEnv;
+use ficl_drone::DroneEnv;
+
+use crate::run_dir::write_atomic;
+
+/// Evaluation episodes whose trajectories are kept (the first ones of the evaluation).
+pub const TRAJECTORY_EPISODES: usize = 8;
+
+/// One row of `trajectories.csv`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrajectoryRow {
+    pub episode: u32,
+    pub step: u32,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub goal_x: Option<f64>,
+    pub goal_y: Option<f64>,
+    pub goal_z: Option<f64>,
+    pub target_x: Option<f64>,
+    pub target_y: Option<f64>,
+    pub target_z: Option<f64>,
+}
+
+/// Collects the rows of the first `keep` episodes of an evaluation, as its watcher
+/// ([`crate::rollout::evaluate_watched`]).
+pub struct TrajectoryRecorder {
+    keep: usize,
+    pub rows: Vec<TrajectoryRow>,
+}
+
+/// Metres rounded to 1 cm (prints as at most two decimals).
+fn cm(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
+
+impl TrajectoryRecorder {
+    pub fn new(keep: usize) -> TrajectoryRecorder {
+        TrajectoryRecorder {
+            keep,
+            rows: Vec::new(),
+        }
+    }
+
+    /// The watcher: a row for every kept environment that moved (all of them after a reset).
+    pub fn watch(&mut self, round: usize, vec: &VecEnv<DroneEnv>, moved: &[bool]) {
+        let n = vec.len();
+        for (i, env) in vec.envs().enumerate() {
+            let episode = round * n + i;
+            if episode >= self.keep || !moved[i] {
+                continue;
+            }
+            let step = env.elapsed();
+            let p = env.state().position;
+            let params = env.episode();
+            let at_start = |v: f64| (step == 0).then_some(cm(v));
+            self.rows.push(TrajectoryRow {
+                episode: episode as u32,
+                step,
+                x: cm(p[0]),
+                y: cm(p[1]),
+                z: cm(p[2]),
+                goal_x: at_start(params.goal[0]),
+                goal_y: at_start(params.goal[1]),
+                goal_z: at_start(params.goal[2]),
+                target_x: at_start(params.goal[0] + params.offset[0]),
+                target_y: at_start(params.goal[1] + params.offset[1]),
+                target_z: at_start(params.goal[2] + params.offset[2]),
+            });
+        }
+    }
+}
+
+/// Writes `trajectories.csv` (atomically).
+pub fn write_trajectories(path: &Path, rows: &[TrajectoryRow]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    let bytes = w.into_inner().context("while encoding trajectories.csv")?;
+    write_atomic(path, &bytes)
+}
+
+/// Reads `trajectories.csv`.
+pub fn read_trajectories(path: &Path) -> Result<Vec<TrajectoryRow>> {
+    let mut r = csv::Reader::from_path(path)
+        .with_context(|| format!("while opening {}", path.display()))?;
+    r.deserialize()
+        .collect::<Result<Vec<TrajectoryRow>, _>>()
+        .with_context(|| format!("while reading {}", path.display()))
+}
+
+/// One episode's path: its start row's goal and target, and its positions in step order.
+pub struct EpisodePath {
+    pub episode: u32,
+    pub goal: [f64; 3],
+    pub target: [f64; 3],
+    pub points: Vec<[f64; 3]>,
+}
+
+/// The rows grouped into episodes (in episode order); an episode without a step-0 row is
+/// dropped.
+pub fn episode_paths(rows: &[TrajectoryRow]) -> Vec<EpisodePath> {
+    let mut paths: Vec<EpisodePath> = Vec::new();
+    let mut sorted: Vec<&TrajectoryRow> = rows.iter().collect();
+    sorted.sort_by_key(|r| (r.episode, r.step));
+    for r in sorted {
+        if r.step == 0 {
+            let (Some(gx), Some(gy), Some(gz), Some(tx), Some(ty), Some(tz)) = (
+                r.goal_x, r.goal_y, r.goal_z, r.target_x, r.target_y, r.target_z,
+            ) else {
+                continue;
+            };
+            paths.push(EpisodePath {
+                episode: r.episode,
+                goal: [gx, gy, gz],
+                target: [tx, ty, tz],
+                points: vec![[r.x, r.y, r.z]],
+            });
+        } else if let Some(p) = paths.last_mut().filter(|p| p.episode == r.episode) {
+            p.points.push([r.x, r.y, r.z]);
+        }
+    }
+    paths
+}
