@@ -1,10 +1,12 @@
 //! `ficl eval`: a run's checkpoint on every difficulty × fidelity — the generalisation matrix,
 //! written to the run's `generalisation.csv` and printed as a table; with `--blank-camera`, the
-//! vision reliance of its best and final policies instead (SPEC §8.5, `vision.csv`).
+//! vision reliance of its best and final policies instead (SPEC §8.5, `vision.csv`); with
+//! `--video FILE.gif`, the checkpoint filmed on the target difficulty at every fidelity.
 
 use std::path::PathBuf;
 
 use ficl_experiment::eval::{generalisation, table, vision_reliance, TaskSelection};
+use ficl_experiment::video::record_video;
 
 use crate::train_cmd::stop_flag;
 
@@ -26,6 +28,13 @@ pub struct EvalArgs {
     /// and with it blanked (one sky colour), and their difference; writes vision.csv.
     #[arg(long)]
     blank_camera: bool,
+    /// Film the checkpoint on the target difficulty at every fidelity into this GIF: the
+    /// camera view beside a top-down map (path, goal and radius, the told target).
+    #[arg(long, value_name = "FILE.gif")]
+    video: Option<PathBuf>,
+    /// Episodes per fidelity level in the --video GIF.
+    #[arg(long, default_value_t = 1)]
+    video_episodes: usize,
 }
 
 pub fn run_cmd(args: EvalArgs) -> anyhow::Result<()> {
@@ -33,6 +42,14 @@ pub fn run_cmd(args: EvalArgs) -> anyhow::Result<()> {
         anyhow::bail!("--episodes must be >= 1");
     }
     let stop = stop_flag();
+    if let Some(out) = &args.video {
+        let summary = record_video(&args.run, &args.checkpoint, args.video_episodes, out, &stop)?;
+        for line in &summary.lines {
+            println!("{line}");
+        }
+        println!("{} frames written to {}", summary.frames, out.display());
+        return Ok(());
+    }
     if args.blank_camera {
         let rows = vision_reliance(&args.run, args.episodes, &stop)?;
         println!(

@@ -217,6 +217,69 @@ fn compare_recosts_cost_blind_runs_and_evaluates_vision_then_resume_keeps_them()
     // Resuming a finished comparison keeps every run and adds nothing.
     compare(&["--resume"]);
     assert_eq!(run_dirs(&tmp.path().join("arms/runs")).len(), 3);
+    // A trained run whose post-run files are missing and whose checkpoints are gone (as in a
+    // committed campaign) cannot be finished: resume removes it and trains that seed again, so
+    // it is not counted twice; `--only` leaves the other methods alone.
+    let stale = runs
+        .iter()
+        .find(|r| {
+            r.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("hf-tscl__")
+        })
+        .unwrap()
+        .clone();
+    std::fs::remove_dir_all(stale.join("checkpoints")).unwrap();
+    std::fs::remove_file(stale.join("trajectories.csv")).unwrap();
+    let ficl_run = runs
+        .iter()
+        .find(|r| {
+            r.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("ficl__")
+        })
+        .unwrap()
+        .clone();
+    std::fs::remove_file(ficl_run.join("vision.csv")).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1100)); // a new timestamped name
+    compare(&["--resume", "--only", "hf-tscl"]);
+    let after = run_dirs(&tmp.path().join("arms/runs"));
+    assert_eq!(after.len(), 3, "{after:?}");
+    assert!(!stale.exists(), "the stale directory is removed");
+    let fresh = after
+        .iter()
+        .find(|r| {
+            r.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("hf-tscl__")
+        })
+        .unwrap();
+    assert!(fresh.join("trajectories.csv").is_file() && fresh.join("vision.csv").is_file());
+    assert!(
+        !ficl_run.join("vision.csv").exists(),
+        "--only hf-tscl left ficl alone"
+    );
+    let err = run_err(
+        ficl()
+            .args([
+                "compare",
+                "--no-progress",
+                "--resume",
+                "--only",
+                "nope",
+                "--config",
+            ])
+            .arg(&config)
+            .arg("--out")
+            .arg(tmp.path()),
+    );
+    assert!(
+        err.contains("--only \"nope\" is not a method") && err.contains("hf-tscl, ficl"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -606,6 +669,63 @@ fn eval_blank_camera_writes_vision_reliance_and_the_report_shows_it() {
         "{report}"
     );
     assert!(report.contains("| ficl | best_return | 1 |"), "{report}");
+    // The first evaluation episodes of best_return with the camera, from the start (step 0,
+    // at the origin, with the goal and the told target) step by step.
+    let rows =
+        ficl_experiment::trajectory::read_trajectories(&dir.join("trajectories.csv")).unwrap();
+    let paths = ficl_experiment::trajectory::episode_paths(&rows);
+    assert_eq!(paths.len(), 2, "2 episodes evaluated, both kept");
+    for p in &paths {
+        assert_eq!(p.points[0], [0.0, 0.0, 0.0]);
+        assert!(p.points.len() > 1);
+        assert!(p.goal[0] > 0.0, "goals lie ahead: {:?}", p.goal);
+    }
+    assert!(
+        report.contains("## Behaviour: where the best runs fly"),
+        "{report}"
+    );
+    assert!(tmp.path().join("trajectories.png").is_file());
+}
+
+#[test]
+fn eval_video_films_the_target_difficulty_at_every_fidelity() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = train_smoke(tmp.path(), &["--set", "run.budget.iterations=1"]);
+    let gif = tmp.path().join("policy.gif");
+    let out = run_ok(
+        ficl()
+            .args(["eval", "--video-episodes", "1", "--run"])
+            .arg(&dir)
+            .arg("--video")
+            .arg(&gif),
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for fidelity in ["far/LF1:", "far/LF2:", "far/HF:"] {
+        assert!(stdout.contains(fidelity), "{stdout}");
+    }
+    let printed: usize = stdout
+        .lines()
+        .find_map(|l| l.strip_suffix(&format!(" frames written to {}", gif.display())))
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("frame count in {stdout}"));
+    use image::AnimationDecoder;
+    let file = std::io::BufReader::new(std::fs::File::open(&gif).unwrap());
+    let frames = image::codecs::gif::GifDecoder::new(file)
+        .unwrap()
+        .into_frames()
+        .collect_frames()
+        .unwrap();
+    assert_eq!(frames.len(), printed);
+    assert!(printed >= 3, "at least one frame per fidelity");
+    let first = frames[0].buffer();
+    assert_eq!(
+        first.dimensions(),
+        (512, 282),
+        "camera and map side by side under a caption"
+    );
+    // The left half shows the camera (not the white background).
+    let px = first.get_pixel(128, 26 + 128);
+    assert_ne!(px.0[..3], [255, 255, 255]);
 }
 
 #[test]

@@ -13,8 +13,8 @@ use std::sync::atomic::AtomicBool;
 use anyhow::{anyhow, bail, Context, Result};
 use ficl_core::curriculum::Curriculum;
 use ficl_core::env::Env;
-use ficl_core::TaskId;
 use ficl_core::vec_env::VecEnv;
+use ficl_core::TaskId;
 use ficl_drone::{DroneEnv, ACTION_LEN};
 
 use crate::checkpoint;
@@ -142,7 +142,10 @@ fn target_plan(
 }
 
 /// The run in `dir` with its checkpoint `name` loaded into a fresh student.
-fn load_checkpoint(dir: &Path, name: &str) -> Result<(RunDir, ExperimentConfig, PpoStudent)> {
+pub(crate) fn load_checkpoint(
+    dir: &Path,
+    name: &str,
+) -> Result<(RunDir, ExperimentConfig, PpoStudent)> {
     let rd = RunDir::open(dir)?;
     let config = load_experiment(&rd.config(), &[]).context("the run's config.toml")?;
     let path = rd.checkpoint(name);
@@ -176,7 +179,8 @@ pub fn vision_reliance(dir: &Path, episodes: usize, stop: &AtomicBool) -> Result
         for blank in [None, Some(ficl_drone::blank_sky_rgb())] {
             let plan = target_plan(&config, curriculum.target(), episodes, blank);
             let traced = name == "best_return" && blank.is_none();
-            let mut recorder = TrajectoryRecorder::new(if traced { TRAJECTORY_EPISODES } else { 0 });
+            let mut recorder =
+                TrajectoryRecorder::new(if traced { TRAJECTORY_EPISODES } else { 0 });
             let watch = &mut |round: usize, vec: &VecEnv<DroneEnv>, moved: &[bool]| {
                 recorder.watch(round, vec, moved)
             };

@@ -50,7 +50,8 @@
 //! - [`metrics`]: `iterations.csv`, `teacher.csv`, `eval.csv`, `generalisation.csv` columns.
 //! - [`summary`]: convergence points (SPEC §5) → `summary.json`.
 //! - [`eval`]: the generalisation matrix (`ficl eval`) and vision reliance; [`trajectory`]: the
-//!   evaluation episodes' paths (`trajectories.csv`) the report draws.
+//!   evaluation episodes' paths (`trajectories.csv`) the report draws; [`top_down`]: those
+//!   paths as maps; [`video`]: `ficl eval --video`, episodes as an animated GIF.
 //! - [`compare`]: methods × seeds; [`recost`]: a cost-blind run under another cost regime.
 //! - [`stats`], [`report`], [`plots`], [`machine`]: mean ± 95% CI, `report.md`, PNG figures, and
 //!   the machine stamp every figure carries.
@@ -75,9 +76,11 @@ pub mod scenario;
 pub mod stats;
 pub mod student;
 pub mod summary;
-pub mod trajectory;
 #[cfg(test)]
 pub(crate) mod test_support;
+pub mod top_down;
+pub mod trajectory;
+pub mod video;
 
 pub use config::{CompareConfig, ExperimentConfig, RunConfig};
 pub use runner::{run, RunOptions, RunOutcome, RunSetup, Start};

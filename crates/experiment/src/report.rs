@@ -14,6 +14,7 @@
 //!   seeds per iteration), one panel per method.
 //! - `cost_per_step.png`: measured sampling seconds per step of every iteration, by task.
 //! - `generalisation.png`: mean return of the `best_return` checkpoint per difficulty × fidelity.
+//! - `trajectories.png`: each method's best run from above on its logged evaluation episodes.
 //!
 //! Nothing is retrained and no summary.json is trusted for numbers: convergence points are
 //! recomputed from `eval.csv` (summary.json only supplies the machine description).
@@ -32,12 +33,15 @@ use crate::metrics::{
 use crate::plots::{self, Curve, Heat, Scatter, Stack};
 use crate::run_dir::{
     CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE, TEACHER_FILE,
-    VISION_FILE,
+    TRAJECTORIES_FILE, VISION_FILE,
 };
 use crate::stats::{
     bootstrap_ci, iqm, probability_of_improvement_ci, MeanCi, BOOTSTRAP_REPS, BOOTSTRAP_SEED,
 };
 use crate::summary::{best_frac_tmax, best_return, Summary};
+use crate::top_down::{map_panels, MapEpisode, MapPanel};
+use crate::trajectory::{episode_paths, read_trajectories, TrajectoryRow, TRAJECTORY_EPISODES};
+use ficl_drone::DroneConfig;
 
 /// Everything the report needs from one run directory.
 #[derive(Clone, Debug)]
@@ -56,6 +60,10 @@ pub struct RunData {
     pub generalisation: Vec<GenRow>,
     /// `vision.csv`, when the run was evaluated with a blanked camera.
     pub vision: Vec<VisionRow>,
+    /// `trajectories.csv`: the first evaluation episodes of `best_return` (with vision.csv).
+    pub trajectories: Vec<TrajectoryRow>,
+    /// ε_g of the run's drone config (`drone.reward.goal_radius`), m.
+    pub goal_radius: f64,
     pub machine: Option<Machine>,
 }
 
@@ -141,6 +149,17 @@ impl RunData {
             } else {
                 Vec::new()
             },
+            trajectories: if dir.join(TRAJECTORIES_FILE).is_file() {
+                read_trajectories(&dir.join(TRAJECTORIES_FILE))?
+            } else {
+                Vec::new()
+            },
+            goal_radius: cfg
+                .get("drone")
+                .and_then(|d| d.get("reward"))
+                .and_then(|r| r.get("goal_radius"))
+                .and_then(|v| v.as_float())
+                .unwrap_or(DroneConfig::default().reward.goal_radius),
             machine: summary.map(|s| s.machine),
         })
     }
@@ -470,6 +489,7 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         )?;
     }
     vision_section(&mut md, &groups)?;
+    behaviour_section(&mut md, dir, &groups, &footer)?;
     writeln!(md, "\n## RQ2: converged quality on the target task\n")?;
     writeln!(md, "| method | seeds | best mean return | frac Tmax at best return | min mean frac Tmax | final mean return | final frac Tmax | final success rate |")?;
     writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |")?;
@@ -690,6 +710,52 @@ fn vision_section(md: &mut String, groups: &[(String, Vec<&RunData>)]) -> Result
             )?;
         }
     }
+    Ok(())
+}
+
+/// "Where do the best runs fly?": a top-down map of each method's best run (highest best
+/// evaluation return among its seeds) on its `trajectories.csv` episodes, as
+/// `trajectories.png`. Nothing when no run has trajectories.
+fn behaviour_section(
+    md: &mut String,
+    dir: &Path,
+    groups: &[(String, Vec<&RunData>)],
+    footer: &[String],
+) -> Result<()> {
+    let mut panels = Vec::new();
+    for (m, rs) in groups {
+        let best = rs
+            .iter()
+            .filter(|r| !r.trajectories.is_empty())
+            .filter_map(|r| Some((r, best_return(&r.evals)?.value)))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((run, value)) = best else { continue };
+        let episodes = episode_paths(&run.trajectories)
+            .into_iter()
+            .map(|p| MapEpisode {
+                points: p.points.iter().map(|q| (q[0], q[1])).collect(),
+                goal: (p.goal[0], p.goal[1]),
+                target: (p.target[0], p.target[1]),
+            })
+            .collect();
+        panels.push(MapPanel {
+            label: format!("{m}, seed {} (best return {value:.3})", run.seed),
+            episodes,
+            goal_radius: run.goal_radius,
+        });
+    }
+    if panels.is_empty() {
+        return Ok(());
+    }
+    map_panels(
+        &dir.join("trajectories.png"),
+        "Target task from above: evaluation episodes of each method's best run",
+        footer,
+        &panels,
+    )?;
+    writeln!(md, "\n## Behaviour: where the best runs fly\n")?;
+    writeln!(md, "Each method's run with the highest best evaluation return, its `best_return` policy on the first {} episodes of the vision-reliance evaluation (camera on, `trajectories.csv`): the path of each episode from the start (triangle), the true goal with its {} m radius (red) and the target the agent is told, goal + offset (cross). The agent sees the offset target and its camera; a path that bends from the cross to the circle is the camera at work.\n", TRAJECTORY_EPISODES, panels[0].goal_radius)?;
+    writeln!(md, "![trajectories](trajectories.png)\n")?;
     Ok(())
 }
 

@@ -280,6 +280,9 @@ pub fn evaluate<E: Env>(
     evaluate_watched(student, make_envs, plan, stop, &mut |_, _, _| {})
 }
 
+/// What [`evaluate_watched`] calls after every reset and step: `(round, envs, moved)`.
+pub type EvalWatcher<'a, E> = dyn FnMut(usize, &VecEnv<E>, &[bool]) + 'a;
+
 /// [`evaluate`], calling `watch(round, envs, moved)` after every reset (all `true`) and every
 /// step (`moved[i]`: environment `i` was running before the step), so a caller can read the
 /// environments' states, e.g. trajectories. Round `r`'s environment `i` plays episode
@@ -289,7 +292,7 @@ pub fn evaluate_watched<E: Env>(
     make_envs: &dyn Fn(usize) -> Result<Vec<E>>,
     plan: &EvalPlan,
     stop: &AtomicBool,
-    watch: &mut dyn FnMut(usize, &VecEnv<E>, &[bool]),
+    watch: &mut EvalWatcher<'_, E>,
 ) -> Result<Option<EvalStats>> {
     let EvalPlan {
         task,

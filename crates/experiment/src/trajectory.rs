@@ -134,3 +134,59 @@ pub fn episode_paths(rows: &[TrajectoryRow]) -> Vec<EpisodePath> {
     }
     paths
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(episode: u32, step: u32, x: f64, start: Option<(f64, f64)>) -> TrajectoryRow {
+        TrajectoryRow {
+            episode,
+            step,
+            x,
+            y: 0.0,
+            z: 0.0,
+            goal_x: start.map(|s| s.0),
+            goal_y: start.map(|_| 0.0),
+            goal_z: start.map(|_| 0.0),
+            target_x: start.map(|s| s.1),
+            target_y: start.map(|_| 0.0),
+            target_z: start.map(|_| 0.0),
+        }
+    }
+
+    #[test]
+    fn rows_group_into_paths_in_step_order_and_survive_the_file() {
+        // Interleaved as two environments write them; episode 2 lost its start row.
+        let rows = vec![
+            row(0, 0, 0.0, Some((40.0, 44.0))),
+            row(1, 0, 0.0, Some((30.0, 25.0))),
+            row(1, 1, 2.0, None),
+            row(0, 1, 1.0, None),
+            row(0, 2, 3.0, None),
+            row(2, 1, 5.0, None),
+        ];
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("trajectories.csv");
+        write_trajectories(&path, &rows).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("episode,step,x,y,z,goal_x,goal_y,goal_z,target_x,"));
+        assert!(text.contains("\n1,1,2.0,0.0,0.0,,,,,,\n"), "{text}");
+        let back = read_trajectories(&path).unwrap();
+        assert_eq!(back, rows);
+        let paths = episode_paths(&back);
+        assert_eq!(paths.len(), 2);
+        assert_eq!(paths[0].goal, [40.0, 0.0, 0.0]);
+        assert_eq!(paths[0].target, [44.0, 0.0, 0.0]);
+        let xs: Vec<f64> = paths[0].points.iter().map(|p| p[0]).collect();
+        assert_eq!(xs, [0.0, 1.0, 3.0]);
+        assert_eq!(paths[1].points.len(), 2);
+    }
+
+    #[test]
+    fn positions_round_to_centimetres() {
+        assert_eq!(cm(12.3449), 12.34);
+        assert_eq!(cm(-0.005), -0.01);
+        assert_eq!(format!("{}", cm(40.123456)), "40.12");
+    }
+}
