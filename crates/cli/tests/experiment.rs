@@ -825,3 +825,85 @@ fn ficl_report_reproduces_the_committed_pilot_report() {
     let got = strip(std::fs::read_to_string(copy.join("report.md")).unwrap());
     assert_eq!(got, want);
 }
+
+#[test]
+fn slurm_dry_run_writes_an_array_covering_every_cell_and_a_task_runs_one_cell() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_ok(
+        ficl()
+            .args([
+                "compare",
+                "--launcher",
+                "slurm",
+                "--dry-run",
+                "--slurm-partition",
+                "short",
+                "--slurm-extra=--gres=gpu:1",
+                "--config",
+            ])
+            .arg(smoke())
+            .arg("--out")
+            .arg(tmp.path()),
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("(6 tasks)"));
+    let sdir = tmp.path().join("smoke/slurm");
+    let script = std::fs::read_to_string(sdir.join("array.sbatch")).unwrap();
+    for line in [
+        "#SBATCH --array=0-5",
+        "#SBATCH --partition=short",
+        "#SBATCH --cpus-per-task=2",
+        "#SBATCH --gres=gpu:1",
+        "--job \"$SLURM_ARRAY_TASK_ID\"",
+    ] {
+        assert!(script.contains(line), "{line} in\n{script}");
+    }
+    let cells = std::fs::read_to_string(sdir.join("cells.tsv")).unwrap();
+    let mut got: Vec<String> = cells
+        .lines()
+        .skip(1)
+        .map(|l| l.split('\t').skip(1).collect::<Vec<_>>().join(" "))
+        .collect();
+    got.sort();
+    let mut want: Vec<String> = ["ficl", "hf-tscl", "hf-noncl"]
+        .iter()
+        .flat_map(|m| [1, 2].map(|s| format!("{m} {s}")))
+        .collect();
+    want.sort();
+    assert_eq!(got, want, "one task per (method, seed)");
+    assert!(std::fs::read_to_string(sdir.join("report.sbatch"))
+        .unwrap()
+        .contains(" report "));
+    // What task 4 runs: its one cell, no report; the report then says what has not finished.
+    let task = cells.lines().nth(5).unwrap().to_string();
+    run_ok(
+        ficl()
+            .args(["compare", "--no-progress", "--job", "4", "--config"])
+            .arg(smoke())
+            .arg("--out")
+            .arg(tmp.path()),
+    );
+    let runs = run_dirs(&tmp.path().join("smoke/runs"));
+    assert_eq!(runs.len(), 1);
+    let method = task.split('\t').nth(1).unwrap();
+    assert!(runs[0]
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .starts_with(&format!("{method}__smoke__seed2__")));
+    assert!(!tmp.path().join("smoke/report.md").exists());
+    run_ok(ficl().arg("report").arg(tmp.path().join("smoke")));
+    let report = std::fs::read_to_string(tmp.path().join("smoke/report.md")).unwrap();
+    assert!(
+        report.contains("**1 of 6 cells (methods × seeds) have finished**"),
+        "{report}"
+    );
+    assert!(report.contains("not started: ficl seed 1"), "{report}");
+    let err = run_err(
+        ficl()
+            .args(["compare", "--no-progress", "--job", "6", "--config"])
+            .arg(smoke())
+            .arg("--out")
+            .arg(tmp.path()),
+    );
+    assert!(err.contains("--job 6 is out of range"), "{err}");
+}

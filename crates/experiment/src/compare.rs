@@ -26,7 +26,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use indicatif::MultiProgress;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{CostRegime, ExperimentConfig};
+use crate::config::{CostRegime, ExperimentConfig, SlurmSection};
 use crate::eval::{generalisation, vision_reliance, TaskSelection};
 use crate::load::load_compare;
 use crate::machine::Machine;
@@ -55,6 +55,9 @@ pub struct CompareOptions {
     pub resume: bool,
     /// Run only these methods (labels); empty: all. The report still covers every method.
     pub only: Vec<String>,
+    /// Run only this cell (an index into the seed-major cells after `only`), resuming or
+    /// starting it, and write no report: one Slurm array task.
+    pub job: Option<usize>,
     pub run: RunOptions,
 }
 
@@ -69,14 +72,28 @@ pub struct CompareManifest {
 }
 
 /// One cell of the comparison.
-struct Job {
-    method: String,
-    seed: u64,
-    config: ExperimentConfig,
+pub struct Job {
+    pub method: String,
+    pub seed: u64,
+    pub config: ExperimentConfig,
 }
 
-/// Runs the comparison; returns the comparison folder (holding `report.md`).
-pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
+/// A comparison's cells and what follows each run, resolved from its config and the options.
+pub struct ComparePlan {
+    pub name: String,
+    /// `<out>/<name>`.
+    pub dir: PathBuf,
+    /// Every method label in config order (the report's order), `--only` notwithstanding.
+    pub methods: Vec<String>,
+    pub seeds: Vec<u64>,
+    /// The cells to run, seed-major, after `--only`; `--job K` runs `jobs[K]`.
+    pub jobs: Vec<Job>,
+    pub slurm: SlurmSection,
+    post: PostRun,
+}
+
+/// Resolves `path` and `options` into the comparison's cells (nothing is written).
+pub fn plan(path: &Path, options: &CompareOptions) -> Result<ComparePlan> {
     let setup = load_compare(path, &options.sets)?;
     let name = setup.config.compare.name.clone();
     let seeds: Vec<u64> = match options.seeds {
@@ -84,33 +101,11 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         Some(n) => (1..=n as u64).collect(),
         None => setup.config.compare.seeds.clone(),
     };
-    let dir = options.out.join(&name);
-    let runs_dir = dir.join("runs");
-    if runs_dir.is_dir() && std::fs::read_dir(&runs_dir)?.next().is_some() && !options.resume {
-        bail!(
-            "{} already holds runs; pass --resume to continue it, or choose another --out",
-            dir.display()
-        );
-    }
-    std::fs::create_dir_all(&runs_dir)
-        .with_context(|| format!("while creating {}", runs_dir.display()))?;
     let methods: Vec<String> = setup
         .methods
         .iter()
         .map(|(_, c)| c.run.method.clone())
         .collect();
-    let manifest = CompareManifest {
-        name: name.clone(),
-        methods: methods.clone(),
-        seeds: seeds.clone(),
-        source: path.display().to_string(),
-        machine: Machine::current(),
-    };
-    write_atomic(
-        &dir.join("compare.json"),
-        serde_json::to_string_pretty(&manifest)?.as_bytes(),
-    )?;
-
     if let Some(unknown) = options.only.iter().find(|m| !methods.contains(m)) {
         bail!(
             "--only {unknown:?} is not a method of {} (methods: {})",
@@ -138,6 +133,69 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         vision_episodes: setup.config.compare.vision_episodes as usize,
         recost: setup.config.compare.recost.clone(),
     };
+    Ok(ComparePlan {
+        dir: options.out.join(&name),
+        name,
+        methods,
+        seeds,
+        jobs,
+        slurm: setup.config.slurm.clone(),
+        post,
+    })
+}
+
+/// Creates the comparison folder and writes `compare.json`; refuses a folder that already
+/// holds runs unless `resume`.
+pub fn prepare_dir(path: &Path, plan: &ComparePlan, resume: bool) -> Result<()> {
+    let runs_dir = plan.dir.join("runs");
+    if runs_dir.is_dir() && std::fs::read_dir(&runs_dir)?.next().is_some() && !resume {
+        bail!(
+            "{} already holds runs; pass --resume to continue it, or choose another --out",
+            plan.dir.display()
+        );
+    }
+    std::fs::create_dir_all(&runs_dir)
+        .with_context(|| format!("while creating {}", runs_dir.display()))?;
+    let manifest = CompareManifest {
+        name: plan.name.clone(),
+        methods: plan.methods.clone(),
+        seeds: plan.seeds.clone(),
+        source: path.display().to_string(),
+        machine: Machine::current(),
+    };
+    write_atomic(
+        &plan.dir.join("compare.json"),
+        serde_json::to_string_pretty(&manifest)?.as_bytes(),
+    )
+}
+
+/// Runs the comparison; returns the comparison folder (holding `report.md`). With
+/// `options.job = Some(k)`, only cell `k` runs (resumed or started as with `resume`) and no
+/// report is written: that is one task of a Slurm array (`crate::slurm`).
+pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
+    let mut plan = plan(path, options)?;
+    let resume = options.resume || options.job.is_some();
+    if let Some(k) = options.job {
+        if k >= plan.jobs.len() {
+            bail!(
+                "--job {k} is out of range: this comparison has {} runs (0..={})",
+                plan.jobs.len(),
+                plan.jobs.len().saturating_sub(1)
+            );
+        }
+        let job = plan.jobs.swap_remove(k);
+        plan.jobs = vec![job];
+    }
+    prepare_dir(path, &plan, resume)?;
+    let ComparePlan {
+        name,
+        dir,
+        methods,
+        jobs,
+        post,
+        ..
+    } = plan;
+    let runs_dir = dir.join("runs");
     let n_jobs = options.jobs.max(1);
     let queue = Arc::new(Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>()));
     let total = queue.lock().map(|q| q.len()).unwrap_or(0);
@@ -164,7 +222,7 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         );
         let mut run_options = options.run.clone();
         run_options.multi = multi.clone();
-        match run_one(&runs_dir, &name, job, &run_options, options.resume, &post) {
+        match run_one(&runs_dir, &name, job, &run_options, resume, &post) {
             Ok(()) => {}
             Err(e) => {
                 eprintln!("compare {name}: {e:#}");
@@ -184,8 +242,10 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
             }
         });
     }
-    let report = build_report(&dir, &methods).context("while writing the report")?;
-    eprintln!("compare {name}: report at {}", report.display());
+    if options.job.is_none() {
+        let report = build_report(&dir, &methods).context("while writing the report")?;
+        eprintln!("compare {name}: report at {}", report.display());
+    }
     let errors = errors.lock().map(|v| v.clone()).unwrap_or_default();
     if !errors.is_empty() {
         bail!(
@@ -218,7 +278,7 @@ fn existing_run(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Option<
 
 /// What follows a run's training: evaluations (0 episodes: skipped) and re-costed copies.
 #[derive(Clone)]
-struct PostRun {
+pub(crate) struct PostRun {
     generalisation_episodes: usize,
     vision_episodes: usize,
     /// Cost regimes to re-cost every cost-blind run under (`compare.recost`).

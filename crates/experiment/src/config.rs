@@ -434,6 +434,40 @@ pub struct CompareConfig {
     /// an `ExperimentConfig`, e.g. `[override.run.budget]`.
     #[serde(default, rename = "override")]
     pub overrides: toml::Table,
+    /// How `ficl compare --launcher slurm` asks for resources (`[slurm]`).
+    #[serde(default)]
+    pub slurm: SlurmSection,
+}
+
+/// `[slurm]`: the resources of one array task (one run) of `ficl compare --launcher slurm`;
+/// `ficl compare --slurm-*` flags override them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SlurmSection {
+    /// `--partition`; none: the cluster's default partition.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub partition: Option<String>,
+    /// `--time` per task, Slurm's format (`HH:MM:SS`, `D-HH:MM:SS`). Default 02:00:00.
+    pub time: String,
+    /// `--cpus-per-task`. Default 2.
+    pub cpus_per_task: u32,
+    /// `--mem` per task (e.g. `8G`). Default 8G.
+    pub mem: String,
+    /// Extra lines for the script's header, each written as `#SBATCH <line>` (e.g.
+    /// `"--gres=gpu:1"`, `"--account=myproject"`).
+    pub extra: Vec<String>,
+}
+
+impl Default for SlurmSection {
+    fn default() -> Self {
+        SlurmSection {
+            partition: None,
+            time: "02:00:00".into(),
+            cpus_per_task: 2,
+            mem: "8G".into(),
+            extra: Vec::new(),
+        }
+    }
 }
 
 /// `[compare]`.

@@ -52,7 +52,8 @@
 //! - [`eval`]: the generalisation matrix (`ficl eval`) and vision reliance; [`trajectory`]: the
 //!   evaluation episodes' paths (`trajectories.csv`) the report draws; [`top_down`]: those
 //!   paths as maps; [`video`]: `ficl eval --video`, episodes as an animated GIF.
-//! - [`compare`]: methods × seeds; [`recost`]: a cost-blind run under another cost regime.
+//! - [`compare`]: methods × seeds; [`slurm`]: the same as a Slurm job array; [`recost`]: a
+//!   cost-blind run under another cost regime.
 //! - [`stats`], [`report`], [`plots`], [`machine`]: mean ± 95% CI, `report.md`, PNG figures, and
 //!   the machine stamp every figure carries.
 
@@ -73,6 +74,7 @@ pub mod run_dir;
 pub mod run_logs;
 pub mod runner;
 pub mod scenario;
+pub mod slurm;
 pub mod stats;
 pub mod student;
 pub mod summary;

@@ -25,6 +25,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 
+use crate::compare::CompareManifest;
 use crate::machine::Machine;
 use crate::metrics::{
     read_evals, read_generalisation, read_iterations, read_teacher, read_vision, EvalRow, GenRow,
@@ -64,6 +65,8 @@ pub struct RunData {
     pub trajectories: Vec<TrajectoryRow>,
     /// ε_g of the run's drone config (`drone.reward.goal_radius`), m.
     pub goal_radius: f64,
+    /// Its summary says the budget was reached (not interrupted, not still running).
+    pub finished: bool,
     pub machine: Option<Machine>,
 }
 
@@ -160,6 +163,9 @@ impl RunData {
                 .and_then(|r| r.get("goal_radius"))
                 .and_then(|v| v.as_float())
                 .unwrap_or(DroneConfig::default().reward.goal_radius),
+            finished: summary
+                .as_ref()
+                .is_some_and(|s| s.stop_reason.starts_with("budget")),
             machine: summary.map(|s| s.machine),
         })
     }
@@ -360,10 +366,20 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
             dir.display()
         );
     }
-    let runs: Vec<RunData> = paths
+    let mut runs: Vec<RunData> = paths
         .iter()
         .map(|p| RunData::load(p))
         .collect::<Result<_>>()?;
+    let manifest: Option<CompareManifest> = std::fs::read_to_string(dir.join("compare.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let cells_md = match &manifest {
+        Some(m) => completeness(m, &mut runs),
+        None => String::new(),
+    };
+    if runs.is_empty() {
+        bail!("no finished runs under {} yet\n{cells_md}", dir.display());
+    }
     let groups = group(&runs, order);
     let machine = runs.iter().find_map(|r| r.machine.clone());
     let machine_line = match &machine {
@@ -406,6 +422,7 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         dir.display()
     )?;
 
+    md.push_str(&cells_md);
     writeln!(
         md,
         "## Headline: interquartile means with bootstrap intervals\n"
@@ -711,6 +728,50 @@ fn vision_section(md: &mut String, groups: &[(String, Vec<&RunData>)]) -> Result
         }
     }
     Ok(())
+}
+
+/// Which cells (method × seed) of the comparison `manifest` have finished: unfinished runs of
+/// its methods are taken out of `runs` (a half-done comparison reports what has finished), and
+/// the section listing what has not is returned (empty when every cell has finished).
+fn completeness(manifest: &CompareManifest, runs: &mut Vec<RunData>) -> String {
+    let mut unfinished: Vec<String> = Vec::new();
+    runs.retain(|r| {
+        let keep = r.finished || !manifest.methods.contains(&r.method);
+        if !keep {
+            unfinished.push(format!("{} seed {}", r.method, r.seed));
+        }
+        keep
+    });
+    let mut missing: Vec<String> = Vec::new();
+    let mut total = 0;
+    for m in &manifest.methods {
+        for &seed in &manifest.seeds {
+            total += 1;
+            let done = runs.iter().any(|r| &r.method == m && r.seed == seed);
+            let cell = format!("{m} seed {seed}");
+            if !done && !unfinished.contains(&cell) {
+                missing.push(cell);
+            }
+        }
+    }
+    if unfinished.is_empty() && missing.is_empty() {
+        return String::new();
+    }
+    let finished = total - unfinished.len() - missing.len();
+    let mut md = format!(
+        "## Completeness\n\n**{finished} of {total} cells (methods × seeds) have finished**; the tables and figures below use those only.\n\n"
+    );
+    if !unfinished.is_empty() {
+        md.push_str(&format!(
+            "- started, not finished (running, interrupted or failed): {}\n",
+            unfinished.join(", ")
+        ));
+    }
+    if !missing.is_empty() {
+        md.push_str(&format!("- not started: {}\n", missing.join(", ")));
+    }
+    md.push('\n');
+    md
 }
 
 /// "Where do the best runs fly?": a top-down map of each method's best run (highest best
