@@ -3,7 +3,7 @@
 //! (TOML bodies of the `[network]` / `[ppo]` tables; `impala` for the IMPALA encoder).
 
 use ficl_agent::bench::{learner_throughput, time_network};
-use ficl_agent::{NetworkConfig, ObsSpec, PpoConfig};
+use ficl_agent::{ComputeDevice, NetworkConfig, ObsSpec, PpoConfig};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -20,10 +20,10 @@ fn main() {
         vector_len: 8,
         image: Some((size, size)),
     };
-    let t = time_network(&net, spec, 4, 12, 8).unwrap();
+    let t = time_network(&net, spec, 4, 12, 8, ComputeDevice::Cpu).unwrap();
     println!("{t:?}");
     if net_arg != "impala" {
-        let l = learner_throughput(&net, &ppo, spec, 4, 16, 64, 2).unwrap();
+        let l = learner_throughput(&net, &ppo, spec, 4, 16, 64, 2, ComputeDevice::Cpu).unwrap();
         println!("learner: {l:?}");
     }
 }

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use ficl_core::env::ObsSpec;
 
-use crate::agent::Agent;
+use crate::agent::{Agent, ComputeDevice};
 use crate::config::{NetworkConfig, PpoConfig};
 use crate::error::AgentError;
 use crate::rollout::{Rollout, Transition};
@@ -109,6 +109,7 @@ pub fn time_network(
     action_dim: usize,
     reps: usize,
     envs_batch: usize,
+    device: ComputeDevice,
 ) -> Result<NetworkTimings, AgentError> {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let ppo = PpoConfig {
@@ -116,7 +117,7 @@ pub fn time_network(
         minibatch_size: 64,
         ..Default::default()
     };
-    let mut agent = Agent::new(network, &ppo, spec, action_dim, 0)?;
+    let mut agent = Agent::new_on(network, &ppo, spec, action_dim, 0, device)?;
     let (v1, i1) = random_obs(spec, 1, &mut rng);
     let infer_b1_ms = median_ms(3, reps * 4, || agent.act(&v1, &i1, 1, false).map(|_| ()))?;
     let eb = envs_batch.max(1);
@@ -164,9 +165,10 @@ pub fn learner_throughput(
     num_envs: usize,
     steps_per_env: usize,
     iterations: usize,
+    device: ComputeDevice,
 ) -> Result<LearnerThroughput, AgentError> {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let mut agent = Agent::new(network, ppo, spec, action_dim, 1)?;
+    let mut agent = Agent::new_on(network, ppo, spec, action_dim, 1, device)?;
     let (mut rollout_s, mut update_s) = (0.0, 0.0);
     for it in 0..=iterations {
         let t = Instant::now();

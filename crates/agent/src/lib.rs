@@ -59,6 +59,7 @@ pub mod network;
 pub mod normalize;
 pub mod ppo;
 pub mod rollout;
+mod wgpu_checks;
 
 pub use agent::{ActOutput, Agent, AgentConfig, ComputeDevice};
 pub use config::{

@@ -37,3 +37,18 @@ fn bench_agent_prints_figures_and_summary_lines() {
         .unwrap();
     assert!(rate > 0.0);
 }
+
+#[cfg(not(feature = "wgpu"))]
+#[test]
+fn bench_agent_on_a_backend_not_compiled_in_names_the_feature() {
+    let out = Command::new(env!("CARGO_BIN_EXE_ficl"))
+        .args(["bench", "agent", "--size", "16", "--reps", "1", "--device", "wgpu"])
+        .output()
+        .expect("run ficl");
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("Wgpu is not compiled in") && stderr.contains("cargo feature"),
+        "{stderr}"
+    );
+}

@@ -513,7 +513,7 @@ impl<E: Env> VecEnv<E> {
         let timing = self.timing;
         let results: Result<(), VecEnvError> = if self.pool.current_num_threads() == 1 {
             // One thread: step on the calling thread, sparing the hand-off to a pool thread and
-            // back on every step (significant next to physics-only steps of ~50 ns).
+            // back on every step, which costs more than a physics-only step (benches/README.md).
             (0..self.slots.len()).try_for_each(|i| {
                 let buffers = SlotBuffers {
                     action: &actions[i * al..(i + 1) * al],

@@ -291,10 +291,9 @@ pub struct FixedCost {
 
 impl FixedCost {
     /// The `thesis` cost regime: the thesis' sampling costs per step (LF1 0.007, LF2 0.015,
-    /// HF 0.035 s, SPEC §7) and an update cost of 1.25 ms per trained sample, about what this
-    /// project's PPO update takes on the 2-core dev CPU at 64×64, kept because the thesis states
-    /// no learner cost. Sampling then dominates, as it did in the thesis and as the measured
-    /// regime of a fast renderer does not. The figures behind it: docs/cost-regimes.md.
+    /// HF 0.035 s, SPEC §7) and an update cost of 1.25 ms per trained sample (the thesis states
+    /// no learner cost; docs/cost-regimes.md gives the measurement behind the figure). Sampling
+    /// then dominates, as it did in the thesis and as it does not with this fast renderer.
     pub fn thesis() -> FixedCost {
         let sample = [("LF1", 0.007), ("LF2", 0.015), ("HF", 0.035)];
         FixedCost {

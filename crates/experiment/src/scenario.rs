@@ -2,8 +2,10 @@
 //! environments of `ficl_drone::Scenario` (curriculum → drone tasks → environments with forest
 //! cameras, which lives in ficl-drone so it can be built without the learner).
 //!
-//! This file adapts that to the runner's types (`EnvFactory`, `RunSetup`, `anyhow` errors). It
-//! is the experiment crate's only drone-specific file.
+//! This file adapts that to the runner's types (`EnvFactory`, `RunSetup`, `anyhow` errors): the
+//! runner, rollout, compare and report code stay generic over `Env`. The other drone-specific
+//! files are the ones that read a drone's state or camera: `eval` (checkpoints of drone runs),
+//! `trajectory` and `video`.
 
 use anyhow::{anyhow, Result};
 use ficl_core::curriculum::Curriculum;

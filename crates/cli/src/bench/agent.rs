@@ -1,4 +1,4 @@
-//! `ficl bench agent`: the student's cost on the CPU — inference ms at batch 1, at the number
+//! `ficl bench agent`: the student's cost on the CPU (or, with `--device`, a GPU) — inference ms at batch 1, at the number
 //! of environments of a default run (`--batch`, 8 as in configs/base.toml) and at 16, and PPO
 //! train ms per minibatch of 64 for the default and the IMPALA networks (beside their MFLOP per
 //! frame), then end-to-end learner throughput of the default network: batched rollout inference
@@ -9,7 +9,7 @@
 
 use anyhow::{anyhow, Result};
 use ficl_agent::bench::{learner_throughput, time_network};
-use ficl_agent::{NetworkConfig, ObsSpec, PpoConfig};
+use ficl_agent::{ComputeDevice, NetworkConfig, ObsSpec, PpoConfig};
 use ficl_drone::{ACTION_LEN, OBS_LEN};
 
 #[derive(clap::Args)]
@@ -35,6 +35,36 @@ pub struct BenchAgentArgs {
     /// Skip the (slow) IMPALA network timings.
     #[arg(long)]
     skip_impala: bool,
+    /// Where the network runs: flex (burn's CPU backend), wgpu or cuda (each needs ficl built
+    /// with that cargo feature).
+    #[arg(long, value_enum, default_value_t = Device::Flex)]
+    device: Device,
+}
+
+/// `--device`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Device {
+    Flex,
+    Wgpu,
+    Cuda,
+}
+
+impl Device {
+    fn compute(self) -> ComputeDevice {
+        match self {
+            Device::Flex => ComputeDevice::Cpu,
+            Device::Wgpu => ComputeDevice::Wgpu,
+            Device::Cuda => ComputeDevice::Cuda,
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Device::Flex => "burn flex CPU",
+            Device::Wgpu => "burn wgpu (default adapter)",
+            Device::Cuda => "burn cuda (device 0)",
+        }
+    }
 }
 
 pub fn run(args: BenchAgentArgs) -> Result<()> {
@@ -42,11 +72,14 @@ pub fn run(args: BenchAgentArgs) -> Result<()> {
         vector_len: OBS_LEN,
         image: Some((args.size, args.size)),
     };
+    let device = args.device.compute();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
-        "ficl-agent at {0}×{0} RGB + {OBS_LEN} state values, {ACTION_LEN} actions; burn flex CPU, \
+        "ficl-agent at {0}×{0} RGB + {OBS_LEN} state values, {ACTION_LEN} actions; {2}, \
          {cores} cores (shared machines are noisy); medians of {1} runs",
-        args.size, args.reps
+        args.size,
+        args.reps,
+        args.device.describe()
     );
     println!(
         "{:<8} {:>11} {:>9} {:>12} {:>12} {:>13} {:>13}",
@@ -64,7 +97,7 @@ pub fn run(args: BenchAgentArgs) -> Result<()> {
     }
     let mut default_train = 0.0;
     for (name, net) in &nets {
-        let t = time_network(net, spec, ACTION_LEN, args.reps, args.batch)
+        let t = time_network(net, spec, ACTION_LEN, args.reps, args.batch, device)
             .map_err(|e| anyhow!("{name}: {e}"))?;
         println!(
             "{:<8} {:>11.2} {:>9} {:>12.2} {:>12.2} {:>13.2} {:>13.1}",
@@ -89,6 +122,7 @@ pub fn run(args: BenchAgentArgs) -> Result<()> {
         args.envs,
         args.steps,
         args.iterations,
+        device,
     )
     .map_err(|e| anyhow!("learner: {e}"))?;
     println!(
