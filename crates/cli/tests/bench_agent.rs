@@ -42,7 +42,9 @@ fn bench_agent_prints_figures_and_summary_lines() {
 #[test]
 fn bench_agent_on_a_backend_not_compiled_in_names_the_feature() {
     let out = Command::new(env!("CARGO_BIN_EXE_ficl"))
-        .args(["bench", "agent", "--size", "16", "--reps", "1", "--device", "wgpu"])
+        .args([
+            "bench", "agent", "--size", "16", "--reps", "1", "--device", "wgpu",
+        ])
         .output()
         .expect("run ficl");
     assert!(!out.status.success());

@@ -7,7 +7,7 @@
 //! "LF2", "HF"]`, or `["HF"]` for an HF-only curriculum). The image size comes from the caller
 //! (the drone config's `[drone.image]`), so there is one source of truth for it.
 
-use ficl_render::{Camera as View, FidelityProfile, Renderer, Scene};
+use ficl_render::{FidelityProfile, Pinhole, Renderer, Scene};
 use serde::{Deserialize, Serialize};
 
 use crate::camera::Camera;
@@ -202,7 +202,7 @@ impl Camera for ForestCamera {
     }
 
     fn render(&mut self, position: [f32; 3], pitch: f32, yaw: f32, out: &mut [u8]) {
-        let view = View {
+        let view = Pinhole {
             position,
             yaw,
             pitch,
@@ -223,6 +223,34 @@ mod tests {
 
     const N: usize = 64;
     const GOAL: [f32; 3] = [45.0, 0.0, 0.0];
+
+    /// FNV-1a over the bytes: a short fingerprint of an image.
+    fn fingerprint(bytes: &[u8]) -> u64 {
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+        })
+    }
+
+    /// The shipped levels' images, pinned: the renderer is pure f32 arithmetic without
+    /// platform-dependent kernels, so the same config gives the same bytes on any x86-64
+    /// machine. A change to how levels are configured must not move a pixel.
+    #[test]
+    fn shipped_levels_render_byte_identical_images() {
+        let want: [(&str, u64); 3] = [
+            ("LF1", 5540642324664328195),
+            ("LF2", 11996104354963008560),
+            ("HF", 2064512219320473558),
+        ];
+        let mut got = Vec::new();
+        for (name, _) in want {
+            let mut cam = ForestCamera::new(&RenderConfig::default(), N, N, &[name]).unwrap();
+            cam.reset(3, [40.0, 0.0, 0.0], 0);
+            let a = view(&mut cam, [25.0, 0.0, 2.0], -0.1, 0.0);
+            let b = view(&mut cam, [10.0, 4.0, 6.0], -0.3, 0.2);
+            got.push((name, fingerprint(&a) ^ fingerprint(&b).rotate_left(1)));
+        }
+        assert_eq!(got, want, "rendered fingerprints");
+    }
 
     fn camera(size: usize) -> ForestCamera {
         ForestCamera::new(&RenderConfig::default(), size, size, &FIDELITY_NAMES).unwrap()

@@ -1,12 +1,12 @@
 //! ficl-render: a small deterministic CPU ray caster for wide, flat outdoor scenes.
 //!
 //! It draws a [`Scene`] (sky, ground plane, sun and primitives — spheres, vertical cylinders and
-//! cones, boxes) seen by a pinhole [`Camera`] at a [`FidelityProfile`] into a caller-owned RGB u8
+//! cones, boxes) seen by a [`Pinhole`] camera at a [`FidelityProfile`] into a caller-owned RGB u8
 //! buffer. It knows nothing about drones or what the scene means, does no IO, and is pure: the
 //! same scene, camera and profile give byte-identical images.
 //!
 //! ```
-//! use ficl_render::{Camera, Environment, FidelityProfile, Material, Primitive, Renderer, Scene, Shape};
+//! use ficl_render::{Environment, FidelityProfile, Material, Pinhole, Primitive, Renderer, Scene, Shape};
 //!
 //! let mut scene = Scene::new(Environment::default(), 8.0);
 //! scene.push(Primitive::always(
@@ -14,7 +14,7 @@
 //!     Material::plain([0.1, 0.4, 0.1]),
 //! ));
 //! scene.build();
-//! let camera = Camera { position: [0.0, 0.0, 1.5], yaw: 0.0, pitch: 0.0, fov_x_deg: 60.0 };
+//! let camera = Pinhole { position: [0.0, 0.0, 1.5], yaw: 0.0, pitch: 0.0, fov_x_deg: 60.0 };
 //! let mut image = vec![0u8; 32 * 32 * 3];
 //! Renderer::new().render(&scene, &camera, &FidelityProfile::hf(), 32, 32, &mut image);
 //! ```
@@ -29,8 +29,8 @@
 //! resolution at low fidelity. Rendering allocates nothing after the first frame of a given
 //! size (the shadow map: after the first frame of a scene). `ficl bench render` measures it.
 
-pub mod camera;
 pub mod math;
+pub mod pinhole;
 pub mod primitive;
 pub mod profile;
 pub mod render;
@@ -41,7 +41,7 @@ mod sun;
 mod test_scenes;
 mod view;
 
-pub use camera::Camera;
+pub use pinhole::Pinhole;
 pub use primitive::{Material, Pattern, Primitive, Shape};
 pub use profile::{FidelityProfile, ProfileError, Shading, Upsample};
 pub use render::Renderer;

@@ -10,8 +10,8 @@
 //! never on which frames were rendered before (the shadow map stores values that do not depend
 //! on the order they were filled in).
 
-use crate::camera::{Basis, Camera};
 use crate::math::{mix, value_noise, V3};
+use crate::pinhole::{Basis, Pinhole};
 use crate::primitive::{normal, Part, Pattern, Shape};
 use crate::profile::{FidelityProfile, Shading, Upsample};
 use crate::scene::Scene;
@@ -52,7 +52,7 @@ impl Renderer {
     pub fn render(
         &mut self,
         scene: &Scene,
-        camera: &Camera,
+        camera: &Pinhole,
         profile: &FidelityProfile,
         height: usize,
         width: usize,
@@ -369,8 +369,8 @@ mod tests {
         }
     }
 
-    fn cam(pitch: f32) -> Camera {
-        Camera {
+    fn cam(pitch: f32) -> Pinhole {
+        Pinhole {
             position: [0.0, 0.0, 0.0],
             yaw: 0.0,
             pitch,

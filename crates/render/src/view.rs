@@ -292,8 +292,8 @@ impl ViewBins {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::Camera;
     use crate::math::hash32;
+    use crate::pinhole::Pinhole;
     use crate::scene::Environment;
     use crate::test_scenes::push_random_shapes;
 
@@ -312,7 +312,7 @@ mod tests {
         let mut checked = 0;
         for c in 0..40u32 {
             let h = hash32(c + 99);
-            let cam = Camera {
+            let cam = Pinhole {
                 position: [
                     (h % 1000) as f32 * 0.2 - 100.0,
                     ((h >> 10) % 1000) as f32 * 0.2 - 100.0,
@@ -356,7 +356,7 @@ mod tests {
     fn frames_looking_straight_up_or_down_fall_back_to_the_grid() {
         let s = scene();
         let mut bins = ViewBins::default();
-        let cam = Camera {
+        let cam = Pinhole {
             position: [0.0, 0.0, 0.5],
             yaw: 0.3,
             pitch: -std::f32::consts::FRAC_PI_2,

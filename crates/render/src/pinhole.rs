@@ -8,7 +8,7 @@ use crate::math::V3;
 
 /// A pinhole camera in world axes (z up).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Camera {
+pub struct Pinhole {
     pub position: [f32; 3],
     /// Rotation about +z from +x, radians.
     pub yaw: f32,
@@ -28,7 +28,7 @@ pub struct Basis {
     pub up: V3,
 }
 
-impl Camera {
+impl Pinhole {
     /// The view basis for an image of `height × width`; non-finite inputs are replaced by zeros
     /// (and the FOV by 60°) so a broken pose still renders something defined.
     pub fn basis(&self, height: usize, width: usize) -> Basis {
@@ -68,7 +68,7 @@ mod tests {
 
     #[test]
     fn yaw_zero_looks_along_x_with_y_to_the_left() {
-        let b = Camera {
+        let b = Pinhole {
             position: [0.0; 3],
             yaw: 0.0,
             pitch: 0.0,
@@ -83,7 +83,7 @@ mod tests {
 
     #[test]
     fn positive_pitch_looks_up_and_yaw_turns_left() {
-        let b = Camera {
+        let b = Pinhole {
             position: [0.0; 3],
             yaw: std::f32::consts::FRAC_PI_2,
             pitch: 0.5,
@@ -98,7 +98,7 @@ mod tests {
 
     #[test]
     fn non_finite_pose_gives_a_finite_basis() {
-        let b = Camera {
+        let b = Pinhole {
             position: [f32::NAN, 1.0, f32::INFINITY],
             yaw: f32::NAN,
             pitch: 9.0,
