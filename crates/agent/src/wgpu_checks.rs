@@ -43,7 +43,7 @@ fn network() -> NetworkConfig {
 
 fn ppo() -> PpoConfig {
     PpoConfig {
-        epochs: 1,
+        update_epochs: 1,
         minibatch_size: 2 * N,
         ..PpoConfig::default()
     }
@@ -105,7 +105,7 @@ impl ModuleVisitor for Flatten<'_> {
             None => param.val(),
         };
         self.out
-            .push(t.into_data().convert::<f32>().to_vec::<f32>().unwrap());
+            .push(t.into_data().convert::<f32>().try_to_vec::<f32>().unwrap());
     }
 }
 

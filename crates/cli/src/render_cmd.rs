@@ -1,6 +1,6 @@
 //! `ficl render`: camera views of the drone scenario written to PNG, for figures and debugging.
 //!
-//! Without `--fidelity` it writes a gallery: the three fidelity levels LF1, LF2, HF side by side
+//! Without `--fidelity` it writes a gallery: every fidelity level of the render config side by side (LF1, LF2, HF shipped)
 //! (left to right), the top row from the start pose, the bottom row from 15 m in front of the
 //! worker facing it. With `--fidelity` it writes one view from `--pose`. The goal and forest come
 //! from the episode that `--seed` samples for `--difficulty` (the goal can be overridden). PNG
@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use ficl_drone::{Camera, DroneConfig, EpisodeParams, ForestCamera, RenderConfig, FIDELITY_NAMES};
+use ficl_drone::{Camera, DroneConfig, EpisodeParams, ForestCamera, RenderConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -144,17 +144,18 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
 
     // Gallery: 3 columns (LF1, LF2, HF) × 2 rows (start pose; 15 m in front of the worker).
     let gap = 2;
-    let (cols, rows) = (FIDELITY_NAMES.len(), 2);
+    let names = render.level_names();
+    let (cols, rows) = (names.len(), 2);
     let width = cols * n + (cols - 1) * gap;
     let height = rows * n + (rows - 1) * gap;
     let mut canvas = vec![255u8; width * height * 3];
-    let mut camera = ForestCamera::new(&render, n, n, &FIDELITY_NAMES)?;
+    let mut camera = ForestCamera::new(&render, n, n, &names)?;
     let mut tile = vec![0u8; n * n * 3];
     let poses = [
         ([0.0, 0.0, 0.0], 0.0),
         ([goal[0] - 15.0, goal[1], goal[2]], 0.0),
     ];
-    for (col, _) in FIDELITY_NAMES.iter().enumerate() {
+    for col in 0..names.len() {
         camera.reset(params.scene_seed, goal, col);
         for (row, (position, yaw)) in poses.iter().enumerate() {
             camera.render(*position, 0.0, *yaw, &mut tile);

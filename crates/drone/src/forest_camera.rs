@@ -12,28 +12,62 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::Camera;
 use crate::config::ConfigError;
+use crate::levels::FidelityLevels;
 use crate::scene::{build_forest, ForestConfig};
 
 /// Camera and rendering settings. Embedded as the experiment's `[render]` table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(try_from = "RenderToml")]
 pub struct RenderConfig {
     /// Horizontal (= vertical, for square images) field of view, degrees, in [10, 150]
     /// (default 60; ours: ±30° covers the goal spread of every difficulty from the start,
     /// ±18.4° at near, and keeps the worker ~7 px tall at 15 m in a 64 × 64 image).
     pub fov_deg: f32,
-    /// Low fidelity 1 (default: `FidelityProfile::lf1`; a partial `[render.lf1]` table overrides
-    /// only the fields it names).
-    #[serde(deserialize_with = "lf1_over")]
-    pub lf1: FidelityProfile,
-    /// Low fidelity 2 (default: `FidelityProfile::lf2`; partial tables as for `lf1`).
-    #[serde(deserialize_with = "lf2_over")]
-    pub lf2: FidelityProfile,
-    /// High fidelity (default: `FidelityProfile::hf`; partial tables as for `lf1`).
-    #[serde(deserialize_with = "hf_over")]
-    pub hf: FidelityProfile,
+    /// The fidelity levels by name (`[render.levels.<name>]`, see [`FidelityLevels`]): LF1, LF2
+    /// and HF ship; a partial table overrides only the fields it names; a new name adds a level.
+    pub levels: FidelityLevels,
     /// Forest layout and ground height.
     pub forest: ForestConfig,
+}
+
+/// `[render]` as written: the current layout, and the old one (`[render.lf1]`, `[render.lf2]`,
+/// `[render.hf]`) that run directories written before fidelity levels were data still hold.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RenderToml {
+    fov_deg: Option<f32>,
+    levels: Option<FidelityLevels>,
+    #[serde(default, deserialize_with = "lf1_over")]
+    lf1: Option<FidelityProfile>,
+    #[serde(default, deserialize_with = "lf2_over")]
+    lf2: Option<FidelityProfile>,
+    #[serde(default, deserialize_with = "hf_over")]
+    hf: Option<FidelityProfile>,
+    forest: Option<ForestConfig>,
+}
+
+impl TryFrom<RenderToml> for RenderConfig {
+    type Error = String;
+    fn try_from(t: RenderToml) -> Result<Self, String> {
+        let d = RenderConfig::default();
+        let legacy = [("LF1", t.lf1), ("LF2", t.lf2), ("HF", t.hf)];
+        if t.levels.is_some() && legacy.iter().any(|(_, p)| p.is_some()) {
+            return Err("render.lf1, render.lf2 and render.hf are the old names of \
+                        render.levels.LF1, .LF2 and .HF: give the levels in one of the two forms"
+                .into());
+        }
+        let mut levels = t.levels.unwrap_or(d.levels);
+        for (name, p) in legacy {
+            if let Some(p) = p {
+                levels.set(name, p);
+            }
+        }
+        Ok(RenderConfig {
+            fov_deg: t.fov_deg.unwrap_or(d.fov_deg),
+            levels,
+            forest: t.forest.unwrap_or(d.forest),
+        })
+    }
 }
 
 /// The one colour of a blanked camera (SPEC §8.5): the sky's horizon colour, as the renderer
@@ -48,28 +82,23 @@ impl Default for RenderConfig {
     fn default() -> Self {
         Self {
             fov_deg: 60.0,
-            lf1: FidelityProfile::lf1(),
-            lf2: FidelityProfile::lf2(),
-            hf: FidelityProfile::hf(),
+            levels: FidelityLevels::default(),
             forest: ForestConfig::default(),
         }
     }
 }
 
-fn lf1_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<FidelityProfile, D::Error> {
-    FidelityProfile::deserialize_over(FidelityProfile::lf1(), d)
+fn lf1_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<FidelityProfile>, D::Error> {
+    FidelityProfile::deserialize_over(FidelityProfile::lf1(), d).map(Some)
 }
 
-fn lf2_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<FidelityProfile, D::Error> {
-    FidelityProfile::deserialize_over(FidelityProfile::lf2(), d)
+fn lf2_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<FidelityProfile>, D::Error> {
+    FidelityProfile::deserialize_over(FidelityProfile::lf2(), d).map(Some)
 }
 
-fn hf_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<FidelityProfile, D::Error> {
-    FidelityProfile::deserialize_over(FidelityProfile::hf(), d)
+fn hf_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<FidelityProfile>, D::Error> {
+    FidelityProfile::deserialize_over(FidelityProfile::hf(), d).map(Some)
 }
-
-/// The fidelity level names a `RenderConfig` defines, lowest first.
-pub const FIDELITY_NAMES: [&str; 3] = ["LF1", "LF2", "HF"];
 
 impl RenderConfig {
     /// Range checks; field paths start with `render.`.
@@ -80,21 +109,21 @@ impl RenderConfig {
                 self.fov_deg
             )));
         }
-        for (name, p) in [("lf1", &self.lf1), ("lf2", &self.lf2), ("hf", &self.hf)] {
-            p.validate(&format!("render.{name}"))
+        for (name, p) in self.levels.iter() {
+            p.validate(&format!("render.levels.{name}"))
                 .map_err(|e| ConfigError(e.to_string()))?;
         }
         self.forest.validate("render.forest")
     }
 
-    /// The profile named `name` (`LF1`, `LF2`, `HF`; case-insensitive).
+    /// The profile of fidelity level `name` (case-insensitive).
     pub fn profile(&self, name: &str) -> Option<FidelityProfile> {
-        match name.to_ascii_uppercase().as_str() {
-            "LF1" => Some(self.lf1),
-            "LF2" => Some(self.lf2),
-            "HF" => Some(self.hf),
-            _ => None,
-        }
+        self.levels.get(name).copied()
+    }
+
+    /// The fidelity level names, in order (cheapest first for the shipped ones).
+    pub fn level_names(&self) -> Vec<String> {
+        self.levels.names()
     }
 
     /// Profiles for a curriculum's fidelity names, in order: index `i` is fidelity index `i`.
@@ -110,8 +139,9 @@ impl RenderConfig {
             .map(|n| {
                 self.profile(n.as_ref()).ok_or_else(|| {
                     ConfigError(format!(
-                        "unknown fidelity level {:?} (expected one of LF1, LF2, HF)",
-                        n.as_ref()
+                        "unknown fidelity level {:?} (render.levels has {})",
+                        n.as_ref(),
+                        self.level_names().join(", ")
                     ))
                 })
             })
@@ -253,7 +283,8 @@ mod tests {
     }
 
     fn camera(size: usize) -> ForestCamera {
-        ForestCamera::new(&RenderConfig::default(), size, size, &FIDELITY_NAMES).unwrap()
+        let config = RenderConfig::default();
+        ForestCamera::new(&config, size, size, &config.level_names()).unwrap()
     }
 
     fn view(cam: &mut ForestCamera, position: [f32; 3], pitch: f32, yaw: f32) -> Vec<u8> {
@@ -404,38 +435,45 @@ mod tests {
         let cfg = RenderConfig::default();
         let mut cam = ForestCamera::new(&cfg, 8, 8, &["HF"]).unwrap();
         cam.reset(1, GOAL, 0);
-        assert_eq!(*cam.profile(), cfg.hf);
+        assert_eq!(Some(*cam.profile()), cfg.profile("HF"));
         assert!(ForestCamera::new(&cfg, 8, 8, &["LF3"])
             .unwrap_err()
             .to_string()
             .contains("LF3"));
         assert!(ForestCamera::new(&cfg, 0, 8, &["HF"]).is_err());
-        let factory = ForestCamera::factory(&cfg, 6, 5, &FIDELITY_NAMES).unwrap();
+        let factory = ForestCamera::factory(&cfg, 6, 5, &cfg.level_names()).unwrap();
         assert_eq!(factory(3).size(), (6, 5));
     }
 
     #[test]
     fn render_config_toml_overrides_and_validation() {
         let cfg: RenderConfig = toml::from_str(
-            "fov_deg = 75.0\n[lf1]\ndraw_distance = 90.0\n[forest]\nground_z = -2.0",
+            "fov_deg = 75.0\n[levels.lf1]\ndraw_distance = 90.0\n[forest]\nground_z = -2.0",
         )
         .unwrap();
         assert_eq!(cfg.fov_deg, 75.0);
-        assert_eq!(
-            cfg.lf1,
-            FidelityProfile {
-                draw_distance: 90.0,
-                ..FidelityProfile::lf1()
-            }
-        );
-        assert_eq!(cfg.lf2, FidelityProfile::lf2());
+        let lf1 = FidelityProfile {
+            draw_distance: 90.0,
+            ..FidelityProfile::lf1()
+        };
+        assert_eq!(cfg.profile("LF1"), Some(lf1));
+        assert_eq!(cfg.profile("LF2"), Some(FidelityProfile::lf2()));
         assert_eq!(cfg.forest.ground_z, -2.0);
         cfg.validate().unwrap();
+        // The old layout of run directories written before levels were data.
+        let old: RenderConfig = toml::from_str("[lf1]\ndraw_distance = 90.0").unwrap();
+        assert_eq!(old.profile("LF1"), Some(lf1));
+        assert_eq!(old.level_names(), ["LF1", "LF2", "HF"]);
+        let both = toml::from_str::<RenderConfig>("[lf1]\n[levels.LF2]").unwrap_err();
+        assert!(both.to_string().contains("old names"), "{both}");
+        // A config written out reads back the same.
+        let back: RenderConfig = toml::from_str(&toml::to_string(&cfg).unwrap()).unwrap();
+        assert_eq!(back, cfg);
         assert!(toml::from_str::<RenderConfig>("fov = 75.0").is_err());
-        let bad: RenderConfig = toml::from_str("[hf]\nresolution_scale = 2.0").unwrap();
+        let bad: RenderConfig = toml::from_str("[levels.HF]\nresolution_scale = 2.0").unwrap();
         assert_eq!(
             bad.validate().unwrap_err().to_string(),
-            "render.hf.resolution_scale must be in (0, 1] (got 2)"
+            "render.levels.HF.resolution_scale must be in (0, 1] (got 2)"
         );
         let bad = RenderConfig {
             fov_deg: 200.0,
@@ -446,6 +484,20 @@ mod tests {
             .unwrap_err()
             .to_string()
             .starts_with("render.fov_deg"));
+    }
+
+    #[test]
+    fn a_fourth_level_is_config_only() {
+        let cfg: RenderConfig =
+            toml::from_str("[levels.MF]\nshadows = false\nresolution_scale = 0.8").unwrap();
+        assert_eq!(cfg.level_names(), ["LF1", "LF2", "HF", "MF"]);
+        let mut cam = ForestCamera::new(&cfg, 16, 16, &["LF1", "MF"]).unwrap();
+        cam.reset(1, GOAL, 1);
+        assert!(!cam.profile().shadows);
+        let e = ForestCamera::new(&cfg, 16, 16, &["XF"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("render.levels has LF1, LF2, HF, MF"), "{e}");
     }
 
     #[test]
@@ -472,7 +524,7 @@ mod tests {
             })
             .collect();
         let factory =
-            ForestCamera::factory(&RenderConfig::default(), 24, 24, &FIDELITY_NAMES).unwrap();
+            ForestCamera::factory(&RenderConfig::default(), 24, 24, &["LF1", "LF2", "HF"]).unwrap();
         let mut envs = DroneEnv::many(&DroneConfig::default(), &tasks, 2, Some(&factory)).unwrap();
         let mut obs = [0.0f32; OBS_LEN];
         let mut images = Vec::new();

@@ -22,8 +22,8 @@
 //!
 //! Modules (an episode uses them in this order): [`config`] (constants), [`episode`] (goal,
 //! offsets, Tmax per episode), [`dynamics`] (eq. 4.3–4.11), [`camera`] (the image seam), [`env`]
-//! (reward, termination, observation: the `Env` impl); then [`forest_camera`] and [`scene`] (the
-//! camera ficl-render draws) and [`scenario`] (a curriculum's environments with those cameras).
+//! (reward, termination, observation: the `Env` impl); then [`forest_camera`], [`levels`] and [`scene`]
+//! (the camera ficl-render draws, its fidelity levels as data) and [`scenario`] (a curriculum's environments with those cameras).
 
 pub mod camera;
 pub mod config;
@@ -31,6 +31,7 @@ pub mod dynamics;
 pub mod env;
 pub mod episode;
 pub mod forest_camera;
+pub mod levels;
 pub mod scenario;
 pub mod scene;
 
@@ -39,6 +40,7 @@ pub use config::{ConfigError, DifficultyLevel, DroneConfig};
 pub use dynamics::{DroneState, Dynamics};
 pub use env::{DroneEnv, ACTION_LEN, OBS_LEN};
 pub use episode::{time_limit, EpisodeParams};
-pub use forest_camera::{blank_sky_rgb, ForestCamera, RenderConfig, FIDELITY_NAMES};
+pub use forest_camera::{blank_sky_rgb, ForestCamera, RenderConfig};
+pub use levels::FidelityLevels;
 pub use scenario::Scenario;
 pub use scene::{build_forest, ForestConfig};

@@ -27,7 +27,7 @@ use ficl_core::Task;
 
 use crate::config::{ConfigError, DroneConfig};
 use crate::env::{DroneEnv, OBS_LEN};
-use crate::forest_camera::{ForestCamera, RenderConfig, FIDELITY_NAMES};
+use crate::forest_camera::{ForestCamera, RenderConfig};
 
 /// Everything needed to build any number of drone environments with cameras for one curriculum.
 #[derive(Clone, Debug)]
@@ -111,12 +111,14 @@ pub fn obs_spec(drone: &DroneConfig) -> ObsSpec {
 }
 
 /// The full curriculum: every drone difficulty level × every fidelity level, in the drone
-/// config's and [`FIDELITY_NAMES`]' order (for the generalisation matrix, or any user who wants
-/// every task).
-pub fn full_curriculum(drone: &DroneConfig) -> Result<Curriculum, ficl_core::ConfigError> {
+/// and render configs' order (for the generalisation matrix, or any user who wants every task).
+pub fn full_curriculum(
+    drone: &DroneConfig,
+    render: &RenderConfig,
+) -> Result<Curriculum, ficl_core::ConfigError> {
     let cc = CurriculumConfig {
         difficulties: drone.difficulties.iter().map(|d| d.name.clone()).collect(),
-        fidelities: FIDELITY_NAMES.iter().map(|s| s.to_string()).collect(),
+        fidelities: render.level_names(),
         target: None,
     };
     Curriculum::from_config(&cc)
@@ -187,7 +189,7 @@ mod tests {
     #[test]
     fn envs_render_images_of_the_configured_size_for_every_task() {
         let drone = small();
-        let curriculum = full_curriculum(&drone).unwrap();
+        let curriculum = full_curriculum(&drone, &RenderConfig::default()).unwrap();
         assert_eq!(curriculum.len(), 9);
         let scenario = Scenario::new(&drone, &RenderConfig::default(), &curriculum).unwrap();
         assert_eq!(scenario.obs_spec(), obs_spec(&drone));

@@ -16,7 +16,7 @@ use anyhow::{anyhow, bail, Result};
 use ficl_agent::{ComputeDevice, NetworkConfig, PpoConfig};
 use ficl_core::curriculum::{Curriculum, CurriculumConfig};
 use ficl_core::teacher::TeacherConfig;
-use ficl_drone::{DroneConfig, RenderConfig, FIDELITY_NAMES};
+use ficl_drone::{DroneConfig, RenderConfig};
 use serde::{Deserialize, Serialize};
 
 /// One training run, fully described.
@@ -74,8 +74,8 @@ impl ExperimentConfig {
         for (i, name) in self.curriculum.fidelities.iter().enumerate() {
             if self.render.profile(name).is_none() {
                 bail!(
-                    "curriculum.fidelities[{i}] = {name:?} is not a fidelity level (expected one of {})",
-                    FIDELITY_NAMES.join(", ")
+                    "curriculum.fidelities[{i}] = {name:?} is not a fidelity level (render.levels has {})",
+                    self.render.level_names().join(", ")
                 );
             }
             if let Some(fc) = &self.run.cost_table() {

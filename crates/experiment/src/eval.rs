@@ -103,7 +103,7 @@ pub fn generalisation(
     let (rd, config, mut student) = load_checkpoint(dir, name)?;
     let run_curriculum = Curriculum::from_config(&config.curriculum)?;
     let curriculum = match selection {
-        TaskSelection::All => full_curriculum(&config.drone)?,
+        TaskSelection::All => full_curriculum(&config.drone, &config.render)?,
         _ => run_curriculum.clone(),
     };
     let tasks: Vec<TaskId> = match selection {

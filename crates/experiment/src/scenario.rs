@@ -11,7 +11,7 @@ use anyhow::{anyhow, Result};
 use ficl_core::curriculum::Curriculum;
 use ficl_core::env::ObsSpec;
 use ficl_core::teacher::build_teacher;
-use ficl_drone::{DroneConfig, DroneEnv, Scenario, ACTION_LEN};
+use ficl_drone::{DroneConfig, DroneEnv, RenderConfig, Scenario, ACTION_LEN};
 
 use crate::config::ExperimentConfig;
 use crate::ppo_student::PpoStudent;
@@ -53,6 +53,6 @@ pub fn build_run(config: ExperimentConfig, config_name: &str) -> Result<RunSetup
 
 /// The full curriculum for the generalisation matrix: every drone difficulty level × every
 /// fidelity level, whatever the run trained on (fidelity invariance is measured, not assumed).
-pub fn full_curriculum(drone: &DroneConfig) -> Result<Curriculum> {
-    Ok(ficl_drone::scenario::full_curriculum(drone)?)
+pub fn full_curriculum(drone: &DroneConfig, render: &RenderConfig) -> Result<Curriculum> {
+    Ok(ficl_drone::scenario::full_curriculum(drone, render)?)
 }

@@ -70,7 +70,7 @@ pub fn record_video(
         .task(run_curriculum.target())
         .context("the run's target task")?;
     let difficulty = run_curriculum.difficulties()[target.difficulty].clone();
-    let curriculum = full_curriculum(&config.drone)?;
+    let curriculum = full_curriculum(&config.drone, &config.render)?;
     let make_envs = env_factory(&config, &curriculum)?;
     let radius = config.drone.reward.goal_radius;
 

@@ -169,7 +169,8 @@ impl VecEnvCore {
         (tables.drone.image.height, tables.drone.image.width) = (height, width);
         let curriculum = match &tables.curriculum {
             Some(cc) => Curriculum::from_config(cc).map_err(value_error)?,
-            None => ficl_drone::scenario::full_curriculum(&tables.drone).map_err(value_error)?,
+            None => ficl_drone::scenario::full_curriculum(&tables.drone, &tables.render)
+                .map_err(value_error)?,
         };
         let scenario =
             Scenario::new(&tables.drone, &tables.render, &curriculum).map_err(value_error)?;

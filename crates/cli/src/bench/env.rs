@@ -153,8 +153,9 @@ pub fn run(args: BenchEnvArgs) -> Result<()> {
 fn run_camera(args: &BenchEnvArgs) -> Result<()> {
     let mut drone = DroneConfig::default();
     (drone.image.height, drone.image.width) = (args.image_size, args.image_size);
-    let curriculum = ficl_drone::scenario::full_curriculum(&drone)?;
-    let scenario = Scenario::new(&drone, &RenderConfig::default(), &curriculum)?;
+    let render = RenderConfig::default();
+    let curriculum = ficl_drone::scenario::full_curriculum(&drone, &render)?;
+    let scenario = Scenario::new(&drone, &render, &curriculum)?;
     let difficulty = drone
         .difficulty_index(&args.difficulty)
         .with_context(|| format!("unknown difficulty {:?}", args.difficulty))?;

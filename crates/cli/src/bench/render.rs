@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use ficl_drone::{Camera, DroneConfig, EpisodeParams, ForestCamera, FIDELITY_NAMES};
+use ficl_drone::{Camera, DroneConfig, EpisodeParams, ForestCamera};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -78,7 +78,8 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
     );
     let goal = params.goal.map(|g| g as f32);
     let n = args.size;
-    let mut camera = ForestCamera::new(&render, n, n, &FIDELITY_NAMES)?;
+    let names = render.level_names();
+    let mut camera = ForestCamera::new(&render, n, n, &names)?;
     let mut image = vec![0u8; n * n * 3];
     println!(
         "render bench: {n}×{n}, {} frames per level in episodes of {}, difficulty {}, seed {}, 1 thread",
@@ -90,11 +91,14 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
     );
     let mut base = None;
     if let Some(only) = &args.only {
-        if !FIDELITY_NAMES.iter().any(|n| n.eq_ignore_ascii_case(only)) {
-            anyhow::bail!("unknown --only {only:?} (expected one of LF1, LF2, HF)");
+        if !names.iter().any(|n| n.eq_ignore_ascii_case(only)) {
+            anyhow::bail!(
+                "unknown --only {only:?} (expected one of {})",
+                names.join(", ")
+            );
         }
     }
-    for (fidelity, name) in FIDELITY_NAMES.iter().enumerate() {
+    for (fidelity, name) in names.iter().enumerate() {
         if args
             .only
             .as_ref()
