@@ -58,6 +58,8 @@ pub mod init;
 pub mod network;
 pub mod normalize;
 pub mod ppo;
+#[cfg(test)]
+mod ppo_golden;
 pub mod rollout;
 
 pub use agent::{ActOutput, Agent, AgentConfig, ComputeDevice};
