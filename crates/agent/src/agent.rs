@@ -253,9 +253,9 @@ impl Agent {
 
     /// Means (`n · action_dim`) and values (`n`) from the inference network. Batches larger
     /// than [`INFER_CHUNK`] run as chunks of that size on the rayon pool. Why: flex hands
-    /// products above ~7M multiply-adds to gemm's internal threading, which scales badly on
-    /// our skinny conv shapes; measured on 2 cores, one batch of 16 took 1.6–2.5 ms where a
-    /// batch of 8 took 0.7 ms. The chunking depends on `n` only, so results stay deterministic.
+    /// large products to gemm's internal threading, which scales badly on our skinny conv
+    /// shapes, while independent chunks keep every core busy (figures in benches/README.md).
+    /// The chunking depends on `n` only, so results stay deterministic.
     pub(crate) fn forward_infer(
         &self,
         vectors: &[f32],

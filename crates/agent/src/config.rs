@@ -51,8 +51,9 @@ pub enum Downsample {
 pub struct StemConfig {
     /// Output channels (default: 16; 0 = no stem).
     pub channels: usize,
-    /// Square kernel size (default: 4 = the stride: a "patchify" stem as ConvNeXt's; measured
-    /// ~2× cheaper to train in burn-flex than the Nature-DQN 8×8/4 at equal output size).
+    /// Square kernel size (default: 4 = the stride: a "patchify" stem as ConvNeXt's, which
+    /// needs no im2col gather, so it trains cheaper in burn-flex than the Nature-DQN 8×8/4 at
+    /// equal output size; benches/README.md has the figure).
     pub kernel: usize,
     /// Stride (default: 4).
     pub stride: usize,

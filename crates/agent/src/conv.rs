@@ -4,16 +4,16 @@
 //!
 //! Why: on burn 0.22.1's flex CPU backend the stock `Conv2d` backward goes through generic
 //! `conv_transpose2d` and a batch-as-channels weight-gradient convolution on NCHW tensors; a PPO
-//! step of the default network took ~4× PyTorch's. Here a convolution is:
+//! step of the default network was several times slower than PyTorch's. Here a convolution is:
 //! one row gather (`select`) of the `[n·h·w + 1, c]` input rows (the extra row is zeros, for
 //! taps in the padding) into the im2col matrix (rows = output pixels, columns ordered
 //! (ky, kx, c)) → `matmul` with a `[k·k·c_in, c_out]` weight → bias. A patchify layer (kernel =
 //! stride, no padding) needs no gather at all: one reshape and one permute. Autodiff of these
 //! ops is the backward pass (a row scatter-add and two matmuls), and burn's matmul is a tuned
-//! gemm on every backend. Measured on the 2-core machine (`ficl bench agent`): the PPO
-//! minibatch step fell from 38–42 ms to 20–30 ms. A first version built im2col from k·k
-//! strided slices and a concat; their backward (k·k zero-filled, copied and summed
-//! input-sized buffers) ate the gain. Tests compare outputs and gradients with burn's `Conv2d`.
+//! gemm on every backend. One gather, not k·k strided slices and a concat, because the slices'
+//! backward costs k·k zero-filled, copied and summed input-sized buffers (benches/README.md,
+//! "Figures behind the agent's design comments", has the measurements). Tests compare outputs
+//! and gradients with burn's `Conv2d`.
 
 use burn::module::Param;
 use burn::prelude::*;
@@ -111,11 +111,9 @@ impl ConvNhwc {
             // One row gather builds the whole im2col matrix: rows of the `[n·h·w + 1, c]` input
             // (the extra row is zeros, for taps that fall in the padding), in (n, oy, ox, ky, kx)
             // order. Its backward is one row scatter-add, where k·k strided slices would cost
-            // k·k zero-filled, copied and summed input-sized buffers (measured: the largest cost
-            // of the first version of this layer).
+            // k·k zero-filled, copied and summed input-sized buffers.
             // `cat` with one zero row, not `pad`: burn's generic pad fills a host buffer
-            // element by element and then slice-assigns into it (2.0% + 0.5% of the samples
-            // in a `perf` profile of `ficl bench agent`).
+            // element by element and then slice-assigns into it (profile in benches/README.md).
             let device = x.device();
             let rows = Tensor::cat(
                 vec![x.reshape([n * h * w, c]), Tensor::zeros([1, c], &device)],
