@@ -41,12 +41,15 @@
 //! - [`rollout`]: variable-length per-environment segments with bootstrap observations.
 //! - [`normalize`]: running observation and return statistics.
 //! - [`gae`]: advantages with termination ≠ truncation.
-//! - [`ppo`]: the clipped-surrogate update and its metrics.
+//! - [`ppo`]: the clipped-surrogate update and its metrics, in CleanRL's order; it flattens the
+//!   rollout into `batch` (the `b_*` arrays and `mb_*` minibatches), runs each minibatch as
+//!   `shard`s on the rayon pool and clips and sums gradients with `grads`.
 //! - [`checkpoint`]: to/from bytes.
 //! - [`bench`]: timings for `ficl bench agent`.
 
 pub mod agent;
 mod backend_checks;
+mod batch;
 pub mod bench;
 pub mod checkpoint;
 pub mod config;
@@ -54,6 +57,7 @@ pub mod conv;
 pub mod distribution;
 pub mod error;
 pub mod gae;
+mod grads;
 pub mod init;
 pub mod network;
 pub mod normalize;
@@ -61,6 +65,7 @@ pub mod ppo;
 #[cfg(test)]
 mod ppo_golden;
 pub mod rollout;
+mod shard;
 
 pub use agent::{ActOutput, Agent, AgentConfig, ComputeDevice};
 pub use config::{

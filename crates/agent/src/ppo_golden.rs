@@ -161,7 +161,7 @@ fn fixed_seed_update_reproduces_golden_metrics_and_parameters() {
     } = m;
     assert_eq!((epochs, minibatches, samples), (2, 6, 24));
     assert_close("learning_rate", learning_rate, 3e-4 * 0.75);
-    for (what, got, golden) in [
+    let metrics: [(&str, f32, f32); 9] = [
         ("policy_loss", m.policy_loss, -0.000_897_485_76),
         ("value_loss", m.value_loss, 0.963_461_76),
         ("entropy", m.entropy, 2.838_863_4),
@@ -171,7 +171,8 @@ fn fixed_seed_update_reproduces_golden_metrics_and_parameters() {
         ("explained_variance", m.explained_variance, -0.021_115_49),
         ("grad_norm", m.grad_norm, 1.233_547_7),
         ("reward_std", m.reward_std, 0.891_145_7),
-    ] {
+    ];
+    for (what, got, golden) in metrics {
         assert_close(what, got as f64, golden as f64);
     }
     assert_close("parameter sum moved", moved, -1.031_644_801_787_479_1e-1);
