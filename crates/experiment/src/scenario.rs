@@ -5,7 +5,7 @@
 //! This file adapts that to the runner's types (`EnvFactory`, `RunSetup`, `anyhow` errors). It
 //! is the experiment crate's only drone-specific file.
 
-use anyhow::{anyhow, Result};
+use anyhow::{Context, Result};
 use ficl_core::curriculum::Curriculum;
 use ficl_core::env::ObsSpec;
 use ficl_core::teacher::build_teacher;
@@ -20,10 +20,12 @@ pub fn env_factory(
     config: &ExperimentConfig,
     curriculum: &Curriculum,
 ) -> Result<EnvFactory<DroneEnv>> {
-    let scenario =
-        Scenario::new(&config.drone, &config.render, curriculum).map_err(|e| anyhow!("{}", e.0))?;
+    let scenario = Scenario::new(&config.drone, &config.render, curriculum)
+        .context("while building the drone scenario")?;
     Ok(Box::new(move |n| {
-        scenario.envs(n).map_err(|e| anyhow!("{}", e.0))
+        scenario
+            .envs(n)
+            .with_context(|| format!("while building {n} drone environments"))
     }))
 }
 

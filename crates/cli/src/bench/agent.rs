@@ -7,7 +7,7 @@
 //! The last two lines are machine-readable: `learner: <N> samples/s` and
 //! `train_step_b64: <ms> ms`. Figures are printed, never asserted: shared machines are noisy.
 
-use anyhow::{anyhow, Result};
+use anyhow::{Context, Result};
 use ficl_agent::bench::{learner_throughput, time_network};
 use ficl_agent::{NetworkConfig, ObsSpec, PpoConfig};
 use ficl_drone::{ACTION_LEN, OBS_LEN};
@@ -65,7 +65,7 @@ pub fn run(args: BenchAgentArgs) -> Result<()> {
     let mut default_train = 0.0;
     for (name, net) in &nets {
         let t = time_network(net, spec, ACTION_LEN, args.reps, args.batch)
-            .map_err(|e| anyhow!("{name}: {e}"))?;
+            .with_context(|| format!("timing the {name} network"))?;
         println!(
             "{:<8} {:>11.2} {:>9} {:>12.2} {:>12.2} {:>13.2} {:>13.1}",
             name,
@@ -90,7 +90,7 @@ pub fn run(args: BenchAgentArgs) -> Result<()> {
         args.steps,
         args.iterations,
     )
-    .map_err(|e| anyhow!("learner: {e}"))?;
+    .context("timing the learner")?;
     println!(
         "learner run: default network and [ppo] ({} epochs × minibatch {}), {} envs × {} steps = {} \
          samples an iteration, mean of {} iterations: rollout inference {:.2} s + update {:.2} s",
