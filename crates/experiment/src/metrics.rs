@@ -39,7 +39,8 @@ use anyhow::{anyhow, bail, Context, Result};
 
 use crate::run_dir::write_atomic;
 
-/// PPO update metrics as logged (CleanRL names).
+/// The PPO update's columns of an `iterations.csv` row (CleanRL names), what
+/// `Student::update` returns: the log's own record, with the log's `f64`s.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct UpdateMetrics {
     pub policy_loss: f64,
@@ -49,6 +50,21 @@ pub struct UpdateMetrics {
     pub clipfrac: f64,
     pub explained_variance: f64,
     pub learning_rate: f64,
+}
+
+impl From<&ficl_agent::PpoMetrics> for UpdateMetrics {
+    /// The logged subset of the agent's metrics (the rest, e.g. `grad_norm`, is not a column).
+    fn from(m: &ficl_agent::PpoMetrics) -> Self {
+        UpdateMetrics {
+            policy_loss: m.policy_loss as f64,
+            value_loss: m.value_loss as f64,
+            entropy: m.entropy as f64,
+            approx_kl: m.approx_kl as f64,
+            clipfrac: m.clipfrac as f64,
+            explained_variance: m.explained_variance as f64,
+            learning_rate: m.learning_rate,
+        }
+    }
 }
 
 /// One row of `iterations.csv`.
@@ -347,7 +363,7 @@ impl Record<'_> {
     fn f64(&self, col: &str) -> Result<f64> {
         let s = self.str(col)?;
         s.parse()
-            .map_err(|_| anyhow!("line {}: column {col} is not a number ({s:?})", self.line))
+            .with_context(|| format!("line {}: column {col} is not a number ({s:?})", self.line))
     }
     /// The per-task tail `q_0 … q_{n−1}, p_0 … p_{n−1}`.
     fn q_and_p(&self) -> Result<(Vec<f64>, Vec<f64>)> {
@@ -359,8 +375,8 @@ impl Record<'_> {
     }
     fn u64(&self, col: &str) -> Result<u64> {
         let s = self.str(col)?;
-        s.parse().map_err(|_| {
-            anyhow!(
+        s.parse().with_context(|| {
+            format!(
                 "line {}: column {col} is not a whole number ({s:?})",
                 self.line
             )
@@ -521,7 +537,9 @@ pub fn write_generalisation(path: &Path, rows: &[GenRow]) -> Result<()> {
             f(r.success_rate),
         ])?;
     }
-    let bytes = w.into_inner().map_err(|e| anyhow!("csv: {e}"))?;
+    let bytes = w
+        .into_inner()
+        .context("while encoding generalisation.csv")?;
     write_atomic(path, &bytes)
 }
 

@@ -4,7 +4,7 @@
 //! the rollout and clears it, checkpoints are the agent's own bytes (parameters, Adam state,
 //! normaliser statistics, sampling RNG). Nothing here knows the drone.
 
-use anyhow::{anyhow, Result};
+use anyhow::{Context, Result};
 use ficl_agent::{Agent, NetworkConfig, ObsSpec, PpoConfig, Rollout};
 
 use crate::config::ExperimentConfig;
@@ -29,7 +29,7 @@ impl PpoStudent {
         seed: u64,
     ) -> Result<Self> {
         let agent = Agent::new_on(network, ppo, spec, action_len, seed, device)
-            .map_err(|e| anyhow!("{e}"))?;
+            .context("while building the PPO agent")?;
         Ok(PpoStudent {
             agent,
             rollout: Rollout::new(spec, action_len),
@@ -65,49 +65,29 @@ impl Student for PpoStudent {
         n: usize,
         deterministic: bool,
     ) -> Result<Act> {
-        let out = self
-            .agent
-            .act(vectors, images, n, deterministic)
-            .map_err(|e| anyhow!("{e}"))?;
-        Ok(Act {
-            actions: out.actions,
-            samples: out.samples,
-            log_probs: out.log_probs,
-            values: out.values,
-        })
+        Ok(self.agent.act(vectors, images, n, deterministic)?)
     }
 
     fn record(&mut self, env: usize, s: &StepRecord) -> Result<()> {
-        self.rollout.push(env, s).map_err(|e| anyhow!("{e}"))
+        Ok(self.rollout.push(env, s)?)
     }
 
     fn cut(&mut self, env: usize, next_vector: &[f32], next_image: &[u8]) -> Result<()> {
-        self.rollout
-            .cut(env, next_vector, next_image)
-            .map_err(|e| anyhow!("{e}"))
+        Ok(self.rollout.cut(env, next_vector, next_image)?)
     }
 
     fn update(&mut self, progress: f64) -> Result<UpdateMetrics> {
         let result = self.agent.update(&self.rollout, progress);
         self.rollout.clear();
-        let m = result.map_err(|e| anyhow!("{e}"))?;
-        Ok(UpdateMetrics {
-            policy_loss: m.policy_loss as f64,
-            value_loss: m.value_loss as f64,
-            entropy: m.entropy as f64,
-            approx_kl: m.approx_kl as f64,
-            clipfrac: m.clipfrac as f64,
-            explained_variance: m.explained_variance as f64,
-            learning_rate: m.learning_rate,
-        })
+        Ok(UpdateMetrics::from(&result?))
     }
 
     fn to_bytes(&self) -> Result<Vec<u8>> {
-        self.agent.to_bytes().map_err(|e| anyhow!("{e}"))
+        Ok(self.agent.to_bytes()?)
     }
 
     fn load_bytes(&mut self, bytes: &[u8]) -> Result<()> {
-        self.agent.load_bytes(bytes).map_err(|e| anyhow!("{e}"))
+        Ok(self.agent.load_bytes(bytes)?)
     }
 
     fn describe(&self) -> String {

@@ -5,24 +5,22 @@
 //! iteration; checkpoints are opaque bytes. `PpoStudent` (in `ppo_student`) adapts ficl-agent's
 //! PPO `Agent` to it; the tests drive the loop with a tiny hand-written student, so the
 //! loop's bookkeeping (budgets, logs, checkpoints, resume) is tested in milliseconds.
+//!
+//! The rule for the seam's types: what crosses it as the learner produces or consumes it is
+//! ficl-agent's own type under the seam's name ([`Act`], [`StepRecord`]), so the seam adds no
+//! copy of it (the experiment depends on ficl-agent anyway). What [`Student::update`] returns
+//! is not the agent's: it is [`UpdateMetrics`], the section of an `iterations.csv` row that the
+//! runner logs, owned by `metrics` with the log's types.
 
 use anyhow::Result;
 
-use crate::metrics::UpdateMetrics;
+pub use crate::metrics::UpdateMetrics;
 
-/// Actions for a batch of `n` observations (row-major `n · action_len`).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Act {
-    /// What the environments receive, each component in `[-1, 1]`.
-    pub actions: Vec<f32>,
-    /// What the learner wants stored (e.g. the Gaussian sample before squashing).
-    pub samples: Vec<f32>,
-    pub log_probs: Vec<f32>,
-    pub values: Vec<f32>,
-}
+/// Actions for a batch of `n` observations (row-major `n · action_len`): `actions` go to the
+/// environments, `samples`, `log_probs` and `values` back into the [`StepRecord`]s.
+pub use ficl_agent::ActOutput as Act;
 
-/// One environment step as the student must store it: the agent's own transition type, so the
-/// seam adds no copy of it (the experiment depends on ficl-agent anyway).
+/// One environment step as the student must store it.
 pub use ficl_agent::Transition as StepRecord;
 
 /// A learner the outer loop can train, evaluate and checkpoint.
