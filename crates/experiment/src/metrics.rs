@@ -36,19 +36,45 @@ use std::fs::{File, OpenOptions};
 use std::path::Path;
 
 use anyhow::{anyhow, bail, Context, Result};
+use serde::{Deserialize, Serialize, Serializer};
 
 use crate::run_dir::write_atomic;
 
+/// Writes a float as Rust's `Display` does (`0`, `50`, `0.0002`): the files' format, which the
+/// golden and committed CSVs pin byte for byte. The csv crate's own float format (`0.0`, `2e-4`)
+/// would change their bytes.
+fn display_float<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(x)
+}
+
+/// [`display_float`] for each of a sequence: the per-task `q_*`/`p_*` tails.
+fn display_floats<S: Serializer>(xs: &[f64], s: S) -> Result<S::Ok, S::Error> {
+    struct Display(f64);
+    impl Serialize for Display {
+        fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            s.collect_str(&self.0)
+        }
+    }
+    s.collect_seq(xs.iter().map(|&x| Display(x)))
+}
+
 /// The PPO update's columns of an `iterations.csv` row (CleanRL names), what
 /// `Student::update` returns: the log's own record, with the log's `f64`s.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct UpdateMetrics {
+    #[serde(serialize_with = "display_float")]
     pub policy_loss: f64,
+    #[serde(serialize_with = "display_float")]
     pub value_loss: f64,
+    #[serde(serialize_with = "display_float")]
     pub entropy: f64,
+    #[serde(serialize_with = "display_float")]
     pub approx_kl: f64,
+    #[serde(serialize_with = "display_float")]
     pub clipfrac: f64,
+    #[serde(serialize_with = "display_float")]
     pub explained_variance: f64,
+    #[serde(serialize_with = "display_float")]
     pub learning_rate: f64,
 }
 
@@ -68,7 +94,7 @@ impl From<&ficl_agent::PpoMetrics> for UpdateMetrics {
 }
 
 /// One row of `iterations.csv`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct IterationRow {
     pub iteration: u64,
     /// The iteration's task (thesis schedule); `None` when every environment drew its own
@@ -78,35 +104,55 @@ pub struct IterationRow {
     pub fidelity: String,
     pub steps: u64,
     pub episodes: u64,
+    #[serde(serialize_with = "display_float")]
     pub mean_return: f64,
+    #[serde(serialize_with = "display_float")]
     pub mean_length: f64,
+    #[serde(serialize_with = "display_float")]
     pub success_rate: f64,
+    #[serde(serialize_with = "display_float")]
     pub cost_per_step: f64,
+    #[serde(serialize_with = "display_float")]
     pub sample_s: f64,
+    #[serde(serialize_with = "display_float")]
     pub update_s: f64,
+    #[serde(serialize_with = "display_float")]
     pub cum_sample_s: f64,
+    #[serde(serialize_with = "display_float")]
     pub cum_update_s: f64,
+    #[serde(serialize_with = "display_float")]
     pub cum_train_s: f64,
     pub cum_steps: u64,
+    #[serde(serialize_with = "display_float")]
     pub steps_per_s: f64,
     pub update: UpdateMetrics,
+    #[serde(serialize_with = "display_floats")]
     pub q: Vec<f64>,
+    #[serde(serialize_with = "display_floats")]
     pub p: Vec<f64>,
 }
 
-/// One row of `eval.csv`.
-#[derive(Clone, Debug, PartialEq)]
+/// One row of `eval.csv`. Its columns, [`EVAL_COLUMNS`], are the field names (tested).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalRow {
     pub iteration: u64,
+    #[serde(serialize_with = "display_float")]
     pub cum_train_s: f64,
+    #[serde(serialize_with = "display_float")]
     pub cum_sample_s: f64,
     pub cum_steps: u64,
     pub episodes: u64,
+    #[serde(serialize_with = "display_float")]
     pub mean_return: f64,
+    #[serde(serialize_with = "display_float")]
     pub std_return: f64,
+    #[serde(serialize_with = "display_float")]
     pub mean_frac_tmax: f64,
+    #[serde(serialize_with = "display_float")]
     pub success_rate: f64,
+    #[serde(serialize_with = "display_float")]
     pub mean_length: f64,
+    #[serde(serialize_with = "display_float")]
     pub eval_s: f64,
 }
 
@@ -160,44 +206,10 @@ pub fn iteration_columns(n_tasks: usize) -> Vec<String> {
     cols
 }
 
-fn f(x: f64) -> String {
-    format!("{x}")
-}
-
 impl IterationRow {
-    fn record(&self) -> Vec<String> {
-        let u = &self.update;
-        let mut r = vec![
-            self.iteration.to_string(),
-            self.task.map_or(String::new(), |t| t.to_string()),
-            self.difficulty.clone(),
-            self.fidelity.clone(),
-            self.steps.to_string(),
-            self.episodes.to_string(),
-            f(self.mean_return),
-            f(self.mean_length),
-            f(self.success_rate),
-            f(self.cost_per_step),
-            f(self.sample_s),
-            f(self.update_s),
-            f(self.cum_sample_s),
-            f(self.cum_update_s),
-            f(self.cum_train_s),
-            self.cum_steps.to_string(),
-            f(self.steps_per_s),
-            f(u.policy_loss),
-            f(u.value_loss),
-            f(u.entropy),
-            f(u.approx_kl),
-            f(u.clipfrac),
-            f(u.explained_variance),
-            f(u.learning_rate),
-        ];
-        r.extend(self.q.iter().map(|&x| f(x)));
-        r.extend(self.p.iter().map(|&x| f(x)));
-        r
-    }
-
+    /// By column name (the row is written by its `Serialize` derive). Hand-written because the
+    /// csv crate reads a nested struct (`update`) only through `#[serde(flatten)]`, which its
+    /// writer cannot serialize, and the `q_*`/`p_*` tail's length comes from the header.
     fn parse(rec: &Record) -> Result<Self> {
         let (q, p) = rec.q_and_p()?;
         Ok(IterationRow {
@@ -236,43 +248,9 @@ impl IterationRow {
     }
 }
 
-impl EvalRow {
-    fn record(&self) -> Vec<String> {
-        vec![
-            self.iteration.to_string(),
-            f(self.cum_train_s),
-            f(self.cum_sample_s),
-            self.cum_steps.to_string(),
-            self.episodes.to_string(),
-            f(self.mean_return),
-            f(self.std_return),
-            f(self.mean_frac_tmax),
-            f(self.success_rate),
-            f(self.mean_length),
-            f(self.eval_s),
-        ]
-    }
-
-    fn parse(rec: &Record) -> Result<Self> {
-        Ok(EvalRow {
-            iteration: rec.u64("iteration")?,
-            cum_train_s: rec.f64("cum_train_s")?,
-            cum_sample_s: rec.f64("cum_sample_s")?,
-            cum_steps: rec.u64("cum_steps")?,
-            episodes: rec.u64("episodes")?,
-            mean_return: rec.f64("mean_return")?,
-            std_return: rec.f64("std_return")?,
-            mean_frac_tmax: rec.f64("mean_frac_tmax")?,
-            success_rate: rec.f64("success_rate")?,
-            mean_length: rec.f64("mean_length")?,
-            eval_s: rec.f64("eval_s")?,
-        })
-    }
-}
-
 /// One row of `teacher.csv`: one observation of the teacher (one task's outcome in one
 /// iteration), with the teacher's Q-values and probabilities right after it.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TeacherRow {
     pub iteration: u64,
     /// Env steps of the run after this iteration.
@@ -282,10 +260,14 @@ pub struct TeacherRow {
     pub fidelity: String,
     /// Episodes of `task` that finished in this iteration (what `mean_return` averages).
     pub episodes: u64,
+    #[serde(serialize_with = "display_float")]
     pub mean_return: f64,
     /// The task's sampling cost in this iteration, seconds per step (what the teacher saw).
+    #[serde(serialize_with = "display_float")]
     pub cost_per_step: f64,
+    #[serde(serialize_with = "display_floats")]
     pub q: Vec<f64>,
+    #[serde(serialize_with = "display_floats")]
     pub p: Vec<f64>,
 }
 
@@ -309,22 +291,7 @@ pub fn teacher_columns(n_tasks: usize) -> Vec<String> {
 }
 
 impl TeacherRow {
-    fn record(&self) -> Vec<String> {
-        let mut r = vec![
-            self.iteration.to_string(),
-            self.cum_steps.to_string(),
-            self.task.to_string(),
-            self.difficulty.clone(),
-            self.fidelity.clone(),
-            self.episodes.to_string(),
-            f(self.mean_return),
-            f(self.cost_per_step),
-        ];
-        r.extend(self.q.iter().map(|&x| f(x)));
-        r.extend(self.p.iter().map(|&x| f(x)));
-        r
-    }
-
+    /// By column name, as [`IterationRow::parse`] (the `q_*`/`p_*` tail).
     fn parse(rec: &Record) -> Result<Self> {
         let (q, p) = rec.q_and_p()?;
         Ok(TeacherRow {
@@ -416,13 +383,30 @@ pub fn read_teacher(path: &Path) -> Result<Vec<TeacherRow>> {
 
 /// Reads `eval.csv`.
 pub fn read_evals(path: &Path) -> Result<Vec<EvalRow>> {
-    Ok(read_rows(path, EvalRow::parse)?.1)
+    read_derived(path)
+}
+
+/// Reads a CSV file whose columns are `T`'s field names (by name, through its derive).
+fn read_derived<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
+    let mut r = csv::Reader::from_path(path)
+        .with_context(|| format!("while opening {}", path.display()))?;
+    r.deserialize()
+        .collect::<Result<Vec<T>, _>>()
+        .with_context(|| format!("while reading {}", path.display()))
 }
 
 /// An append-only CSV file, flushed after every row so a killed run keeps what it logged.
 pub struct CsvSink {
     writer: csv::Writer<File>,
-    columns: usize,
+}
+
+/// A writer of rows through their `Serialize` derives; the header is written apart (its
+/// per-task tail cannot come from field names), and the csv crate checks that every row has as
+/// many fields as the first record written.
+fn row_writer(file: File) -> csv::Writer<File> {
+    csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(file)
 }
 
 impl CsvSink {
@@ -430,13 +414,10 @@ impl CsvSink {
     pub fn create(path: &Path, header: &[String]) -> Result<Self> {
         let file =
             File::create(path).with_context(|| format!("while creating {}", path.display()))?;
-        let mut writer = csv::Writer::from_writer(file);
+        let mut writer = row_writer(file);
         writer.write_record(header)?;
         writer.flush()?;
-        Ok(CsvSink {
-            writer,
-            columns: header.len(),
-        })
+        Ok(CsvSink { writer })
     }
 
     /// Reopens an existing file for a resumed run: rows whose `iteration` is greater than
@@ -468,74 +449,54 @@ impl CsvSink {
         write_atomic(path, kept.as_bytes())?;
         let file = OpenOptions::new().append(true).open(path)?;
         Ok(CsvSink {
-            writer: csv::Writer::from_writer(file),
-            columns: header.len(),
+            writer: row_writer(file),
         })
     }
 
-    fn write(&mut self, record: Vec<String>) -> Result<()> {
-        debug_assert_eq!(record.len(), self.columns);
-        self.writer.write_record(&record)?;
+    fn write(&mut self, row: &impl Serialize) -> Result<()> {
+        self.writer.serialize(row)?;
         self.writer.flush()?;
         Ok(())
     }
 
     pub fn write_iteration(&mut self, row: &IterationRow) -> Result<()> {
-        self.write(row.record())
+        self.write(row)
     }
 
     pub fn write_eval(&mut self, row: &EvalRow) -> Result<()> {
-        self.write(row.record())
+        self.write(row)
     }
 
     pub fn write_teacher(&mut self, row: &TeacherRow) -> Result<()> {
-        self.write(row.record())
+        self.write(row)
     }
 }
 
 /// One row of `generalisation.csv` (written by `ficl eval`): a checkpoint on one task.
-#[derive(Clone, Debug, PartialEq)]
+/// Columns are the field names, in order (serde).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GenRow {
     pub checkpoint: String,
     pub task: usize,
     pub difficulty: String,
     pub fidelity: String,
     pub episodes: u64,
+    #[serde(serialize_with = "display_float")]
     pub mean_return: f64,
+    #[serde(serialize_with = "display_float")]
     pub std_return: f64,
+    #[serde(serialize_with = "display_float")]
     pub mean_frac_tmax: f64,
+    #[serde(serialize_with = "display_float")]
     pub success_rate: f64,
 }
 
-/// The columns of `generalisation.csv`, in order.
-pub const GEN_COLUMNS: [&str; 9] = [
-    "checkpoint",
-    "task",
-    "difficulty",
-    "fidelity",
-    "episodes",
-    "mean_return",
-    "std_return",
-    "mean_frac_tmax",
-    "success_rate",
-];
-
-/// Writes `generalisation.csv` whole (atomically).
+/// Writes `generalisation.csv` whole (atomically). The header is the field names, written with
+/// the first row (no rows: an empty file).
 pub fn write_generalisation(path: &Path, rows: &[GenRow]) -> Result<()> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(GEN_COLUMNS)?;
     for r in rows {
-        w.write_record([
-            r.checkpoint.clone(),
-            r.task.to_string(),
-            r.difficulty.clone(),
-            r.fidelity.clone(),
-            r.episodes.to_string(),
-            f(r.mean_return),
-            f(r.std_return),
-            f(r.mean_frac_tmax),
-            f(r.success_rate),
-        ])?;
+        w.serialize(r)?;
     }
     let bytes = w
         .into_inner()
@@ -545,20 +506,7 @@ pub fn write_generalisation(path: &Path, rows: &[GenRow]) -> Result<()> {
 
 /// Reads `generalisation.csv`.
 pub fn read_generalisation(path: &Path) -> Result<Vec<GenRow>> {
-    Ok(read_rows(path, |r| {
-        Ok(GenRow {
-            checkpoint: r.str("checkpoint")?.to_string(),
-            task: r.u64("task")? as usize,
-            difficulty: r.str("difficulty")?.to_string(),
-            fidelity: r.str("fidelity")?.to_string(),
-            episodes: r.u64("episodes")?,
-            mean_return: r.f64("mean_return")?,
-            std_return: r.f64("std_return")?,
-            mean_frac_tmax: r.f64("mean_frac_tmax")?,
-            success_rate: r.f64("success_rate")?,
-        })
-    })?
-    .1)
+    read_derived(path)
 }
 
 /// One row of `vision.csv` (SPEC §8.5): a checkpoint on the target task with the camera `on`
@@ -586,11 +534,7 @@ pub fn write_vision(path: &Path, rows: &[VisionRow]) -> Result<()> {
 
 /// Reads `vision.csv`.
 pub fn read_vision(path: &Path) -> Result<Vec<VisionRow>> {
-    let mut r = csv::Reader::from_path(path)
-        .with_context(|| format!("while opening {}", path.display()))?;
-    r.deserialize()
-        .collect::<Result<Vec<VisionRow>, _>>()
-        .with_context(|| format!("while reading {}", path.display()))
+    read_derived(path)
 }
 
 /// `eval.csv`'s header as owned strings.
@@ -690,6 +634,51 @@ pub(crate) mod tests {
              3,4096,1,far,LF1,2,0.125,0.0002,0.5,-1,0.25,0.75\n"
         );
         assert_eq!(read_teacher(&p).unwrap(), vec![row]);
+    }
+
+    #[test]
+    fn eval_columns_are_the_eval_rows_field_names() {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(EvalRow {
+            iteration: 0,
+            cum_train_s: 0.0,
+            cum_sample_s: 0.0,
+            cum_steps: 0,
+            episodes: 0,
+            mean_return: 0.0,
+            std_return: 0.0,
+            mean_frac_tmax: 0.0,
+            success_rate: 0.0,
+            mean_length: 0.0,
+            eval_s: 0.0,
+        })
+        .unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(text.lines().next().unwrap(), EVAL_COLUMNS.join(","));
+    }
+
+    #[test]
+    fn generalisation_rows_keep_displayed_floats_and_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("generalisation.csv");
+        let rows = vec![GenRow {
+            checkpoint: "best".into(),
+            task: 3,
+            difficulty: "far".into(),
+            fidelity: "LF1".into(),
+            episodes: 8,
+            mean_return: 1.0,
+            std_return: 0.0002,
+            mean_frac_tmax: 0.1 + 0.2,
+            success_rate: -0.0,
+        }];
+        write_generalisation(&p, &rows).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&p).unwrap(),
+            "checkpoint,task,difficulty,fidelity,episodes,mean_return,std_return,mean_frac_tmax,success_rate\n\
+             best,3,far,LF1,8,1,0.0002,0.30000000000000004,-0\n"
+        );
+        assert_eq!(read_generalisation(&p).unwrap(), rows);
     }
 
     #[test]
