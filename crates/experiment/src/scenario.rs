@@ -7,7 +7,7 @@
 //! files are the ones that read a drone's state or camera: `eval` (checkpoints of drone runs),
 //! `trajectory` and `video`.
 
-use anyhow::{anyhow, Result};
+use anyhow::{Context, Result};
 use ficl_core::curriculum::Curriculum;
 use ficl_core::env::ObsSpec;
 use ficl_core::teacher::build_teacher;
@@ -22,10 +22,12 @@ pub fn env_factory(
     config: &ExperimentConfig,
     curriculum: &Curriculum,
 ) -> Result<EnvFactory<DroneEnv>> {
-    let scenario =
-        Scenario::new(&config.drone, &config.render, curriculum).map_err(|e| anyhow!("{}", e.0))?;
+    let scenario = Scenario::new(&config.drone, &config.render, curriculum)
+        .context("while building the drone scenario")?;
     Ok(Box::new(move |n| {
-        scenario.envs(n).map_err(|e| anyhow!("{}", e.0))
+        scenario
+            .envs(n)
+            .with_context(|| format!("while building {n} drone environments"))
     }))
 }
 
