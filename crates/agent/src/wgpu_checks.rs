@@ -168,7 +168,7 @@ fn one_ppo_update_matches_flex_to_two_adam_steps() {
         return;
     };
     // One rollout, recorded from flex's samples, learnt by both agents.
-    let mut rollout = Rollout::new(SPEC, N);
+    let mut rollout = Rollout::new(SPEC, ACTIONS);
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for t in 0..2 {
         let (v, im) = observations(10 + t, N);

@@ -86,7 +86,20 @@ pub struct BenchEntry {
     /// The schedule it runs on (default: `schedule.kind`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub schedule: Option<ScheduleKind>,
+    /// What cost per step the teacher is told: `sampling` (default, the thesis' s(a)) or
+    /// `sampling_and_update` (plus the regime's update cost per sample), as `run.teacher_cost`.
+    #[serde(default)]
+    pub teacher_cost: BenchTeacherCost,
     pub teacher: TeacherConfig,
+}
+
+/// The values of an entry's `teacher_cost`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BenchTeacherCost {
+    #[default]
+    Sampling,
+    SamplingAndUpdate,
 }
 
 /// A `ficl teacher bench` config file.
@@ -454,6 +467,7 @@ pub fn bench(config: &BenchConfig, seeds: Option<u64>) -> Result<Vec<BenchRow>, 
                 kind: r.kind,
                 budget: regime.budget,
                 max_iterations: config.max_iterations,
+                teacher_sees_update: r.entry.teacher_cost == BenchTeacherCost::SamplingAndUpdate,
             };
             let mut teacher =
                 build_teacher(&r.entry.teacher, &r.curriculum).expect("validated in resolve");

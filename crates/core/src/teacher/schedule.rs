@@ -201,6 +201,10 @@ pub struct RunSpec<'a> {
     pub budget: f64,
     /// … or after this many iterations.
     pub max_iterations: u64,
+    /// The cost per step the teacher is told also carries the update's share (`update_cost`):
+    /// the wall-clock cost of a trained sample (`run.teacher_cost = "sampling_and_update"`).
+    /// Otherwise it is the sampling cost alone, the thesis' s(a).
+    pub teacher_sees_update: bool,
 }
 
 /// What one outer iteration left behind.
@@ -388,7 +392,11 @@ impl Run<'_> {
                     task: TaskId(t),
                     iteration: i,
                     mean_return: it.sums[t] / it.counts[t] as f64,
-                    cost: costs[t],
+                    cost: if self.spec.teacher_sees_update {
+                        costs[t] + episodes.update_cost
+                    } else {
+                        costs[t]
+                    },
                 });
             }
         }
@@ -478,6 +486,7 @@ mod tests {
 
         fn spec(&self, kind: ScheduleKind, budget: f64, max_iterations: u64) -> RunSpec<'_> {
             RunSpec {
+                teacher_sees_update: false,
                 world: &self.world,
                 student: &self.student,
                 episodes: &self.episodes,
@@ -487,6 +496,37 @@ mod tests {
                 max_iterations,
             }
         }
+    }
+
+    #[test]
+    fn the_teacher_is_told_the_update_share_only_when_asked() {
+        let schedule = ScheduleConfig {
+            kind: ScheduleKind::Episode,
+            num_envs: 2,
+            rollout_steps: 250,
+            min_steps_per_iteration: 1,
+        };
+        let mut f = Fixture::new(0.0, schedule);
+        f.episodes.update_cost = 0.5;
+        let tasks: Vec<TaskId> = (0..3).map(TaskId).collect();
+        let told = |sees: bool| {
+            let spec = RunSpec {
+                teacher_sees_update: sees,
+                ..f.spec(ScheduleKind::Episode, f64::INFINITY, 3)
+            };
+            let mut t = Recorder::new(3);
+            let trace = run(&spec, &mut t, &tasks, 0);
+            (t.seen.iter().map(|o| o.cost).collect::<Vec<f64>>(), trace)
+        };
+        let (sampling, a) = told(false);
+        let (with_update, b) = told(true);
+        assert!(!sampling.is_empty());
+        for (s, w) in sampling.iter().zip(&with_update) {
+            assert!((w - s - 0.5).abs() < 1e-12, "told {w}, sampling {s}");
+        }
+        // What the run is charged does not change, only what the teacher hears.
+        let costs = |t: &Trace| t.iterations.iter().map(|i| i.cost).collect::<Vec<f64>>();
+        assert_eq!(costs(&a), costs(&b));
     }
 
     #[test]
