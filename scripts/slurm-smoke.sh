@@ -8,9 +8,16 @@
 # started. Needs a release build of `ficl` (it builds one). Takes a few minutes.
 #
 #   bash scripts/slurm-smoke.sh            # leaves nothing running; prints the report's path
+#   bash scripts/slurm-smoke.sh --if-possible   # (CI) skip, saying why, without root or apt
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
+if [ "${1:-}" = "--if-possible" ]; then
+    why=""
+    [ "$(id -u)" = 0 ] || why="not root (munged, slurmctld and slurmd need it)"
+    command -v slurmctld >/dev/null || command -v apt-get >/dev/null || why="no slurm-wlm and no apt-get to install it"
+    if [ -n "$why" ]; then echo "slurm-smoke: skipped: $why"; exit 0; fi
+fi
 
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
     apt-get update -qq

@@ -800,13 +800,13 @@ fn bad_configs_fail_with_messages_that_name_the_problem() {
     );
 }
 
-#[test]
-fn ficl_report_reproduces_the_committed_pilot_report() {
-    // docs/pilot-2026-12-15 holds the pilot's run directories without checkpoints and the
-    // report built from them: rebuilding it from those files alone gives the same tables.
-    let committed = configs().join("../docs/pilot-2026-12-15");
+/// `ficl report` on a copy of the committed comparison folder `rel` (run directories without
+/// checkpoints) rebuilds its committed `report.md` line for line (bar the line naming the
+/// folder it was rebuilt from).
+fn assert_report_reproduces(rel: &str) {
+    let committed = configs().join("..").join(rel);
     let tmp = tempfile::tempdir().unwrap();
-    let copy = tmp.path().join("pilot-2026-12-15");
+    let copy = tmp.path().join(committed.file_name().unwrap()); // the report's title
     let status = Command::new("cp")
         .arg("-r")
         .arg(&committed)
@@ -823,7 +823,18 @@ fn ficl_report_reproduces_the_committed_pilot_report() {
     };
     let want = strip(std::fs::read_to_string(committed.join("report.md")).unwrap());
     let got = strip(std::fs::read_to_string(copy.join("report.md")).unwrap());
-    assert_eq!(got, want);
+    assert_eq!(got, want, "{rel}");
+}
+
+#[test]
+fn ficl_report_reproduces_the_committed_pilot_report() {
+    assert_report_reproduces("docs/pilot-2026-12-15");
+}
+
+#[test]
+fn ficl_report_reproduces_the_committed_campaign_report() {
+    // The campaign of issue 13 (docs/results/2026-12-15/README.md), committed part by part.
+    assert_report_reproduces("docs/results/2026-12-15/campaign");
 }
 
 #[test]

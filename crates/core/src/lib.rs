@@ -11,9 +11,11 @@
 //!   floor and a unit-free temperature; synthetic students, schedules and the teacher bench.
 //! - [`cost`]: per-task sampling-cost tracking (measured moving average or a fixed table).
 //! - [`env`]: the allocation-free `Env` contract.
-//! - [`vec_env`]: N environments stepped in parallel with auto-reset and episode statistics.
+//! - [`vec_env`]: N environments stepped in parallel with auto-reset and episode statistics;
+//!   [`crew`]: the short-job worker group its `step` runs on.
 
 pub mod cost;
+pub mod crew;
 pub mod curriculum;
 pub mod env;
 pub mod task;

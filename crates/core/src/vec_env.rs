@@ -1,5 +1,7 @@
-//! `VecEnv`: N environments stepped in parallel on a rayon pool, with auto-reset and statistics
-//! for every finished episode.
+//! `VecEnv`: N environments stepped in parallel, with auto-reset and statistics for every
+//! finished episode. `step` runs on a [`Crew`](crate::crew::Crew) (the calling thread steps one
+//! share of the environments, spinning workers the others: a step can be microseconds of work),
+//! the rarer whole-batch calls (resets, snapshots) on a rayon pool.
 //!
 //! Observations live in flat caller-visible buffers (`n · vector_len` f32s, `n · h · w · 3` bytes)
 //! so an agent can batch them without copying. Each environment owns a ChaCha8 RNG seeded from
@@ -28,6 +30,7 @@
 //! caller can charge each task its own simulation cost. It knows nothing about what the
 //! environments simulate.
 
+use std::sync::Mutex;
 use std::time::Instant;
 
 use rand::SeedableRng;
@@ -35,6 +38,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::crew::Crew;
 use crate::env::{check_action, Env, EnvError, ObsSpec};
 use crate::task::TaskId;
 
@@ -160,7 +164,10 @@ impl<E: Env> Slot<E> {
 /// N environments of one type, stepped together.
 pub struct VecEnv<E: Env> {
     slots: Vec<Slot<E>>,
+    /// Resets, snapshots and other whole-batch calls.
     pool: rayon::ThreadPool,
+    /// `step` with more than one thread: the pool's thread count, counting the caller.
+    crew: Option<Crew>,
     spec: ObsSpec,
     action_len: usize,
     task: TaskId,
@@ -202,6 +209,15 @@ impl<E: Env> VecEnv<E> {
             .thread_name(|i| format!("ficl-env-{i}"))
             .build()
             .map_err(|_| VecEnvError::ThreadPool("rayon refused the pool"))?;
+        let threads = pool.current_num_threads();
+        let crew = if threads > 1 {
+            Some(
+                Crew::new(threads - 1, "ficl-step")
+                    .map_err(|_| VecEnvError::ThreadPool("the OS refused the step threads"))?,
+            )
+        } else {
+            None
+        };
         let n = envs.len();
         let slots = envs
             .into_iter()
@@ -230,6 +246,7 @@ impl<E: Env> VecEnv<E> {
         Ok(Self {
             slots,
             pool,
+            crew,
             spec,
             action_len,
             task: TaskId(0),
@@ -546,7 +563,10 @@ impl<E: Env> VecEnv<E> {
         results
     }
 
-    /// Step every environment on the pool (see [`VecEnv::step`]).
+    /// Step every environment on the crew (see [`VecEnv::step`]): one contiguous part of the
+    /// environments per thread, the calling thread stepping the first. Parts only decide which
+    /// thread steps an environment, never what it computes, so results do not depend on the
+    /// thread count.
     fn step_parallel(
         &mut self,
         actions: &[f32],
@@ -554,48 +574,55 @@ impl<E: Env> VecEnv<E> {
         timing: bool,
     ) -> Result<(), VecEnvError> {
         let (al, vl, il) = (self.action_len, self.spec.vector_len, self.spec.image_len());
-        let min_len = (self.slots.len() / (4 * self.pool.current_num_threads())).max(1);
-        self.pool.install(|| {
-            let step = |i: usize,
-                        slot: &mut Slot<E>,
-                        a: &[f32],
-                        v: &mut [f32],
-                        im: &mut [u8],
-                        fv: &mut [f32],
-                        fim: &mut [u8]| {
+        let Some(crew) = &self.crew else {
+            unreachable!("a VecEnv of more than one thread has a crew")
+        };
+        let per = self.slots.len().div_ceil(crew.parts()).max(1);
+        let mut parts: Vec<Mutex<Part<'_, E>>> = Vec::with_capacity(crew.parts());
+        let (mut slots, mut a) = (&mut self.slots[..], actions);
+        let (mut v, mut fv) = (&mut self.vectors[..], &mut self.final_vectors[..]);
+        let (mut im, mut fim) = (&mut self.images[..], &mut self.final_images[..]);
+        while !slots.is_empty() {
+            let m = per.min(slots.len());
+            let first = parts.len() * per;
+            let (s0, s1) = std::mem::take(&mut slots).split_at_mut(m);
+            let (a0, a1) = a.split_at(m * al);
+            let (v0, v1) = std::mem::take(&mut v).split_at_mut(m * vl);
+            let (fv0, fv1) = std::mem::take(&mut fv).split_at_mut(m * vl);
+            let (im0, im1) = std::mem::take(&mut im).split_at_mut(m * il);
+            let (fim0, fim1) = std::mem::take(&mut fim).split_at_mut(m * il);
+            (slots, a, v, fv, im, fim) = (s1, a1, v1, fv1, im1, fim1);
+            parts.push(Mutex::new(Part {
+                first,
+                slots: s0,
+                actions: a0,
+                vectors: v0,
+                final_vectors: fv0,
+                images: im0,
+                final_images: fim0,
+                result: Ok(()),
+            }));
+        }
+        crew.run(&|p| {
+            let Some(part) = parts.get(p) else { return };
+            let mut guard = part.lock().unwrap_or_else(|e| e.into_inner());
+            let part = &mut *guard;
+            part.result = part.slots.iter_mut().enumerate().try_for_each(|(k, slot)| {
                 let buffers = SlotBuffers {
-                    action: a,
-                    vector: v,
-                    image: im,
-                    final_vector: fv,
-                    final_image: fim,
+                    action: &part.actions[k * al..(k + 1) * al],
+                    vector: &mut part.vectors[k * vl..(k + 1) * vl],
+                    image: &mut part.images[k * il..(k + 1) * il],
+                    final_vector: &mut part.final_vectors[k * vl..(k + 1) * vl],
+                    final_image: &mut part.final_images[k * il..(k + 1) * il],
                 };
-                step_slot(i, slot, buffers, auto, timing)
-            };
-            if il == 0 {
-                self.slots
-                    .par_iter_mut()
-                    .zip(actions.par_chunks(al))
-                    .zip(self.vectors.par_chunks_mut(vl))
-                    .zip(self.final_vectors.par_chunks_mut(vl))
-                    .enumerate()
-                    .with_min_len(min_len)
-                    .try_for_each(|(i, (((s, a), v), fv))| step(i, s, a, v, &mut [], fv, &mut []))
-            } else {
-                self.slots
-                    .par_iter_mut()
-                    .zip(actions.par_chunks(al))
-                    .zip(self.vectors.par_chunks_mut(vl))
-                    .zip(self.final_vectors.par_chunks_mut(vl))
-                    .zip(self.images.par_chunks_mut(il))
-                    .zip(self.final_images.par_chunks_mut(il))
-                    .enumerate()
-                    .with_min_len(min_len)
-                    .try_for_each(|(i, (((((s, a), v), fv), im), fim))| {
-                        step(i, s, a, v, im, fv, fim)
-                    })
-            }
-        })
+                step_slot(part.first + k, slot, buffers, auto, timing)
+            });
+        });
+        // The lowest failing index: parts are contiguous and each stops at its first error.
+        parts
+            .into_iter()
+            .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).result)
+            .collect()
     }
 
     /// Observation vectors, `n · vector_len`, row-major.
@@ -689,6 +716,19 @@ impl<E: Env> VecEnv<E> {
         }
         Ok(taken)
     }
+}
+
+/// One thread's contiguous share of a parallel step: environments `first..first + slots.len()`
+/// with their slices of the buffers, and how stepping them went.
+struct Part<'a, E: Env> {
+    first: usize,
+    slots: &'a mut [Slot<E>],
+    actions: &'a [f32],
+    vectors: &'a mut [f32],
+    final_vectors: &'a mut [f32],
+    images: &'a mut [u8],
+    final_images: &'a mut [u8],
+    result: Result<(), VecEnvError>,
 }
 
 /// One environment's slices of the `VecEnv`'s buffers for one step.

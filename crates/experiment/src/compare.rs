@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{bail, Context, Result};
 use indicatif::MultiProgress;
 use serde::{Deserialize, Serialize};
 
@@ -326,7 +326,7 @@ fn run_one(
     let setup = build_run(job.config.clone(), name)
         .with_context(|| format!("while building {} seed {}", job.method, job.seed))?;
     let outcome = run(setup, start, options.clone())
-        .map_err(|e| anyhow!("{} seed {}: {e:#}", job.method, job.seed))?;
+        .with_context(|| format!("{} seed {}", job.method, job.seed))?;
     if outcome.interrupted {
         return Ok(());
     }

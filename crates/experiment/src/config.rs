@@ -12,7 +12,7 @@
 
 use std::collections::BTreeMap;
 
-use anyhow::{anyhow, bail, Result};
+use anyhow::{bail, Result};
 use ficl_agent::{ComputeDevice, NetworkConfig, PpoConfig};
 use ficl_core::curriculum::{Curriculum, CurriculumConfig};
 use ficl_core::teacher::TeacherConfig;
@@ -53,10 +53,10 @@ impl ExperimentConfig {
         self.run.validate()?;
         let curriculum = Curriculum::from_config(&self.curriculum)?;
         self.teacher.validate(curriculum.len())?;
-        self.drone.validate().map_err(|e| anyhow!("{}", e.0))?;
-        self.render.validate().map_err(|e| anyhow!("{}", e.0))?;
-        self.network.validate().map_err(|e| anyhow!("{e}"))?;
-        self.ppo.validate().map_err(|e| anyhow!("{e}"))?;
+        self.drone.validate()?;
+        self.render.validate()?;
+        self.network.validate()?;
+        self.ppo.validate()?;
         for (i, name) in self.curriculum.difficulties.iter().enumerate() {
             if self.drone.difficulty_index(name).is_none() {
                 let known: Vec<&str> = self
