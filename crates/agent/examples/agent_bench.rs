@@ -2,7 +2,7 @@
 //! `cargo run -p ficl-agent --release --example agent_bench -- [size] [network-toml] [ppo-toml]`
 //! (TOML bodies of the `[network]` / `[ppo]` tables; `impala` for the IMPALA encoder).
 
-use ficl_agent::bench::{learner_throughput, time_network};
+use ficl_agent::bench::{learner_throughput, time_network, LearnerRun};
 use ficl_agent::{ComputeDevice, NetworkConfig, ObsSpec, PpoConfig};
 
 fn main() {
@@ -23,7 +23,19 @@ fn main() {
     let t = time_network(&net, spec, 4, 12, 8, ComputeDevice::Cpu).unwrap();
     println!("{t:?}");
     if net_arg != "impala" {
-        let l = learner_throughput(&net, &ppo, spec, 4, 16, 64, 2, ComputeDevice::Cpu).unwrap();
+        let l = learner_throughput(
+            &net,
+            &ppo,
+            spec,
+            4,
+            LearnerRun {
+                num_envs: 16,
+                steps_per_env: 64,
+                iterations: 2,
+            },
+            ComputeDevice::Cpu,
+        )
+        .unwrap();
         println!("learner: {l:?}");
     }
 }

@@ -142,6 +142,15 @@ pub fn time_network(
     })
 }
 
+/// The shape of a learner run: `iterations` timed iterations (after one warm-up) of
+/// `num_envs × steps_per_env` samples each.
+#[derive(Clone, Copy, Debug)]
+pub struct LearnerRun {
+    pub num_envs: usize,
+    pub steps_per_env: usize,
+    pub iterations: usize,
+}
+
 /// End-to-end learner throughput.
 #[derive(Clone, Debug)]
 pub struct LearnerThroughput {
@@ -162,11 +171,14 @@ pub fn learner_throughput(
     ppo: &PpoConfig,
     spec: ObsSpec,
     action_dim: usize,
-    num_envs: usize,
-    steps_per_env: usize,
-    iterations: usize,
+    run: LearnerRun,
     device: ComputeDevice,
 ) -> Result<LearnerThroughput, AgentError> {
+    let LearnerRun {
+        num_envs,
+        steps_per_env,
+        iterations,
+    } = run;
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let mut agent = Agent::new_on(network, ppo, spec, action_dim, 1, device)?;
     let (mut rollout_s, mut update_s) = (0.0, 0.0);

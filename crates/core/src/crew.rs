@@ -30,7 +30,7 @@ fn spin_until(ready: impl Fn() -> bool) -> bool {
         }
         std::hint::spin_loop();
         k = k.wrapping_add(1);
-        if k % 64 == 0 && start.elapsed() > SPIN {
+        if k.is_multiple_of(64) && start.elapsed() > SPIN {
             return false;
         }
     }

@@ -520,40 +520,15 @@ impl<E: Env> VecEnv<E> {
                 got: actions.len(),
             });
         }
-        for (i, (slot, a)) in self.slots.iter().zip(actions.chunks(al)).enumerate() {
-            if slot.active {
+        // `active` mirrors every slot's flag between calls; reading it, not the slots, keeps the
+        // slots in the cache of the thread that steps them.
+        for (i, (&active, a)) in self.active.iter().zip(actions.chunks(al)).enumerate() {
+            if active {
                 check_action(a, al).map_err(|source| VecEnvError::Env { env: i, source })?;
             }
         }
-        let (vl, il) = (self.spec.vector_len, self.spec.image_len());
         let auto = self.auto_reset == AutoReset::On;
-        let timing = self.timing;
-        let results: Result<(), VecEnvError> = if self.pool.current_num_threads() == 1 {
-            // One thread: step on the calling thread, sparing the hand-off to a pool thread and
-            // back on every step, which costs more than a physics-only step (benches/README.md).
-            (0..self.slots.len()).try_for_each(|i| {
-                let buffers = SlotBuffers {
-                    action: &actions[i * al..(i + 1) * al],
-                    vector: &mut self.vectors[i * vl..(i + 1) * vl],
-                    image: &mut self.images[i * il..(i + 1) * il],
-                    final_vector: &mut self.final_vectors[i * vl..(i + 1) * vl],
-                    final_image: &mut self.final_images[i * il..(i + 1) * il],
-                };
-                step_slot(i, &mut self.slots[i], buffers, auto, timing)
-            })
-        } else {
-            self.step_parallel(actions, auto, timing)
-        };
-        // Sequential, in index order: deterministic whatever the thread count.
-        for (i, slot) in self.slots.iter_mut().enumerate() {
-            self.rewards[i] = slot.reward;
-            self.terminated[i] = slot.terminated;
-            self.truncated[i] = slot.truncated;
-            self.active[i] = slot.active;
-            if let Some(ep) = slot.just_finished.take() {
-                self.episodes.push(ep);
-            }
-        }
+        let results = self.step_parts(actions, auto, self.timing);
         self.collect_seconds();
         self.steps += 1;
         if results.is_err() {
@@ -563,25 +538,22 @@ impl<E: Env> VecEnv<E> {
         results
     }
 
-    /// Step every environment on the crew (see [`VecEnv::step`]): one contiguous part of the
-    /// environments per thread, the calling thread stepping the first. Parts only decide which
-    /// thread steps an environment, never what it computes, so results do not depend on the
-    /// thread count.
-    fn step_parallel(
-        &mut self,
-        actions: &[f32],
-        auto: bool,
-        timing: bool,
-    ) -> Result<(), VecEnvError> {
+    /// Steps every environment (see [`VecEnv::step`]) in contiguous parts, one per thread: with
+    /// one thread a single part on the calling thread, else on the crew, the calling thread
+    /// stepping the first part. Each part also writes its environments' rewards, flags and
+    /// finished episodes, so the slots stay with the thread that steps them. Parts only decide
+    /// which thread steps an environment, never what it computes, and finished episodes are
+    /// appended part by part, so results do not depend on the thread count.
+    fn step_parts(&mut self, actions: &[f32], auto: bool, timing: bool) -> Result<(), VecEnvError> {
         let (al, vl, il) = (self.action_len, self.spec.vector_len, self.spec.image_len());
-        let Some(crew) = &self.crew else {
-            unreachable!("a VecEnv of more than one thread has a crew")
-        };
-        let per = self.slots.len().div_ceil(crew.parts()).max(1);
-        let mut parts: Vec<Mutex<Part<'_, E>>> = Vec::with_capacity(crew.parts());
+        let n_parts = self.crew.as_ref().map_or(1, Crew::parts);
+        let per = self.slots.len().div_ceil(n_parts).max(1);
+        let mut parts: Vec<Mutex<Part<'_, E>>> = Vec::with_capacity(n_parts);
         let (mut slots, mut a) = (&mut self.slots[..], actions);
         let (mut v, mut fv) = (&mut self.vectors[..], &mut self.final_vectors[..]);
         let (mut im, mut fim) = (&mut self.images[..], &mut self.final_images[..]);
+        let (mut rw, mut te) = (&mut self.rewards[..], &mut self.terminated[..]);
+        let (mut tr, mut ac) = (&mut self.truncated[..], &mut self.active[..]);
         while !slots.is_empty() {
             let m = per.min(slots.len());
             let first = parts.len() * per;
@@ -591,7 +563,12 @@ impl<E: Env> VecEnv<E> {
             let (fv0, fv1) = std::mem::take(&mut fv).split_at_mut(m * vl);
             let (im0, im1) = std::mem::take(&mut im).split_at_mut(m * il);
             let (fim0, fim1) = std::mem::take(&mut fim).split_at_mut(m * il);
+            let (rw0, rw1) = std::mem::take(&mut rw).split_at_mut(m);
+            let (te0, te1) = std::mem::take(&mut te).split_at_mut(m);
+            let (tr0, tr1) = std::mem::take(&mut tr).split_at_mut(m);
+            let (ac0, ac1) = std::mem::take(&mut ac).split_at_mut(m);
             (slots, a, v, fv, im, fim) = (s1, a1, v1, fv1, im1, fim1);
+            (rw, te, tr, ac) = (rw1, te1, tr1, ac1);
             parts.push(Mutex::new(Part {
                 first,
                 slots: s0,
@@ -600,10 +577,15 @@ impl<E: Env> VecEnv<E> {
                 final_vectors: fv0,
                 images: im0,
                 final_images: fim0,
+                rewards: rw0,
+                terminated: te0,
+                truncated: tr0,
+                active: ac0,
+                finished: Vec::new(),
                 result: Ok(()),
             }));
         }
-        crew.run(&|p| {
+        let step_part = |p: usize| {
             let Some(part) = parts.get(p) else { return };
             let mut guard = part.lock().unwrap_or_else(|e| e.into_inner());
             let part = &mut *guard;
@@ -615,14 +597,31 @@ impl<E: Env> VecEnv<E> {
                     final_vector: &mut part.final_vectors[k * vl..(k + 1) * vl],
                     final_image: &mut part.final_images[k * il..(k + 1) * il],
                 };
-                step_slot(part.first + k, slot, buffers, auto, timing)
+                let r = step_slot(part.first + k, slot, buffers, auto, timing);
+                part.rewards[k] = slot.reward;
+                part.terminated[k] = slot.terminated;
+                part.truncated[k] = slot.truncated;
+                part.active[k] = slot.active;
+                if let Some(ep) = slot.just_finished.take() {
+                    part.finished.push(ep);
+                }
+                r
             });
-        });
-        // The lowest failing index: parts are contiguous and each stops at its first error.
-        parts
-            .into_iter()
-            .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).result)
-            .collect()
+        };
+        match &self.crew {
+            Some(crew) => crew.run(&step_part),
+            None => step_part(0),
+        }
+        // In index order: parts are contiguous, each stops at its first error.
+        let mut result = Ok(());
+        for part in parts {
+            let part = part.into_inner().unwrap_or_else(|e| e.into_inner());
+            self.episodes.extend(part.finished);
+            if result.is_ok() {
+                result = part.result;
+            }
+        }
+        result
     }
 
     /// Observation vectors, `n · vector_len`, row-major.
@@ -728,6 +727,12 @@ struct Part<'a, E: Env> {
     final_vectors: &'a mut [f32],
     images: &'a mut [u8],
     final_images: &'a mut [u8],
+    rewards: &'a mut [f32],
+    terminated: &'a mut [bool],
+    truncated: &'a mut [bool],
+    active: &'a mut [bool],
+    /// Episodes that ended in this step, in index order.
+    finished: Vec<EpisodeStats>,
     result: Result<(), VecEnvError>,
 }
 

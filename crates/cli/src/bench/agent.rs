@@ -8,7 +8,7 @@
 //! `train_step_b64: <ms> ms`. Figures are printed, never asserted: shared machines are noisy.
 
 use anyhow::{Context, Result};
-use ficl_agent::bench::{learner_throughput, time_network};
+use ficl_agent::bench::{learner_throughput, time_network, LearnerRun};
 use ficl_agent::{ComputeDevice, NetworkConfig, ObsSpec, PpoConfig};
 use ficl_drone::{ACTION_LEN, OBS_LEN};
 
@@ -119,9 +119,11 @@ pub fn run(args: BenchAgentArgs) -> Result<()> {
         &ppo,
         spec,
         ACTION_LEN,
-        args.envs,
-        args.steps,
-        args.iterations,
+        LearnerRun {
+            num_envs: args.envs,
+            steps_per_env: args.steps,
+            iterations: args.iterations,
+        },
         device,
     )
     .context("timing the learner")?;
