@@ -43,10 +43,14 @@ dd if=/dev/urandom of="$work/munge/munge.key" bs=1024 count=1 status=none
 chown munge:munge "$work/munge/munge.key"
 chmod 0400 "$work/munge/munge.key"
 mkdir -p /run/munge && chown munge:munge /run/munge
-runuser -u munge -- munged --force --key-file="$work/munge/munge.key" \
-    --pid-file="$work/munge/munged.pid" --log-file="$work/munge/munged.log" \
-    --seed-file="$work/munge/seed"
-cp "$work/munge/munged.pid" "$work/munged.pid"
+if pgrep -x munged >/dev/null; then
+    echo "slurm-smoke: using the munged that is already running"
+else
+    runuser -u munge -- munged --force --key-file="$work/munge/munge.key" \
+        --pid-file="$work/munge/munged.pid" --log-file="$work/munge/munged.log" \
+        --seed-file="$work/munge/seed"
+    cp "$work/munge/munged.pid" "$work/munged.pid"
+fi
 
 # slurm.conf: one node (this machine, as slurmd -C sees it), no cgroups, no accounting.
 node_line=$(slurmd -C | head -1)
