@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The GPU check, for a machine with an NVIDIA GPU and the CUDA toolkit (run it when one is
-# lent; about 8 minutes in all, each step under its own time limit): builds ficl with the
+# lent; each step under its own time limit, 10 minutes at most in all): builds ficl with the
 # `cuda` feature, runs `ficl bench agent --device cuda` at 64×64 (default network) and at
 # 256×256 (default and IMPALA networks), and a short `ficl train` of the thesis-scale FICL
 # config (configs/paper/ficl.toml) on the GPU. Every figure goes to $OUT (default

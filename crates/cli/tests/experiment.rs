@@ -220,43 +220,17 @@ fn compare_recosts_cost_blind_runs_and_evaluates_vision_then_resume_keeps_them()
     // A trained run whose post-run files are missing and whose checkpoints are gone (as in a
     // committed campaign) cannot be finished: resume removes it and trains that seed again, so
     // it is not counted twice; `--only` leaves the other methods alone.
-    let stale = runs
-        .iter()
-        .find(|r| {
-            r.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("hf-tscl__")
-        })
-        .unwrap()
-        .clone();
+    let stale = run_named(&runs, "hf-tscl__").clone();
     std::fs::remove_dir_all(stale.join("checkpoints")).unwrap();
     std::fs::remove_file(stale.join("trajectories.csv")).unwrap();
-    let ficl_run = runs
-        .iter()
-        .find(|r| {
-            r.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("ficl__")
-        })
-        .unwrap()
-        .clone();
+    let ficl_run = run_named(&runs, "ficl__").clone();
     std::fs::remove_file(ficl_run.join("vision.csv")).unwrap();
     std::thread::sleep(std::time::Duration::from_millis(1100)); // a new timestamped name
     compare(&["--resume", "--only", "hf-tscl"]);
     let after = run_dirs(&tmp.path().join("arms/runs"));
     assert_eq!(after.len(), 3, "{after:?}");
     assert!(!stale.exists(), "the stale directory is removed");
-    let fresh = after
-        .iter()
-        .find(|r| {
-            r.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("hf-tscl__")
-        })
-        .unwrap();
+    let fresh = run_named(&after, "hf-tscl__");
     assert!(fresh.join("trajectories.csv").is_file() && fresh.join("vision.csv").is_file());
     assert!(
         !ficl_run.join("vision.csv").exists(),
@@ -347,6 +321,13 @@ fn compare_resume_keeps_finished_runs_and_adds_missing_ones() {
     }
     let report = std::fs::read_to_string(tmp.path().join("smoke/report.md")).unwrap();
     assert!(report.contains("| ficl | 2 |"), "{report}");
+}
+
+/// The run directory in `runs` whose name starts with `prefix` (e.g. `hf-tscl__`).
+fn run_named<'a>(runs: &'a [PathBuf], prefix: &str) -> &'a PathBuf {
+    runs.iter()
+        .find(|r| r.file_name().unwrap().to_string_lossy().starts_with(prefix))
+        .unwrap_or_else(|| panic!("no run {prefix}* in {runs:?}"))
 }
 
 fn train_smoke(out: &Path, extra: &[&str]) -> PathBuf {

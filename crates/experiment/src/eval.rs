@@ -178,18 +178,20 @@ pub fn vision_reliance(dir: &Path, episodes: usize, stop: &AtomicBool) -> Result
         let make_envs = env_factory(&config, &curriculum)?;
         for blank in [None, Some(ficl_drone::blank_sky_rgb())] {
             let plan = target_plan(&config, curriculum.target(), episodes, blank);
-            let traced = name == "best_return" && blank.is_none();
-            let mut recorder =
-                TrajectoryRecorder::new(if traced { TRAJECTORY_EPISODES } else { 0 });
-            let watch = &mut |round: usize, vec: &VecEnv<DroneEnv>, moved: &[bool]| {
-                recorder.watch(round, vec, moved)
+            let stats = if name == "best_return" && blank.is_none() {
+                let mut recorder = TrajectoryRecorder::new(TRAJECTORY_EPISODES);
+                let watch = &mut |round: usize, vec: &VecEnv<DroneEnv>, moved: &[bool]| {
+                    recorder.watch(round, vec, moved)
+                };
+                let stats = evaluate_watched(&mut student, &*make_envs, &plan, stop, watch)?;
+                write_trajectories(&rd.trajectories(), &recorder.rows)?;
+                stats
+            } else {
+                evaluate(&mut student, &*make_envs, &plan, stop)?
             };
-            let Some(s) = evaluate_watched(&mut student, &*make_envs, &plan, stop, watch)? else {
+            let Some(s) = stats else {
                 bail!("interrupted");
             };
-            if traced {
-                write_trajectories(&rd.trajectories(), &recorder.rows)?;
-            }
             rows.push(VisionRow {
                 checkpoint: name.to_string(),
                 camera: if blank.is_some() { "blank" } else { "on" }.to_string(),

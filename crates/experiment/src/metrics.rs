@@ -386,8 +386,21 @@ pub fn read_evals(path: &Path) -> Result<Vec<EvalRow>> {
     read_derived(path)
 }
 
+/// Writes `rows` whole (atomically) as a CSV file whose columns are `T`'s field names, the
+/// header written with the first row (no rows: an empty file).
+pub(crate) fn write_derived<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    let bytes = w
+        .into_inner()
+        .with_context(|| format!("while encoding {}", path.display()))?;
+    write_atomic(path, &bytes)
+}
+
 /// Reads a CSV file whose columns are `T`'s field names (by name, through its derive).
-fn read_derived<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
+pub(crate) fn read_derived<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
     let mut r = csv::Reader::from_path(path)
         .with_context(|| format!("while opening {}", path.display()))?;
     r.deserialize()
@@ -494,14 +507,7 @@ pub struct GenRow {
 /// Writes `generalisation.csv` whole (atomically). The header is the field names, written with
 /// the first row (no rows: an empty file).
 pub fn write_generalisation(path: &Path, rows: &[GenRow]) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)?;
-    }
-    let bytes = w
-        .into_inner()
-        .context("while encoding generalisation.csv")?;
-    write_atomic(path, &bytes)
+    write_derived(path, rows)
 }
 
 /// Reads `generalisation.csv`.
@@ -524,12 +530,7 @@ pub struct VisionRow {
 
 /// Writes `vision.csv` (atomically).
 pub fn write_vision(path: &Path, rows: &[VisionRow]) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)?;
-    }
-    let bytes = w.into_inner().context("while encoding vision.csv")?;
-    write_atomic(path, &bytes)
+    write_derived(path, rows)
 }
 
 /// Reads `vision.csv`.

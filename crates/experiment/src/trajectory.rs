@@ -8,11 +8,11 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use ficl_core::vec_env::VecEnv;
 use ficl_drone::DroneEnv;
 
-use crate::run_dir::write_atomic;
+use crate::metrics::{read_derived, write_derived};
 
 /// Evaluation episodes whose trajectories are kept (the first ones of the evaluation).
 pub const TRAJECTORY_EPISODES: usize = 8;
@@ -84,21 +84,12 @@ impl TrajectoryRecorder {
 
 /// Writes `trajectories.csv` (atomically).
 pub fn write_trajectories(path: &Path, rows: &[TrajectoryRow]) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)?;
-    }
-    let bytes = w.into_inner().context("while encoding trajectories.csv")?;
-    write_atomic(path, &bytes)
+    write_derived(path, rows)
 }
 
 /// Reads `trajectories.csv`.
 pub fn read_trajectories(path: &Path) -> Result<Vec<TrajectoryRow>> {
-    let mut r = csv::Reader::from_path(path)
-        .with_context(|| format!("while opening {}", path.display()))?;
-    r.deserialize()
-        .collect::<Result<Vec<TrajectoryRow>, _>>()
-        .with_context(|| format!("while reading {}", path.display()))
+    read_derived(path)
 }
 
 /// One episode's path: its start row's goal and target, and its positions in step order.
