@@ -7,9 +7,13 @@
 //!   and RQ2 (converged mean return and mean fraction of Tmax) per method, as mean ± 95% CI over
 //!   seeds (Student t, `stats`), with the seed count; a per-run table; measured cost per step by
 //!   task; the generalisation matrix when `ficl eval` wrote one.
-//! - `eval_return.png`, `frac_tmax.png`: target-task evaluation vs cumulative training seconds,
-//!   mean and CI band per method. Seeds evaluate at different times, so each run's curve is
-//!   linearly interpolated onto a shared grid from 0 to the shortest run's last evaluation.
+//! - `eval_return_iqm.png` (the sample-efficiency curve: IQM with a bootstrap band),
+//!   `eval_return.png`, `frac_tmax.png`: target-task evaluation vs cumulative training seconds,
+//!   per method. Seconds of two cost regimes are not comparable, so with runs of several regimes
+//!   each of these is drawn once per regime (`eval_return_iqm_<regime>.png`, …).
+//!   `eval_return_iqm_steps.png` puts every method on the env-steps axis, which no regime
+//!   changes. Seeds evaluate at different times, so each run's curve is linearly interpolated
+//!   onto a shared grid from 0 to the shortest run's last evaluation.
 //! - `teacher_probs.png`: the teacher's task probabilities over iterations (stacked, mean over
 //!   seeds per iteration), one panel per method.
 //! - `cost_per_step.png`: measured sampling seconds per step of every iteration, by task.
@@ -51,6 +55,9 @@ pub struct RunData {
     pub method: String,
     pub seed: u64,
     pub config_name: String,
+    /// The cost regime its seconds are in (`run.cost_regime`): `measured`, `thesis`, or `fixed`
+    /// (a custom `run.fixed_cost` table).
+    pub regime: String,
     pub difficulties: Vec<String>,
     pub fidelities: Vec<String>,
     pub iterations: Vec<IterationRow>,
@@ -100,6 +107,15 @@ impl RunData {
             .and_then(|r| r.get("seed"))
             .and_then(|v| v.as_integer())
             .unwrap_or(0) as u64;
+        let regime = match (
+            run.and_then(|r| r.get("cost_regime"))
+                .and_then(|v| v.as_str()),
+            run.is_some_and(|r| r.contains_key("fixed_cost")),
+        ) {
+            (Some(named), _) if named != "measured" => named.to_string(),
+            (_, true) => "fixed".to_string(),
+            _ => "measured".to_string(),
+        };
         let names = |key: &str| -> Vec<String> {
             cfg.get("curriculum")
                 .and_then(|c| c.get(key))
@@ -141,6 +157,7 @@ impl RunData {
             method,
             seed,
             config_name,
+            regime,
             difficulties: names("difficulties"),
             fidelities: names("fidelities"),
             iterations,
@@ -258,13 +275,22 @@ pub fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
     }
 }
 
-/// Per run with any finite value: (cumulative training seconds, metric) of its evaluations.
-fn eval_series(runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Vec<Vec<(f64, f64)>> {
+/// What a curve's x-axis measures an evaluation by.
+pub type Axis = fn(&EvalRow) -> f64;
+
+/// Cumulative training seconds (in the run's cost regime).
+pub const TRAIN_SECONDS: Axis = |e| e.cum_train_s;
+
+/// Cumulative environment steps (the same in every cost regime).
+pub const ENV_STEPS: Axis = |e| e.cum_steps as f64;
+
+/// Per run with any finite value: (x, metric) of its evaluations.
+fn eval_series(runs: &[&RunData], x: Axis, metric: fn(&EvalRow) -> f64) -> Vec<Vec<(f64, f64)>> {
     runs.iter()
         .map(|r| {
             r.evals
                 .iter()
-                .map(|e| (e.cum_train_s, metric(e)))
+                .map(|e| (x(e), metric(e)))
                 .filter(|p| p.1.is_finite())
                 .collect()
         })
@@ -274,17 +300,17 @@ fn eval_series(runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Vec<Vec<(f64, 
 
 /// Mean and 95% band of an eval metric against cumulative training seconds, over seeds.
 pub fn band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
-    seed_curve(label, runs, metric, |_, ys| {
+    seed_curve(label, runs, TRAIN_SECONDS, metric, |_, ys| {
         let m = MeanCi::of(ys)?;
         let (lo, hi) = m.bounds();
         Some((m.mean, lo, hi))
     })
 }
 
-/// IQM and 95% stratified-bootstrap band of an eval metric against cumulative training
-/// seconds, over seeds (rliable's sample-efficiency curve), on the same grid as [`band`].
-pub fn iqm_band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> Curve {
-    seed_curve(label, runs, metric, |k, ys| {
+/// IQM and 95% stratified-bootstrap band of an eval metric against `x` (training seconds or
+/// env steps), over seeds (rliable's sample-efficiency curve), on the same grid as [`band`].
+pub fn iqm_band(label: &str, runs: &[&RunData], x: Axis, metric: fn(&EvalRow) -> f64) -> Curve {
+    seed_curve(label, runs, x, metric, |k, ys| {
         // Fewer resamples per grid point than for the tables: ~60 points per curve.
         let e = bootstrap_ci(
             &[ys.to_vec()],
@@ -302,10 +328,11 @@ pub fn iqm_band(label: &str, runs: &[&RunData], metric: fn(&EvalRow) -> f64) -> 
 fn seed_curve(
     label: &str,
     runs: &[&RunData],
+    x: Axis,
     metric: fn(&EvalRow) -> f64,
     summary: impl Fn(usize, &[f64]) -> Option<(f64, f64, f64)>,
 ) -> Curve {
-    let series = eval_series(runs, metric);
+    let series = eval_series(runs, x, metric);
     let mut curve = Curve {
         label: format!("{label} (n={})", series.len()),
         raw: series.iter().flatten().copied().collect(),
@@ -428,8 +455,8 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         "## Headline: interquartile means with bootstrap intervals\n"
     )?;
     writeln!(md, "As recommended by Agarwal et al. 2021 (rliable, SPEC §8.4): the interquartile mean (IQM) over seeds with a 95% percentile interval from {BOOTSTRAP_REPS} stratified-bootstrap resamples (seed {BOOTSTRAP_SEED}, so rebuilding the report gives the same intervals). Target task; *final* = the last evaluation, *best* = the evaluation with the highest mean return; cost = cumulative training seconds until the best evaluation.\n")?;
-    writeln!(md, "| method | seeds | final mean return | final success rate | best mean return | train s to best return | env steps to best return |")?;
-    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- |")?;
+    writeln!(md, "| method | seeds | cost regime | final mean return | final success rate | best mean return | train s to best return | env steps to best return |")?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |")?;
     let finals = |rs: &[&RunData], f: fn(&EvalRow) -> f64| -> Vec<f64> {
         rs.iter().filter_map(|r| r.evals.last().map(f)).collect()
     };
@@ -437,8 +464,9 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         let br: Vec<_> = rs.iter().filter_map(|r| best_return(&r.evals)).collect();
         writeln!(
             md,
-            "| {m} | {} | {} | {} | {} | {} | {} |",
+            "| {m} | {} | {} | {} | {} | {} | {} | {} |",
             rs.len(),
+            regimes_of(rs).join(", "),
             iqm_cell(&finals(rs, |e| e.mean_return), 4),
             iqm_cell(&finals(rs, |e| e.success_rate), 2),
             iqm_cell(&br.iter().map(|p| p.value).collect::<Vec<_>>(), 4),
@@ -478,9 +506,9 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     )?;
 
     writeln!(md, "## RQ1: cost to reach convergence\n")?;
-    writeln!(md, "Convergence points (SPEC §5): the evaluation with the highest mean return and the one with the lowest mean fraction of Tmax, on the target task. Cost = cumulative training seconds (sampling + updates, evaluation excluded) and environment steps until then.\n")?;
-    writeln!(md, "| method | seeds | train s to best return | env steps to best return | train s to min frac Tmax | env steps to min frac Tmax | total train s |")?;
-    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- |")?;
+    writeln!(md, "Convergence points (SPEC §5): the evaluation with the highest mean return and the one with the lowest mean fraction of Tmax, on the target task. Cost = cumulative training seconds (sampling + updates, evaluation excluded; in the run's cost regime, so compare seconds only within one regime) and environment steps until then.\n")?;
+    writeln!(md, "| method | seeds | cost regime | train s to best return | env steps to best return | train s to min frac Tmax | env steps to min frac Tmax | total train s |")?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |")?;
     for (m, rs) in &groups {
         let br: Vec<_> = rs.iter().filter_map(|r| best_return(&r.evals)).collect();
         let bf: Vec<_> = rs.iter().filter_map(|r| best_frac_tmax(&r.evals)).collect();
@@ -490,8 +518,9 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
             .collect();
         writeln!(
             md,
-            "| {m} | {} | {} | {} | {} | {} | {} |",
+            "| {m} | {} | {} | {} | {} | {} | {} | {} |",
             rs.len(),
+            regimes_of(rs).join(", "),
             ci_cell(&br.iter().map(|p| p.train_s).collect::<Vec<_>>(), 1),
             ci_cell(
                 &br.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(),
@@ -584,40 +613,39 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         }
     }
 
-    // Figures.
+    // Figures. Seconds of two cost regimes do not share an axis: one set per regime.
+    let all_runs: Vec<&RunData> = groups
+        .iter()
+        .flat_map(|(_, rs)| rs.iter().copied())
+        .collect();
+    let regimes = regimes_of(&all_runs);
+    let mut figures_md = String::new();
+    for regime in &regimes {
+        let in_regime: Vec<(String, Vec<&RunData>)> = groups
+            .iter()
+            .map(|(m, rs)| {
+                let rs: Vec<&RunData> =
+                    rs.iter().copied().filter(|r| &r.regime == regime).collect();
+                (m.clone(), rs)
+            })
+            .filter(|(_, rs)| !rs.is_empty())
+            .collect();
+        let suffix = if regimes.len() > 1 {
+            format!("_{regime}")
+        } else {
+            String::new()
+        };
+        seconds_figures(dir, &in_regime, regime, &suffix, &footer, &mut figures_md)?;
+    }
     let curves: Vec<Curve> = groups
         .iter()
-        .map(|(m, rs)| band(m, rs, |e| e.mean_return))
+        .map(|(m, rs)| iqm_band(m, rs, ENV_STEPS, |e| e.mean_return))
         .collect();
     plots::line_with_bands(
-        &dir.join("eval_return.png"),
-        "Target task: evaluation mean return vs training seconds (mean, 95% CI; dots: runs)",
-        "cumulative training seconds (sampling + updates)",
-        "mean episodic return",
-        &footer,
-        &curves,
-    )?;
-    let curves: Vec<Curve> = groups
-        .iter()
-        .map(|(m, rs)| iqm_band(m, rs, |e| e.mean_return))
-        .collect();
-    plots::line_with_bands(
-        &dir.join("eval_return_iqm.png"),
-        "Target task: IQM of the evaluation mean return vs training seconds (95% bootstrap band)",
-        "cumulative training seconds (sampling + updates)",
+        &dir.join("eval_return_iqm_steps.png"),
+        "Target task: IQM of the evaluation mean return vs env steps (95% bootstrap band)",
+        "cumulative environment steps (every cost regime)",
         "mean episodic return (IQM over seeds)",
-        &footer,
-        &curves,
-    )?;
-    let curves: Vec<Curve> = groups
-        .iter()
-        .map(|(m, rs)| band(m, rs, |e| e.mean_frac_tmax))
-        .collect();
-    plots::line_with_bands(
-        &dir.join("frac_tmax.png"),
-        "Target task: mean fraction of Tmax vs training seconds (lower is better)",
-        "cumulative training seconds (sampling + updates)",
-        "mean fraction of Tmax",
         &footer,
         &curves,
     )?;
@@ -638,12 +666,11 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         &scatters,
     )?;
     writeln!(md, "\n## Figures\n")?;
+    md.push_str(&figures_md);
     writeln!(
         md,
-        "![sample efficiency: IQM of the evaluation return](eval_return_iqm.png)\n"
+        "![sample efficiency on the env-steps axis](eval_return_iqm_steps.png)\n"
     )?;
-    writeln!(md, "![evaluation return](eval_return.png)\n")?;
-    writeln!(md, "![fraction of Tmax](frac_tmax.png)\n")?;
     writeln!(md, "![teacher probabilities](teacher_probs.png)\n")?;
     writeln!(md, "![cost per step](cost_per_step.png)\n")?;
 
@@ -667,6 +694,71 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     let path = dir.join("report.md");
     crate::run_dir::write_atomic(&path, md.as_bytes())?;
     Ok(path)
+}
+
+/// The distinct cost regimes of `runs`, in their order.
+fn regimes_of(runs: &[&RunData]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for r in runs {
+        if !out.contains(&r.regime) {
+            out.push(r.regime.clone());
+        }
+    }
+    out
+}
+
+/// The figures on the training-seconds axis for the methods of one cost `regime`
+/// (`groups` holds only its runs), written as `<figure><suffix>.png` and linked in `md`.
+fn seconds_figures(
+    dir: &Path,
+    groups: &[(String, Vec<&RunData>)],
+    regime: &str,
+    suffix: &str,
+    footer: &[String],
+    md: &mut String,
+) -> Result<()> {
+    let axis = format!("cumulative training seconds (sampling + updates, {regime} costs)");
+    let iqm_curves: Vec<Curve> = groups
+        .iter()
+        .map(|(m, rs)| iqm_band(m, rs, TRAIN_SECONDS, |e| e.mean_return))
+        .collect();
+    let mean_curves: Vec<Curve> = groups
+        .iter()
+        .map(|(m, rs)| band(m, rs, |e| e.mean_return))
+        .collect();
+    let frac_curves: Vec<Curve> = groups
+        .iter()
+        .map(|(m, rs)| band(m, rs, |e| e.mean_frac_tmax))
+        .collect();
+    let figures = [
+        (
+            "eval_return_iqm",
+            format!("Target task, {regime} costs: IQM of the evaluation mean return (95% bootstrap band)"),
+            "mean episodic return (IQM over seeds)",
+            iqm_curves,
+            "sample efficiency: IQM of the evaluation return",
+        ),
+        (
+            "eval_return",
+            format!("Target task, {regime} costs: evaluation mean return (mean, 95% CI; dots: runs)"),
+            "mean episodic return",
+            mean_curves,
+            "evaluation return",
+        ),
+        (
+            "frac_tmax",
+            format!("Target task, {regime} costs: mean fraction of Tmax (lower is better)"),
+            "mean fraction of Tmax",
+            frac_curves,
+            "fraction of Tmax",
+        ),
+    ];
+    for (stem, title, y_label, curves, alt) in figures {
+        let file = format!("{stem}{suffix}.png");
+        plots::line_with_bands(&dir.join(&file), &title, &axis, y_label, footer, &curves)?;
+        writeln!(md, "![{alt}, {regime} costs]({file})\n")?;
+    }
+    Ok(())
 }
 
 /// The teacher's probabilities after each iteration (after its last observation), as
@@ -992,19 +1084,22 @@ mod tests {
         fake_run(&root.join("runs"), "hf-noncl", 1, 0.2, 3.0);
         let report = build_report(&root, &["hf-noncl".to_string()]).unwrap();
         let md = std::fs::read_to_string(report).unwrap();
-        assert!(md.contains("| ficl | 2 | 9.0 ± 38.1 |"), "{md}");
+        assert!(md.contains("| ficl | 2 | measured | 9.0 ± 38.1 |"), "{md}");
         assert!(md.contains("| ficl | 2 | 0.7000 ± 1.2706 |"), "{md}");
         assert!(md.contains("| hf-noncl | 1 | 0.2000 |"), "{md}");
         // Headline: IQM of two final returns (0.6, 0.8) is their mean; resamples span both.
         assert!(
-            md.contains("| ficl | 2 | 0.7000 [0.6000, 0.8000] |"),
+            md.contains("| ficl | 2 | measured | 0.7000 [0.6000, 0.8000] |"),
             "{md}"
         );
         assert!(md.contains("| P(row > column) | hf-noncl | ficl |"), "{md}");
         assert!(md.contains("| ficl | 1.00 [1.00, 1.00] | – |"), "{md}");
         assert!(md.contains("| hf-noncl | – | 0.00 [0.00, 0.00] |"), "{md}");
-        let noncl = md.find("| hf-noncl | 1").unwrap();
-        assert!(noncl < md.find("| ficl | 2").unwrap(), "order given first");
+        let noncl = md.find("| hf-noncl | 1 | measured").unwrap();
+        assert!(
+            noncl < md.find("| ficl | 2 | measured").unwrap(),
+            "order given first"
+        );
         assert!(
             md.contains("| ficl | far/LF | "),
             "cost table names tasks: {md}"
@@ -1012,6 +1107,7 @@ mod tests {
         for f in [
             "eval_return.png",
             "eval_return_iqm.png",
+            "eval_return_iqm_steps.png",
             "frac_tmax.png",
             "teacher_probs.png",
             "cost_per_step.png",
@@ -1019,6 +1115,31 @@ mod tests {
             assert!(root.join(f).is_file(), "{f}");
         }
         assert!(!root.join("generalisation.png").exists());
+    }
+
+    #[test]
+    fn each_cost_regime_gets_its_own_seconds_figures() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("cmp");
+        fake_run(&root, "ficl-measured", 1, 0.6, 1.0);
+        let thesis = fake_run(&root, "ficl-thesis", 1, 0.5, 100.0);
+        let cfg = std::fs::read_to_string(thesis.join(CONFIG_FILE)).unwrap();
+        let cfg = cfg.replace("[run]\n", "[run]\ncost_regime = \"thesis\"\n");
+        std::fs::write(thesis.join(CONFIG_FILE), cfg).unwrap();
+        let md = std::fs::read_to_string(build_report(&root, &[]).unwrap()).unwrap();
+        assert!(md.contains("| ficl-thesis | 1 | thesis | "), "{md}");
+        assert!(md.contains("| ficl-measured | 1 | measured | "), "{md}");
+        for f in [
+            "eval_return_iqm_measured.png",
+            "eval_return_iqm_thesis.png",
+            "eval_return_thesis.png",
+            "frac_tmax_measured.png",
+            "eval_return_iqm_steps.png",
+        ] {
+            assert!(root.join(f).is_file(), "{f}");
+            assert!(md.contains(&format!("({f})")), "{f} linked: {md}");
+        }
+        assert!(!root.join("eval_return_iqm.png").exists());
     }
 
     #[test]
