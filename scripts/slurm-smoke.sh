@@ -5,7 +5,9 @@
 # starts munged, slurmctld and slurmd bound to 127.0.0.1 with a minimal slurm.conf written to a
 # temporary folder, submits `configs/smoke.toml` (6 tasks), waits for the array and the report
 # job, checks that the report covers every method with both seeds, and stops the daemons it
-# started. Needs a release build of `ficl` (it builds one). Takes a few minutes.
+# started. Needs a release build of `ficl`: it reuses target/release/ficl when no source is newer
+# (as after `cargo test --workspace --release`, whose feature set differs from `-p ficl`'s and
+# would otherwise mean a second build), else builds one. Takes a few minutes.
 #
 #   bash scripts/slurm-smoke.sh            # leaves nothing running; prints the report's path
 #   bash scripts/slurm-smoke.sh --if-possible   # (CI) skip, saying why, without root or apt
@@ -23,8 +25,10 @@ if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >/dev/null
 fi
-cargo build --release -p ficl
 ficl="$root/target/release/ficl"
+if [ ! -x "$ficl" ] || [ -n "$(find crates Cargo.toml Cargo.lock -newer "$ficl" -print -quit)" ]; then
+    cargo build --release -p ficl
+fi
 
 work=$(mktemp -d /tmp/ficl-slurm.XXXXXX)
 chmod 755 "$work"
