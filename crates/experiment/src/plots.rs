@@ -131,6 +131,16 @@ pub(crate) fn frame<'a>(
     Ok(plot)
 }
 
+/// An x-axis tick: whole numbers from 100 up (seconds, env steps), else at most 3 decimals.
+fn x_tick(v: &f64) -> String {
+    if v.abs() >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
 /// Lines with shaded 95% bands, one per curve (e.g. eval return vs training seconds).
 pub fn line_with_bands(
     path: &Path,
@@ -153,12 +163,14 @@ pub fn line_with_bands(
     );
     let mut chart = ChartBuilder::on(&plot)
         .margin(12)
+        .margin_right(36) // room for the last x label, which is centred on the axis' end
         .x_label_area_size(44)
         .y_label_area_size(70)
         .build_cartesian_2d(x0.max(0.0).min(x1)..x1, y0..y1)
         .map_err(err)?;
     chart
         .configure_mesh()
+        .x_label_formatter(&x_tick)
         .x_desc(x_desc)
         .y_desc(y_desc)
         .label_style((FONT, 14))
@@ -433,6 +445,15 @@ fn name_at(names: &[String], x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn x_ticks_are_whole_from_100_and_trimmed_below() {
+        assert_eq!(x_tick(&300000.0), "300000");
+        assert_eq!(x_tick(&1250.4), "1250");
+        assert_eq!(x_tick(&2.5), "2.5");
+        assert_eq!(x_tick(&0.0), "0");
+        assert_eq!(x_tick(&0.125), "0.125");
+    }
 
     fn png_size(path: &Path) -> (u32, u32) {
         let bytes = std::fs::read(path).unwrap();

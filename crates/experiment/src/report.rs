@@ -637,9 +637,9 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         };
         seconds_figures(dir, &in_regime, regime, &suffix, &footer, &mut figures_md)?;
     }
-    let curves: Vec<Curve> = groups
+    let curves: Vec<Curve> = same_on_the_steps_axis(&groups)
         .iter()
-        .map(|(m, rs)| iqm_band(m, rs, ENV_STEPS, |e| e.mean_return))
+        .map(|(label, rs)| iqm_band(label, rs, ENV_STEPS, |e| e.mean_return))
         .collect();
     plots::line_with_bands(
         &dir.join("eval_return_iqm_steps.png"),
@@ -694,6 +694,42 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     let path = dir.join("report.md");
     crate::run_dir::write_atomic(&path, md.as_bytes())?;
     Ok(path)
+}
+
+/// `groups` with those whose runs evaluate identically on the env-steps axis (a cost-blind
+/// method and its re-costed copies) merged into one, labelled `a = b`: one curve, not two
+/// drawn over each other.
+fn same_on_the_steps_axis<'a>(
+    groups: &[(String, Vec<&'a RunData>)],
+) -> Vec<(String, Vec<&'a RunData>)> {
+    let key = |rs: &[&RunData]| -> Vec<(u64, Vec<(u64, u64)>)> {
+        rs.iter()
+            .map(|r| {
+                let evals = r
+                    .evals
+                    .iter()
+                    .map(|e| (e.cum_steps, e.mean_return.to_bits()));
+                (r.seed, evals.collect())
+            })
+            .collect()
+    };
+    let mut out: Vec<(String, Vec<&RunData>)> = Vec::new();
+    let mut keys = Vec::new();
+    for (m, rs) in groups {
+        let k = key(rs);
+        match keys.iter().position(|other| *other == k) {
+            Some(i) => {
+                let label: &mut String = &mut out[i].0;
+                label.push_str(" = ");
+                label.push_str(m);
+            }
+            None => {
+                keys.push(k);
+                out.push((m.clone(), rs.clone()));
+            }
+        }
+    }
+    out
 }
 
 /// The distinct cost regimes of `runs`, in their order.
@@ -1140,6 +1176,22 @@ mod tests {
             assert!(md.contains(&format!("({f})")), "{f} linked: {md}");
         }
         assert!(!root.join("eval_return_iqm.png").exists());
+    }
+
+    #[test]
+    fn runs_identical_on_the_steps_axis_become_one_curve() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = RunData::load(&fake_run(dir.path(), "hf-noncl-measured", 1, 0.6, 1.0)).unwrap();
+        let b = RunData::load(&fake_run(dir.path(), "hf-noncl-thesis", 1, 0.6, 9.0)).unwrap();
+        let c = RunData::load(&fake_run(dir.path(), "ficl", 1, 0.5, 1.0)).unwrap();
+        let groups = vec![
+            ("hf-noncl-measured".to_string(), vec![&a]),
+            ("ficl".to_string(), vec![&c]),
+            ("hf-noncl-thesis".to_string(), vec![&b]),
+        ];
+        let merged = same_on_the_steps_axis(&groups);
+        let labels: Vec<&str> = merged.iter().map(|(l, _)| l.as_str()).collect();
+        assert_eq!(labels, ["hf-noncl-measured = hf-noncl-thesis", "ficl"]);
     }
 
     #[test]
