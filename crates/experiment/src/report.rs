@@ -5,8 +5,9 @@
 //!
 //! - `report.md`: RQ1 (cost to reach each convergence point: training seconds and env steps)
 //!   and RQ2 (converged mean return and mean fraction of Tmax) per method, as mean ± 95% CI over
-//!   seeds (Student t, `stats`), with the seed count; a per-run table; measured cost per step by
-//!   task; the generalisation matrix when `ficl eval` wrote one.
+//!   seeds (Student t, `stats`), with the seed count; RQ1 at equal cost (each method's return
+//!   at the same training seconds within a cost regime); a per-run table; measured cost per
+//!   step by task; the generalisation matrix when `ficl eval` wrote one.
 //! - `eval_return_iqm.png` (the sample-efficiency curve: IQM with a bootstrap band),
 //!   `eval_return.png`, `frac_tmax.png`: target-task evaluation vs cumulative training seconds,
 //!   per method. Seconds of two cost regimes are not comparable, so with runs of several regimes
@@ -534,6 +535,7 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
             ci_cell(&total, 1),
         )?;
     }
+    equal_cost_section(&mut md, &groups)?;
     vision_section(&mut md, &groups)?;
     behaviour_section(&mut md, dir, &groups, &footer)?;
     writeln!(md, "\n## RQ2: converged quality on the target task\n")?;
@@ -730,6 +732,51 @@ fn same_on_the_steps_axis<'a>(
         }
     }
     out
+}
+
+/// RQ1 read off the sample-efficiency curves: within each cost regime, every method's
+/// target-task return at the same training seconds — half and all of the seconds at which the
+/// regime's shortest run evaluated last (every run's curve reaches that far).
+fn equal_cost_section(md: &mut String, groups: &[(String, Vec<&RunData>)]) -> Result<()> {
+    writeln!(md, "\n### RQ1 at equal cost\n")?;
+    writeln!(md, "The target-task evaluation return of every run, interpolated at the same cumulative training seconds within a cost regime: *c* = the last evaluation of the regime's shortest run, and *c*/2. IQM over seeds [95% bootstrap interval]. A method that reaches a good policy at lower cost has the higher return here.\n")?;
+    writeln!(
+        md,
+        "| method | seeds | cost regime | c (train s) | return at c/2 | return at c |"
+    )?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- |")?;
+    let all: Vec<&RunData> = groups
+        .iter()
+        .flat_map(|(_, rs)| rs.iter().copied())
+        .collect();
+    for regime in regimes_of(&all) {
+        let in_regime = |rs: &[&'_ RunData]| -> Vec<Vec<(f64, f64)>> {
+            let rs: Vec<&RunData> = rs.iter().copied().filter(|r| r.regime == regime).collect();
+            eval_series(&rs, TRAIN_SECONDS, |e| e.mean_return)
+        };
+        let c = in_regime(&all)
+            .iter()
+            .map(|s| s[s.len() - 1].0)
+            .fold(f64::INFINITY, f64::min);
+        if !c.is_finite() {
+            continue;
+        }
+        for (m, rs) in groups {
+            let series = in_regime(rs);
+            if series.is_empty() {
+                continue;
+            }
+            let at = |x: f64| -> Vec<f64> { series.iter().map(|s| interpolate(s, x)).collect() };
+            writeln!(
+                md,
+                "| {m} | {} | {regime} | {c:.1} | {} | {} |",
+                series.len(),
+                iqm_cell(&at(c / 2.0), 4),
+                iqm_cell(&at(c), 4),
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// The distinct cost regimes of `runs`, in their order.
@@ -1129,6 +1176,18 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("| P(row > column) | hf-noncl | ficl |"), "{md}");
+        // Equal cost c = 6 s (ficl seed 1's last evaluation): seed 1 returns 0.3 at 3 s and 0.6
+        // at 6 s, seed 2 (0.8 at 12 s) 0.2 and 0.4; hf-noncl (0.2 at 18 s) 1/30 and 1/15.
+        assert!(
+            md.contains(
+                "| ficl | 2 | measured | 6.0 | 0.2500 [0.2000, 0.3000] | 0.5000 [0.4000, 0.6000] |"
+            ),
+            "{md}"
+        );
+        assert!(
+            md.contains("| hf-noncl | 1 | measured | 6.0 | 0.0333 [0.0333, 0.0333] | 0.0667 [0.0667, 0.0667] |"),
+            "{md}"
+        );
         assert!(md.contains("| ficl | 1.00 [1.00, 1.00] | – |"), "{md}");
         assert!(md.contains("| hf-noncl | – | 0.00 [0.00, 0.00] |"), "{md}");
         let noncl = md.find("| hf-noncl | 1 | measured").unwrap();
@@ -1164,6 +1223,16 @@ mod tests {
         std::fs::write(thesis.join(CONFIG_FILE), cfg).unwrap();
         let md = std::fs::read_to_string(build_report(&root, &[]).unwrap()).unwrap();
         assert!(md.contains("| ficl-thesis | 1 | thesis | "), "{md}");
+        // Equal cost: the measured run's last evaluation is at 6 s, where it returns 0.6 (0.3
+        // at 3 s); the thesis run's is at 600 s, where it returns 0.5 (0.25 at 300 s).
+        assert!(
+            md.contains("| ficl-measured | 1 | measured | 6.0 | 0.3000 [0.3000, 0.3000] | 0.6000 [0.6000, 0.6000] |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| ficl-thesis | 1 | thesis | 600.0 | 0.2500 [0.2500, 0.2500] | 0.5000 [0.5000, 0.5000] |"),
+            "{md}"
+        );
         assert!(md.contains("| ficl-measured | 1 | measured | "), "{md}");
         for f in [
             "eval_return_iqm_measured.png",
