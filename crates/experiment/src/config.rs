@@ -175,6 +175,18 @@ pub enum CostRegime {
     Thesis,
 }
 
+impl CostRegime {
+    /// The name reports print for a run of this regime: `measured`, `thesis`, or `fixed` (a
+    /// `measured` run with a custom `run.fixed_cost` table).
+    pub fn name(self, has_fixed_cost: bool) -> &'static str {
+        match (self, has_fixed_cost) {
+            (CostRegime::Thesis, _) => "thesis",
+            (CostRegime::Measured, true) => "fixed",
+            (CostRegime::Measured, false) => "measured",
+        }
+    }
+}
+
 /// The values of `run.teacher_cost`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -315,11 +327,7 @@ impl RunConfig {
 
     /// The regime's name as reports print it: `measured`, `thesis`, or `fixed` (a custom table).
     pub fn regime_name(&self) -> &'static str {
-        match (self.cost_regime, &self.fixed_cost) {
-            (CostRegime::Thesis, _) => "thesis",
-            (CostRegime::Measured, Some(_)) => "fixed",
-            (CostRegime::Measured, None) => "measured",
-        }
+        self.cost_regime.name(self.fixed_cost.is_some())
     }
 }
 

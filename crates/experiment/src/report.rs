@@ -31,6 +31,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use crate::compare::CompareManifest;
+use crate::config::CostRegime;
 use crate::machine::Machine;
 use crate::metrics::{
     read_evals, read_generalisation, read_iterations, read_teacher, read_vision, EvalRow, GenRow,
@@ -108,15 +109,15 @@ impl RunData {
             .and_then(|r| r.get("seed"))
             .and_then(|v| v.as_integer())
             .unwrap_or(0) as u64;
-        let regime = match (
-            run.and_then(|r| r.get("cost_regime"))
-                .and_then(|v| v.as_str()),
-            run.is_some_and(|r| r.contains_key("fixed_cost")),
-        ) {
-            (Some(named), _) if named != "measured" => named.to_string(),
-            (_, true) => "fixed".to_string(),
-            _ => "measured".to_string(),
+        let cost_regime: CostRegime = match run.and_then(|r| r.get("cost_regime")) {
+            Some(v) => v.clone().try_into().with_context(|| {
+                format!("run.cost_regime in {}", dir.join(CONFIG_FILE).display())
+            })?,
+            None => CostRegime::default(),
         };
+        let regime = cost_regime
+            .name(run.is_some_and(|r| r.contains_key("fixed_cost")))
+            .to_string();
         let names = |key: &str| -> Vec<String> {
             cfg.get("curriculum")
                 .and_then(|c| c.get(key))
@@ -285,8 +286,11 @@ pub const TRAIN_SECONDS: Axis = |e| e.cum_train_s;
 /// Cumulative environment steps (the same in every cost regime).
 pub const ENV_STEPS: Axis = |e| e.cum_steps as f64;
 
+/// One run's (x, metric) points, x ascending.
+type Series = Vec<(f64, f64)>;
+
 /// Per run with any finite value: (x, metric) of its evaluations.
-fn eval_series(runs: &[&RunData], x: Axis, metric: fn(&EvalRow) -> f64) -> Vec<Vec<(f64, f64)>> {
+fn eval_series(runs: &[&RunData], x: Axis, metric: fn(&EvalRow) -> f64) -> Vec<Series> {
     runs.iter()
         .map(|r| {
             r.evals
@@ -467,7 +471,7 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
             md,
             "| {m} | {} | {} | {} | {} | {} | {} | {} |",
             rs.len(),
-            regimes_of(rs).join(", "),
+            regimes_of(rs.iter().copied()).join(", "),
             iqm_cell(&finals(rs, |e| e.mean_return), 4),
             iqm_cell(&finals(rs, |e| e.success_rate), 2),
             iqm_cell(&br.iter().map(|p| p.value).collect::<Vec<_>>(), 4),
@@ -521,7 +525,7 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
             md,
             "| {m} | {} | {} | {} | {} | {} | {} | {} |",
             rs.len(),
-            regimes_of(rs).join(", "),
+            regimes_of(rs.iter().copied()).join(", "),
             ci_cell(&br.iter().map(|p| p.train_s).collect::<Vec<_>>(), 1),
             ci_cell(
                 &br.iter().map(|p| p.env_steps as f64).collect::<Vec<_>>(),
@@ -616,27 +620,15 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     }
 
     // Figures. Seconds of two cost regimes do not share an axis: one set per regime.
-    let all_runs: Vec<&RunData> = groups
-        .iter()
-        .flat_map(|(_, rs)| rs.iter().copied())
-        .collect();
-    let regimes = regimes_of(&all_runs);
+    let regimes = regimes_of(groups.iter().flat_map(|(_, rs)| rs.iter().copied()));
     let mut figures_md = String::new();
     for regime in &regimes {
-        let in_regime: Vec<(String, Vec<&RunData>)> = groups
-            .iter()
-            .map(|(m, rs)| {
-                let rs: Vec<&RunData> =
-                    rs.iter().copied().filter(|r| &r.regime == regime).collect();
-                (m.clone(), rs)
-            })
-            .filter(|(_, rs)| !rs.is_empty())
-            .collect();
         let suffix = if regimes.len() > 1 {
             format!("_{regime}")
         } else {
             String::new()
         };
+        let in_regime = in_regime(&groups, regime);
         seconds_figures(dir, &in_regime, regime, &suffix, &footer, &mut figures_md)?;
     }
     let curves: Vec<Curve> = same_on_the_steps_axis(&groups)
@@ -745,27 +737,20 @@ fn equal_cost_section(md: &mut String, groups: &[(String, Vec<&RunData>)]) -> Re
         "| method | seeds | cost regime | c (train s) | return at c/2 | return at c |"
     )?;
     writeln!(md, "| --- | --- | --- | --- | --- | --- |")?;
-    let all: Vec<&RunData> = groups
-        .iter()
-        .flat_map(|(_, rs)| rs.iter().copied())
-        .collect();
-    for regime in regimes_of(&all) {
-        let in_regime = |rs: &[&'_ RunData]| -> Vec<Vec<(f64, f64)>> {
-            let rs: Vec<&RunData> = rs.iter().copied().filter(|r| r.regime == regime).collect();
-            eval_series(&rs, TRAIN_SECONDS, |e| e.mean_return)
-        };
-        let c = in_regime(&all)
+    for regime in regimes_of(groups.iter().flat_map(|(_, rs)| rs.iter().copied())) {
+        let returns: Vec<(String, Vec<Series>)> = in_regime(groups, &regime)
+            .into_iter()
+            .map(|(m, rs)| (m, eval_series(&rs, TRAIN_SECONDS, |e| e.mean_return)))
+            .filter(|(_, series)| !series.is_empty())
+            .collect();
+        let c = returns
             .iter()
-            .map(|s| s[s.len() - 1].0)
+            .flat_map(|(_, series)| series.iter().map(|s| s[s.len() - 1].0))
             .fold(f64::INFINITY, f64::min);
         if !c.is_finite() {
             continue;
         }
-        for (m, rs) in groups {
-            let series = in_regime(rs);
-            if series.is_empty() {
-                continue;
-            }
+        for (m, series) in &returns {
             let at = |x: f64| -> Vec<f64> { series.iter().map(|s| interpolate(s, x)).collect() };
             writeln!(
                 md,
@@ -780,7 +765,7 @@ fn equal_cost_section(md: &mut String, groups: &[(String, Vec<&RunData>)]) -> Re
 }
 
 /// The distinct cost regimes of `runs`, in their order.
-fn regimes_of(runs: &[&RunData]) -> Vec<String> {
+fn regimes_of<'a>(runs: impl IntoIterator<Item = &'a RunData>) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     for r in runs {
         if !out.contains(&r.regime) {
@@ -788,6 +773,21 @@ fn regimes_of(runs: &[&RunData]) -> Vec<String> {
         }
     }
     out
+}
+
+/// `groups` restricted to the runs of one cost `regime`, leaving out methods with none.
+fn in_regime<'a>(
+    groups: &[(String, Vec<&'a RunData>)],
+    regime: &str,
+) -> Vec<(String, Vec<&'a RunData>)> {
+    groups
+        .iter()
+        .map(|(m, rs)| {
+            let rs: Vec<&RunData> = rs.iter().copied().filter(|r| r.regime == regime).collect();
+            (m.clone(), rs)
+        })
+        .filter(|(_, rs)| !rs.is_empty())
+        .collect()
 }
 
 /// The figures on the training-seconds axis for the methods of one cost `regime`
