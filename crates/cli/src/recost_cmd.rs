@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use ficl_experiment::config::CostRegime;
-use ficl_experiment::load::load_experiment;
+use ficl_experiment::load::load_resolved;
 use ficl_experiment::recost::recost;
 
 #[derive(clap::Args)]
@@ -14,7 +14,7 @@ pub struct RecostArgs {
     /// The finished run directory.
     #[arg(long)]
     run: PathBuf,
-    /// The cost regime to re-cost under (`thesis`; a custom table: --set run.fixed_cost=...).
+    /// The cost regime to re-cost under (`thesis`; a custom table: --set 'run.cost_regime={...}').
     #[arg(long, value_enum)]
     regime: Option<RegimeArg>,
     /// The re-costed run's `run.method` label (default: the run's own, plus `-<regime>`).
@@ -23,7 +23,7 @@ pub struct RecostArgs {
     /// Where the re-costed run directory goes (default: beside the run).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Overrides of the run's config for the target regime, e.g. `run.fixed_cost={...}` or
+    /// Overrides of the run's config for the target regime, e.g. `run.cost_regime={ sample_s_per_step = {...} }` or
     /// `run.teacher_cost=sampling_and_update`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
@@ -35,11 +35,10 @@ enum RegimeArg {
 }
 
 pub fn run_cmd(args: RecostArgs) -> Result<()> {
-    let mut target = load_experiment(&args.run.join("config.toml"), &args.sets)
+    let mut target = load_resolved(&args.run.join("config.toml"), &args.sets)
         .with_context(|| format!("while reading the config of {}", args.run.display()))?;
     if let Some(RegimeArg::Thesis) = args.regime {
         target.run.cost_regime = CostRegime::Thesis;
-        target.run.fixed_cost = None;
     }
     target.run.method = args
         .method

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{bail, Context};
-use ficl_experiment::load::{load_compare, load_experiment};
+use ficl_experiment::load::{load_compare, load_experiment, load_resolved};
 use ficl_experiment::run_dir::write_atomic;
 use ficl_experiment::runner::{config_name, run, RunOptions, Start};
 use ficl_experiment::scenario::build_run;
@@ -81,10 +81,10 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
             }
         }
         let cfg_path = dir.join("config.toml");
-        let config = load_experiment(&cfg_path, &sets)
+        let config = load_resolved(&cfg_path, &sets)
             .with_context(|| format!("while loading the run's config ({})", cfg_path.display()))?;
         if !args.sets.is_empty() {
-            write_atomic(&cfg_path, toml::to_string(&config)?.as_bytes())?;
+            write_atomic(&cfg_path, config.resolved_toml()?.as_bytes())?;
         }
         let setup = build_run(config, &dir_config_name(dir))?;
         eprintln!("resuming {}", dir.display());

@@ -64,7 +64,7 @@ fn run_dirs(dir: &Path) -> Vec<PathBuf> {
 }
 
 /// A fixed cost table: LF1 1 ms, LF2 2 ms, HF 5 ms per step; updates 0.1 ms per sample.
-const FIXED: &str = "run.fixed_cost={ sample_s_per_step = { LF1 = 0.001, LF2 = 0.002, HF = 0.005 }, update_s_per_step = 0.0001 }";
+const FIXED: &str = "run.cost_regime={ sample_s_per_step = { LF1 = 0.001, LF2 = 0.002, HF = 0.005 }, update_s_per_step = 0.0001 }";
 
 #[test]
 fn compare_smoke_end_to_end_then_report_rebuilds() {
@@ -476,6 +476,63 @@ fn episode_schedule_resumed_with_fixed_costs_equals_an_uninterrupted_one() {
         "--set",
         "run.rollout_steps=48",
     ]);
+}
+
+/// Rewrites a run directory's `config.toml` into the shape older versions wrote: both
+/// schedules' knobs, and a modelled clock as `run.fixed_cost` beside `cost_regime = "measured"`.
+fn into_legacy_config(dir: &Path) {
+    let path = dir.join("config.toml");
+    let mut tree: toml::Table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let run = tree.get_mut("run").unwrap().as_table_mut().unwrap();
+    if let Some(table @ toml::Value::Table(_)) = run.remove("cost_regime") {
+        run.insert("fixed_cost".into(), table);
+    }
+    run.insert("cost_regime".into(), "measured".into());
+    run.entry("rollout_steps").or_insert(128.into());
+    run.entry("min_steps_per_iteration").or_insert(1024.into());
+    std::fs::write(&path, toml::to_string(&tree).unwrap()).unwrap();
+}
+
+#[test]
+fn run_directories_of_older_config_shapes_resume_recost_and_evaluate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cmd = ficl();
+    cmd.args(["train", "--no-progress", "--method", "hf-noncl", "--config"])
+        .arg(smoke())
+        .arg("--out")
+        .arg(tmp.path().join("runs"))
+        .args(["--set", FIXED, "--set", "run.budget.iterations=2"]);
+    run_ok(&mut cmd);
+    let dir = run_dirs(&tmp.path().join("runs")).pop().unwrap();
+    into_legacy_config(&dir);
+    let legacy = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(legacy.contains("rollout_steps") && legacy.contains("fixed_cost"));
+    run_ok(
+        ficl()
+            .args(["train", "--no-progress", "--resume"])
+            .arg(&dir)
+            .args(["--set", "run.budget.iterations=3"]),
+    );
+    let its = read_iterations(&dir.join("iterations.csv")).unwrap();
+    assert_eq!(its.len(), 3, "resumed to the new budget");
+    assert_eq!(
+        its[2].cost_per_step, 0.005,
+        "the legacy fixed_cost table still drives the clock"
+    );
+    let rewritten = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(
+        !rewritten.contains("rollout_steps") && !rewritten.contains("fixed_cost"),
+        "the resumed run's config.toml is written in today's shape: {rewritten}"
+    );
+    into_legacy_config(&dir);
+    run_ok(ficl().args(["eval", "--episodes", "1", "--run"]).arg(&dir));
+    run_ok(
+        ficl()
+            .args(["recost", "--regime", "thesis", "--run"])
+            .arg(&dir)
+            .arg("--out")
+            .arg(tmp.path().join("thesis")),
+    );
 }
 
 #[test]

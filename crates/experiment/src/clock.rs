@@ -1,7 +1,7 @@
 //! The run's clock: what sampling and PPO updates cost, measured or modelled from step counts.
 //!
 //! On the `measured` cost regime every time is the wall clock's. With a modelled table
-//! (`run.cost_regime = "thesis"` or `run.fixed_cost`), a sampled step of a task costs its
+//! (`run.cost_regime = "thesis"` or a cost table), a sampled step of a task costs its
 //! fidelity's seconds per step and an update costs a fixed time per trained sample, so logs,
 //! budgets and the teacher's costs are a function of step counts alone: a run is reproducible
 //! bit for bit, and a run whose decisions ignore costs can be re-costed under another table

@@ -370,10 +370,9 @@ fn after_training(
     if !cost_blind(&job.config) {
         return Ok(());
     }
-    for &regime in &post.recost {
+    for regime in &post.recost {
         let mut target = job.config.clone();
-        target.run.cost_regime = regime;
-        target.run.fixed_cost = None;
+        target.run.cost_regime = regime.clone();
         target.run.method = recost_label(&job.method, regime);
         if existing_run(runs_dir, &target.run.method, name, job.seed).is_none() {
             recost(dir, &target, runs_dir)
@@ -385,11 +384,7 @@ fn after_training(
 
 /// The label of `method` re-costed under `regime`: its `-measured` suffix (if any) replaced by
 /// the regime's name (`hf-tscl-measured` → `hf-tscl-thesis`).
-pub fn recost_label(method: &str, regime: CostRegime) -> String {
+pub fn recost_label(method: &str, regime: &CostRegime) -> String {
     let base = method.strip_suffix("-measured").unwrap_or(method);
-    let name = match regime {
-        CostRegime::Measured => "measured",
-        CostRegime::Thesis => "thesis",
-    };
-    format!("{base}-{name}")
+    format!("{base}-{}", regime.name())
 }

@@ -46,6 +46,14 @@ pub struct ExperimentConfig {
 }
 
 impl ExperimentConfig {
+    /// The text of a run directory's `config.toml`: every field, the schedule's own knob at its
+    /// effective value (`RunConfig::resolve`).
+    pub fn resolved_toml(&self) -> Result<String> {
+        let mut resolved = self.clone();
+        resolved.run.resolve();
+        Ok(toml::to_string(&resolved)?)
+    }
+
     /// Every table's range checks plus the cross-table ones: curriculum names known to the
     /// drone and the renderer, the teacher fitting the curriculum, the fixed cost table covering
     /// every fidelity. Errors name the field with its table path.
@@ -53,6 +61,13 @@ impl ExperimentConfig {
         self.run.validate()?;
         let curriculum = Curriculum::from_config(&self.curriculum)?;
         self.teacher.validate(curriculum.len())?;
+        if self.teacher.cost.fixed.is_some() {
+            bail!(
+                "teacher.cost.fixed: in a training run the teacher is told the costs of the run's \
+                 cost regime; set run.cost_regime = {{ sample_s_per_step = {{ LF1 = …, HF = … }} }} \
+                 instead (teacher.cost.fixed is for `ficl teacher replay`)"
+            );
+        }
         self.drone.validate()?;
         self.render.validate()?;
         self.network.validate()?;
@@ -81,7 +96,7 @@ impl ExperimentConfig {
             if let Some(fc) = &self.run.cost_table() {
                 if !fc.sample_s_per_step.contains_key(name) {
                     bail!(
-                        "the {} cost table has no entry for fidelity {name:?} (run.fixed_cost.sample_s_per_step)",
+                        "the {} cost table has no entry for fidelity {name:?} (run.cost_regime.sample_s_per_step)",
                         self.run.regime_name()
                     );
                 }
@@ -129,27 +144,28 @@ pub struct RunConfig {
     /// reset; an iteration is `rollout_steps` steps of every environment). Default `iteration`.
     #[serde(default)]
     pub schedule: Schedule,
-    /// Iteration schedule: once this many environment steps are collected, no new episode
-    /// starts, and the iteration ends when the last running one does (so it holds only whole
-    /// episodes, at least one per environment). Default 2048.
-    #[serde(default = "default_min_steps")]
-    pub min_steps_per_iteration: i64,
-    /// Episode schedule: steps every environment takes per outer iteration, so an iteration is
-    /// `num_envs · rollout_steps` samples. Default 128.
-    #[serde(default = "default_rollout_steps")]
-    pub rollout_steps: i64,
+    /// Iteration schedule only: once this many environment steps are collected, no new
+    /// episode starts, and the iteration ends when the last running one does (so it holds only
+    /// whole episodes, at least one per environment). Default 2048. Setting it under the episode
+    /// schedule is an error (it would do nothing); the resolved config writes it only under the
+    /// iteration schedule.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_steps_per_iteration: Option<i64>,
+    /// Episode schedule only: steps every environment takes per outer iteration, so an
+    /// iteration is `num_envs · rollout_steps` samples. Default 128. Setting it under the
+    /// iteration schedule is an error.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rollout_steps: Option<i64>,
     /// Worker threads for stepping/rendering environments; 0 = one per core. Default 0.
     #[serde(default)]
     pub threads: i64,
-    /// What a sampled step and an update cost (SPEC §8.3): `measured` (the wall clock, the
-    /// default) or `thesis` (the thesis' sampling costs per fidelity and this project's stated
-    /// update cost, [`FixedCost::thesis`]). For another modelled table, set `fixed_cost`.
+    /// What a sampled step and an update cost (SPEC §8.3), the one fixed-cost mechanism:
+    /// `"measured"` (the wall clock, the default), `"thesis"` (the thesis' sampling costs per
+    /// fidelity and this project's stated update cost, [`FixedCost::thesis`]), or a table
+    /// `{ sample_s_per_step = { LF1 = …, HF = … }, update_s_per_step = … }` (another modelled
+    /// clock: deterministic runs and tests). The teacher is told the same costs.
     #[serde(default)]
     pub cost_regime: CostRegime,
-    /// Replace measured costs by this table (deterministic runs and tests); not together with
-    /// `cost_regime = "thesis"`. Default: none.
-    #[serde(default)]
-    pub fixed_cost: Option<FixedCost>,
     /// What the teacher is told a step of a task costs: `sampling` (the thesis' s(a):
     /// simulation, rendering, inference; the default) or `sampling_and_update` (plus the
     /// iteration's update time per sample: the whole wall-clock cost of a trained sample).
@@ -164,25 +180,69 @@ pub struct RunConfig {
     pub device: ComputeDevice,
 }
 
-/// The values of `run.cost_regime`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// The values of `run.cost_regime`: a named regime or a modelled cost table.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub enum CostRegime {
-    /// The wall clock of the machine that runs it (or `run.fixed_cost` when set).
+    /// The wall clock of the machine that runs it.
     #[default]
     Measured,
     /// [`FixedCost::thesis`]: a simulator as slow as the thesis' (sampling dominates).
     Thesis,
+    /// A modelled clock from the config's own table (reports call it `fixed`).
+    Table(FixedCost),
 }
 
 impl CostRegime {
     /// The name reports print for a run of this regime: `measured`, `thesis`, or `fixed` (a
-    /// `measured` run with a custom `run.fixed_cost` table).
-    pub fn name(self, has_fixed_cost: bool) -> &'static str {
-        match (self, has_fixed_cost) {
-            (CostRegime::Thesis, _) => "thesis",
-            (CostRegime::Measured, true) => "fixed",
-            (CostRegime::Measured, false) => "measured",
+    /// custom table).
+    pub fn name(&self) -> &'static str {
+        match self {
+            CostRegime::Measured => "measured",
+            CostRegime::Thesis => "thesis",
+            CostRegime::Table(_) => "fixed",
+        }
+    }
+
+    /// The modelled cost table, if the costs are modelled.
+    pub fn table(&self) -> Option<FixedCost> {
+        match self {
+            CostRegime::Measured => None,
+            CostRegime::Thesis => Some(FixedCost::thesis()),
+            CostRegime::Table(t) => Some(t.clone()),
+        }
+    }
+}
+
+const COST_REGIME_VALUES: &str = "\"measured\", \"thesis\", or a table \
+     { sample_s_per_step = { LF1 = …, HF = … }, update_s_per_step = … }";
+
+impl Serialize for CostRegime {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            CostRegime::Table(t) => t.serialize(s),
+            named => s.serialize_str(named.name()),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for CostRegime {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        match toml::Value::deserialize(d)? {
+            toml::Value::String(s) => match s.as_str() {
+                "measured" => Ok(CostRegime::Measured),
+                "thesis" => Ok(CostRegime::Thesis),
+                other => Err(D::Error::custom(format!(
+                    "unknown cost regime {other:?}; expected {COST_REGIME_VALUES}"
+                ))),
+            },
+            toml::Value::Table(t) => FixedCost::deserialize(toml::Value::Table(t))
+                .map(CostRegime::Table)
+                .map_err(|e| D::Error::custom(format!("cost table: {}", e.message()))),
+            other => Err(D::Error::custom(format!(
+                "expected {COST_REGIME_VALUES} (got {})",
+                other.type_str()
+            ))),
         }
     }
 }
@@ -218,6 +278,16 @@ impl Schedule {
             Self::Episode => "episode",
         }
     }
+
+    /// The `[run]` knob that only the *other* schedule uses, by the schedule's config name
+    /// (`"iteration"` → `rollout_steps`); `None` for a name that is no schedule.
+    pub fn unused_knob(name: &str) -> Option<&'static str> {
+        match name {
+            "iteration" => Some("rollout_steps"),
+            "episode" => Some("min_steps_per_iteration"),
+            _ => None,
+        }
+    }
 }
 
 /// `[run.budget]`: the limits of a run; it stops when the first one is reached.
@@ -242,6 +312,14 @@ pub struct Spent {
 }
 
 impl Budget {
+    /// A budget of `n` environment steps only.
+    pub fn env_steps(n: i64) -> Budget {
+        Budget {
+            env_steps: Some(n),
+            ..Budget::default()
+        }
+    }
+
     /// The first limit reached, as the run's stop reason, or `None` while every limit is open.
     pub fn exhausted(&self, spent: &Spent) -> Option<&'static str> {
         if self
@@ -286,7 +364,8 @@ impl Budget {
     }
 }
 
-/// `[run.fixed_cost]`: a modelled clock instead of the wall clock. With it, every logged time
+/// A modelled cost table (`run.cost_regime = { … }`, or the `thesis` regime's): a modelled
+/// clock instead of the wall clock. With it, every logged time
 /// (`cost_per_step`, `cum_sample_s`, `cum_train_s`, `steps_per_s`) and the time budget are
 /// computed from step counts, so a run is bit-for-bit reproducible.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -316,18 +395,44 @@ impl FixedCost {
 }
 
 impl RunConfig {
-    /// The modelled cost table of the run, if its costs are modelled: `fixed_cost`, or the
-    /// table of its `cost_regime`.
+    /// The modelled cost table of the run, if its costs are modelled.
     pub fn cost_table(&self) -> Option<FixedCost> {
-        match self.cost_regime {
-            CostRegime::Thesis => Some(FixedCost::thesis()),
-            CostRegime::Measured => self.fixed_cost.clone(),
-        }
+        self.cost_regime.table()
     }
 
     /// The regime's name as reports print it: `measured`, `thesis`, or `fixed` (a custom table).
     pub fn regime_name(&self) -> &'static str {
-        self.cost_regime.name(self.fixed_cost.is_some())
+        self.cost_regime.name()
+    }
+
+    /// Iteration schedule: the steps after which no new episode starts (default 2048).
+    pub fn min_steps_per_iteration(&self) -> u64 {
+        self.min_steps_per_iteration.unwrap_or(2048).max(1) as u64
+    }
+
+    /// Episode schedule: the steps of every environment per iteration (default 128).
+    pub fn rollout_steps(&self) -> u64 {
+        self.rollout_steps.unwrap_or(128).max(1) as u64
+    }
+
+    /// Writes the effective value of the schedule's own knob (its default when unset), so a
+    /// resolved `config.toml` says what the run did.
+    pub fn resolve(&mut self) {
+        match self.schedule {
+            Schedule::Iteration => {
+                self.min_steps_per_iteration = Some(self.min_steps_per_iteration() as i64)
+            }
+            Schedule::Episode => self.rollout_steps = Some(self.rollout_steps() as i64),
+        }
+    }
+
+    /// Drops the knob the schedule does not use: resolved configs written before such knobs
+    /// were refused hold both, and still load.
+    pub fn drop_dead_knob(&mut self) {
+        match self.schedule {
+            Schedule::Iteration => self.rollout_steps = None,
+            Schedule::Episode => self.min_steps_per_iteration = None,
+        }
     }
 }
 
@@ -342,12 +447,6 @@ fn default_eval_episodes() -> i64 {
 }
 fn default_num_envs() -> i64 {
     8
-}
-fn default_min_steps() -> i64 {
-    2048
-}
-fn default_rollout_steps() -> i64 {
-    128
 }
 fn default_true() -> bool {
     true
@@ -396,28 +495,43 @@ impl RunConfig {
         }
         positive_int("run.eval_episodes", self.eval_episodes)?;
         positive_int("run.num_envs", self.num_envs)?;
-        positive_int("run.min_steps_per_iteration", self.min_steps_per_iteration)?;
-        positive_int("run.rollout_steps", self.rollout_steps)?;
+        let (dead, used_by) = match self.schedule {
+            Schedule::Iteration => (self.rollout_steps.map(|_| "rollout_steps"), "episode"),
+            Schedule::Episode => (
+                self.min_steps_per_iteration
+                    .map(|_| "min_steps_per_iteration"),
+                "iteration",
+            ),
+        };
+        if let Some(field) = dead {
+            bail!(
+                "run.{field} does nothing under run.schedule = \"{}\" (it is only used by the {used_by} schedule); remove it, or set run.schedule = \"{used_by}\"",
+                self.schedule.as_str()
+            );
+        }
+        if let Some(v) = self.min_steps_per_iteration {
+            positive_int("run.min_steps_per_iteration", v)?;
+        }
+        if let Some(v) = self.rollout_steps {
+            positive_int("run.rollout_steps", v)?;
+        }
         if self.threads < 0 {
             bail!(
                 "run.threads must be >= 0 (0 = one per core) (got {})",
                 self.threads
             );
         }
-        if self.cost_regime == CostRegime::Thesis && self.fixed_cost.is_some() {
-            bail!("run.cost_regime = \"thesis\" and run.fixed_cost are both set; use one");
-        }
-        if let Some(fc) = &self.fixed_cost {
+        if let CostRegime::Table(fc) = &self.cost_regime {
             for (name, &c) in &fc.sample_s_per_step {
                 if !(c.is_finite() && c > 0.0) {
                     bail!(
-                        "run.fixed_cost.sample_s_per_step.{name} must be finite and > 0 (got {c})"
+                        "run.cost_regime.sample_s_per_step.{name} must be finite and > 0 (got {c})"
                     );
                 }
             }
             let u = fc.update_s_per_step;
             if !(u.is_finite() && u >= 0.0) {
-                bail!("run.fixed_cost.update_s_per_step must be finite and >= 0 (got {u})");
+                bail!("run.cost_regime.update_s_per_step must be finite and >= 0 (got {u})");
             }
         }
         Ok(())
@@ -559,11 +673,10 @@ mod tests {
             eval_episodes: 10,
             num_envs: 8,
             schedule: Schedule::Iteration,
-            min_steps_per_iteration: 2048,
-            rollout_steps: 128,
+            min_steps_per_iteration: None,
+            rollout_steps: None,
             threads: 0,
             cost_regime: CostRegime::Measured,
-            fixed_cost: None,
             teacher_cost: TeacherCost::Sampling,
             progress: true,
             device: ComputeDevice::Cpu,

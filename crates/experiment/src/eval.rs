@@ -19,7 +19,7 @@ use ficl_drone::{DroneEnv, ACTION_LEN};
 
 use crate::checkpoint;
 use crate::config::ExperimentConfig;
-use crate::load::load_experiment;
+use crate::load::load_resolved;
 use crate::metrics::{write_generalisation, write_vision, GenRow, VisionRow};
 use crate::ppo_student::PpoStudent;
 use crate::rollout::{evaluate, evaluate_watched, EvalPlan};
@@ -147,7 +147,7 @@ pub(crate) fn load_checkpoint(
     name: &str,
 ) -> Result<(RunDir, ExperimentConfig, PpoStudent)> {
     let rd = RunDir::open(dir)?;
-    let config = load_experiment(&rd.config(), &[]).context("the run's config.toml")?;
+    let config = load_resolved(&rd.config(), &[]).context("the run's config.toml")?;
     let path = rd.checkpoint(name);
     if !path.is_file() {
         bail!(

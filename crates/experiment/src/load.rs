@@ -15,6 +15,25 @@
 //! 4. **Deserialise** with `deny_unknown_fields` everywhere; the error names the field's full
 //!    path, e.g. `ppo.lerning_rate: unknown field ...`, and the file it came from.
 //!
+//! **A budget is written whole** (the tables of [`REPLACED_WHOLE`]): a `run.budget` in a file
+//! or in a compare config's `[override.run]` replaces the inherited budget instead of merging
+//! with it, since the run stops at the first limit reached and a limit kept from a base would
+//! silently cut it short. On the command line, the first `--set run.budget…` replaces the
+//! budget the files give, and further ones add limits to it:
+//! `--set run.budget.iterations=5 --set run.budget.env_steps=1000` is the budget
+//! `{ iterations = 5, env_steps = 1000 }`.
+//!
+//! **The layer that chooses the schedule owns its knobs**: a file, override or `--set` that
+//! writes `run.schedule` drops the other schedule's knob (`min_steps_per_iteration` or
+//! `rollout_steps`) inherited from below it, so `ficl-improved.toml` (episode) can build on a
+//! base written for the iteration schedule; a knob the chosen schedule does not use that is
+//! written in the same layer or above it is an error.
+//!
+//! Two entry points: [`load_experiment`] for configs a user writes (a knob the chosen schedule
+//! does not use is an error, legacy fields are refused with what replaces them) and
+//! [`load_resolved`] for a run directory's `config.toml`, which also accepts what older
+//! versions wrote there.
+//!
 //! What it deliberately does not do: environment-variable expansion or includes of sub-tables.
 
 use std::path::{Path, PathBuf};
@@ -22,7 +41,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, bail, Context, Result};
 use serde::de::DeserializeOwned;
 
-use crate::config::{CompareConfig, ExperimentConfig};
+use crate::config::{CompareConfig, ExperimentConfig, Schedule};
 
 /// Reads `path` and its `base` chain into one merged tree (without the `base` key).
 pub fn load_tree(path: &Path) -> Result<toml::Table> {
@@ -74,16 +93,83 @@ fn load_tree_inner(path: &Path, stack: &mut Vec<PathBuf>) -> Result<toml::Table>
     Ok(merged)
 }
 
-/// Merges `over` into `dst`: tables recursively, everything else replaced.
+/// Tables that a config writes whole: merging replaces them instead of merging key by key.
+pub const REPLACED_WHOLE: &[&[&str]] = &[&["run", "budget"]];
+
+/// Merges `over` into `dst`: tables recursively (but those of [`REPLACED_WHOLE`] replaced),
+/// everything else replaced.
 pub fn merge_tables(dst: &mut toml::Table, over: toml::Table) {
+    if let Some(schedule) = over
+        .get("run")
+        .and_then(|r| r.get("schedule"))
+        .and_then(|s| s.as_str())
+    {
+        drop_unused_knob(dst, schedule);
+    }
+    merge_at(dst, over, &mut Vec::new());
+}
+
+/// Removes from `tree` the `[run]` knob that the schedule named `schedule` does not use.
+fn drop_unused_knob(tree: &mut toml::Table, schedule: &str) {
+    if let (Some(knob), Some(toml::Value::Table(run))) =
+        (Schedule::unused_knob(schedule), tree.get_mut("run"))
+    {
+        run.remove(knob);
+    }
+}
+
+fn merge_at(dst: &mut toml::Table, over: toml::Table, path: &mut Vec<String>) {
     for (key, value) in over {
+        path.push(key.clone());
+        let whole = REPLACED_WHOLE.iter().any(|p| p.iter().eq(path.iter()));
         match (dst.get_mut(&key), value) {
-            (Some(toml::Value::Table(d)), toml::Value::Table(o)) => merge_tables(d, o),
+            (Some(toml::Value::Table(d)), toml::Value::Table(o)) if !whole => merge_at(d, o, path),
             (_, v) => {
                 dst.insert(key, v);
             }
         }
+        path.pop();
     }
+}
+
+/// Applies `--set` assignments in order; the first that writes into a table of
+/// [`REPLACED_WHOLE`] (`run.budget`, `run.budget.iterations`, …) first removes the table the
+/// files gave, so the command line's budget is the whole budget.
+pub fn apply_sets(tree: &mut toml::Table, sets: &[String]) -> Result<()> {
+    let mut replaced = vec![false; REPLACED_WHOLE.len()];
+    for assignment in sets {
+        let key = assignment.split_once('=').map_or("", |(k, _)| k.trim());
+        let parts: Vec<&str> = key.split('.').collect();
+        for (i, whole) in REPLACED_WHOLE.iter().enumerate() {
+            if !replaced[i] && parts.len() >= whole.len() && parts[..whole.len()] == whole[..] {
+                remove_path(tree, whole);
+                replaced[i] = true;
+            }
+        }
+        if key == "run.schedule" {
+            if let Some((_, value)) = assignment.split_once('=') {
+                if let toml::Value::String(name) = parse_literal(value.trim()) {
+                    drop_unused_knob(tree, &name);
+                }
+            }
+        }
+        apply_set(tree, assignment)?;
+    }
+    Ok(())
+}
+
+fn remove_path(tree: &mut toml::Table, path: &[&str]) {
+    let Some((last, parents)) = path.split_last() else {
+        return;
+    };
+    let mut table = tree;
+    for p in parents {
+        match table.get_mut(*p) {
+            Some(toml::Value::Table(t)) => table = t,
+            _ => return,
+        }
+    }
+    table.remove(*last);
 }
 
 /// Parses a `--set` value: a TOML literal, else a plain string.
@@ -136,7 +222,8 @@ pub fn parse_tree<T: DeserializeOwned>(tree: toml::Table) -> Result<T> {
     })
 }
 
-/// Loads one run's config: file (with bases), then `--set`s, then typed and validated.
+/// Loads one run's config as a user wrote it: file (with bases), then `--set`s, then typed and
+/// validated (a knob the chosen schedule does not use is an error).
 pub fn load_experiment(path: &Path, sets: &[String]) -> Result<ExperimentConfig> {
     let mut tree = load_tree(path)?;
     if tree.contains_key("compare") {
@@ -145,16 +232,59 @@ pub fn load_experiment(path: &Path, sets: &[String]) -> Result<ExperimentConfig>
             path.display()
         );
     }
-    for s in sets {
-        apply_set(&mut tree, s)?;
-    }
+    apply_sets(&mut tree, sets)?;
     experiment_from_tree(tree).with_context(|| format!("in config {}", path.display()))
 }
 
-/// Types and validates a resolved tree.
+/// Loads a run directory's resolved `config.toml` (for resume, re-costing, evaluation): as
+/// [`load_experiment`], but also what older versions wrote — a `run.fixed_cost` table (now
+/// `run.cost_regime = { … }`) and both schedules' knobs (the unused one is dropped).
+pub fn load_resolved(path: &Path, sets: &[String]) -> Result<ExperimentConfig> {
+    let mut tree = load_tree(path)?;
+    migrate_legacy(&mut tree).with_context(|| format!("in config {}", path.display()))?;
+    apply_sets(&mut tree, sets)?;
+    let mut cfg: ExperimentConfig =
+        parse_tree(tree).with_context(|| format!("in config {}", path.display()))?;
+    cfg.run.drop_dead_knob();
+    cfg.validate()
+        .with_context(|| format!("in config {}", path.display()))?;
+    cfg.run.resolve();
+    Ok(cfg)
+}
+
+/// Rewrites the fields older resolved configs hold into today's: `run.fixed_cost = T` (with
+/// `run.cost_regime` absent or `"measured"`) becomes `run.cost_regime = T`.
+pub fn migrate_legacy(tree: &mut toml::Table) -> Result<()> {
+    let Some(toml::Value::Table(run)) = tree.get_mut("run") else {
+        return Ok(());
+    };
+    if let Some(table) = run.remove("fixed_cost") {
+        match run.get("cost_regime").and_then(|v| v.as_str()) {
+            None | Some("measured") => {
+                run.insert("cost_regime".into(), table);
+            }
+            Some(other) => {
+                bail!("run.fixed_cost and run.cost_regime = {other:?} are both set; use one")
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Types and validates a tree a user wrote; the schedule's own knob gets its effective value.
 pub fn experiment_from_tree(tree: toml::Table) -> Result<ExperimentConfig> {
-    let cfg: ExperimentConfig = parse_tree(tree)?;
+    if tree
+        .get("run")
+        .and_then(|r| r.as_table())
+        .is_some_and(|r| r.contains_key("fixed_cost"))
+    {
+        bail!(
+            "run.fixed_cost: replaced by run.cost_regime = {{ sample_s_per_step = {{ … }}, update_s_per_step = … }} (one fixed-cost mechanism)"
+        );
+    }
+    let mut cfg: ExperimentConfig = parse_tree(tree)?;
     cfg.validate()?;
+    cfg.run.resolve();
     Ok(cfg)
 }
 
@@ -189,9 +319,7 @@ pub fn load_compare(path: &Path, sets: &[String]) -> Result<CompareSetup> {
         let mut tree = load_tree(&mpath)
             .with_context(|| format!("method {m} of compare config {}", path.display()))?;
         merge_tables(&mut tree, config.overrides.clone());
-        for s in sets {
-            apply_set(&mut tree, s)?;
-        }
+        apply_sets(&mut tree, sets)?;
         let cfg = experiment_from_tree(tree).with_context(|| {
             format!(
                 "in config {} (with the overrides of {})",
@@ -234,6 +362,7 @@ impl CompareSetup {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::{Budget, FixedCost};
 
     fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
         let p = dir.join(name);
@@ -404,7 +533,7 @@ mod tests {
                 "{} under {regime}",
                 c.run.method
             );
-            assert_eq!(c.run.budget.env_steps, Some(300_000));
+            assert_eq!(c.run.budget, Budget::env_steps(300_000));
         }
         // The three methods differ only in [run].method, [curriculum] and [teacher].
         let f = load_experiment(&root.join("ficl.toml"), &[]).unwrap();
@@ -456,5 +585,280 @@ mod tests {
             err.contains("run.budget.iterations must be >= 1 (got -1)"),
             "{err}"
         );
+    }
+
+    fn budget_of(tree_text: &str, sets: &[&str]) -> Budget {
+        let dir = tempfile::tempdir().unwrap();
+        write(
+            dir.path(),
+            "base.toml",
+            "[run]\nmethod = \"a\"\nbudget = { env_steps = 300000 }\n[curriculum]\ndifficulties = [\"far\"]\nfidelities = [\"HF\"]\n",
+        );
+        let p = write(dir.path(), "x.toml", tree_text);
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        load_experiment(&p, &sets).unwrap().run.budget
+    }
+
+    #[test]
+    fn a_budget_written_anywhere_is_the_whole_budget() {
+        let secs = |t| Budget {
+            train_seconds: Some(t),
+            ..Budget::default()
+        };
+        // A file's budget replaces its base's: no env_steps limit survives from base.toml.
+        let derived = "base = \"base.toml\"\n[run]\nbudget = { train_seconds = 60 }\n";
+        assert_eq!(budget_of(derived, &[]), secs(60.0));
+        // Also written as a table.
+        let as_table = "base = \"base.toml\"\n[run.budget]\ntrain_seconds = 60\n";
+        assert_eq!(budget_of(as_table, &[]), secs(60.0));
+        // A file that does not write one inherits it.
+        let silent = "base = \"base.toml\"\n[run]\nseed = 2\n";
+        assert_eq!(budget_of(silent, &[]), Budget::env_steps(300_000));
+        // The first --set run.budget… replaces the files' budget, later ones add limits.
+        assert_eq!(
+            budget_of(silent, &["run.budget.train_seconds=60"]),
+            secs(60.0)
+        );
+        assert_eq!(
+            budget_of(
+                silent,
+                &[
+                    "run.budget.iterations=5",
+                    "run.seed=3",
+                    "run.budget.env_steps=100"
+                ]
+            ),
+            Budget {
+                iterations: Some(5),
+                env_steps: Some(100),
+                train_seconds: None,
+            }
+        );
+        assert_eq!(
+            budget_of(silent, &["run.budget={ iterations = 7 }"]),
+            Budget {
+                iterations: Some(7),
+                ..Budget::default()
+            }
+        );
+    }
+
+    #[test]
+    fn a_compare_override_budget_replaces_each_methods_budget() {
+        let dir = tempfile::tempdir().unwrap();
+        write(
+            dir.path(),
+            "a.toml",
+            "[run]\nmethod = \"a\"\nbudget = { env_steps = 300000 }\n[curriculum]\ndifficulties = [\"far\"]\nfidelities = [\"HF\"]\n",
+        );
+        let c = write(
+            dir.path(),
+            "c.toml",
+            "[compare]\nname = \"x\"\nmethods = [\"a.toml\"]\n[override.run]\nbudget = { train_seconds = 300 }\n",
+        );
+        let setup = load_compare(&c, &[]).unwrap();
+        let a = setup.method("a").unwrap();
+        assert_eq!(a.run.budget.env_steps, None, "no hidden step cap");
+        assert_eq!(a.run.budget.train_seconds, Some(300.0));
+        let setup = load_compare(&c, &["run.budget.iterations=2".into()]).unwrap();
+        assert_eq!(
+            setup.method("a").unwrap().run.budget,
+            Budget {
+                iterations: Some(2),
+                ..Budget::default()
+            }
+        );
+    }
+
+    #[test]
+    fn a_knob_the_schedule_does_not_use_is_an_error_naming_field_and_schedule() {
+        let dir = tempfile::tempdir().unwrap();
+        let cur = "[curriculum]\ndifficulties = [\"far\"]\nfidelities = [\"HF\"]\n";
+        write(
+            dir.path(),
+            "iter.toml",
+            &format!("[run]\nmethod = \"a\"\nbudget = {{ iterations = 2 }}\nmin_steps_per_iteration = 64\n{cur}"),
+        );
+        let err = |name: &str, text: &str, sets: &[&str]| {
+            let p = write(dir.path(), name, text);
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            load_experiment(&p, &sets).map_err(|e| format!("{e:#}"))
+        };
+        // Written in the same file as the schedule: refused.
+        let e = err(
+            "e1.toml",
+            &format!("[run]\nmethod = \"a\"\nbudget = {{ iterations = 2 }}\nschedule = \"episode\"\nmin_steps_per_iteration = 64\n{cur}"),
+            &[],
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("run.min_steps_per_iteration does nothing under run.schedule = \"episode\"")
+                && e.contains("e1.toml"),
+            "{e}"
+        );
+        let e = err(
+            "e2.toml",
+            "base = \"iter.toml\"\n[run]\nrollout_steps = 16\n",
+            &[],
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("run.rollout_steps does nothing under run.schedule = \"iteration\""),
+            "{e}"
+        );
+        // A file that chooses the episode schedule over an iteration base drops the base's knob.
+        let c = err(
+            "e3.toml",
+            "base = \"iter.toml\"\n[run]\nschedule = \"episode\"\n",
+            &[],
+        )
+        .unwrap();
+        assert_eq!(
+            (c.run.min_steps_per_iteration, c.run.rollout_steps),
+            (None, Some(128)),
+            "the episode schedule's default is written"
+        );
+        // So does --set run.schedule; a dead knob set after it is refused.
+        let c = err(
+            "e4.toml",
+            "base = \"iter.toml\"\n",
+            &["run.schedule=episode"],
+        )
+        .unwrap();
+        assert_eq!(c.run.min_steps_per_iteration, None);
+        let e = err(
+            "e5.toml",
+            "base = \"iter.toml\"\n",
+            &["run.schedule=episode", "run.min_steps_per_iteration=8"],
+        )
+        .unwrap_err();
+        assert!(e.contains("does nothing under"), "{e}");
+        // The iteration schedule's knob is written at its value.
+        let c = err("e6.toml", "base = \"iter.toml\"\n", &[]).unwrap();
+        assert_eq!(
+            (c.run.min_steps_per_iteration, c.run.rollout_steps),
+            (Some(64), None)
+        );
+    }
+
+    #[test]
+    fn resolved_configs_of_older_runs_still_load() {
+        let dir = tempfile::tempdir().unwrap();
+        let old = "[run]\nmethod = \"a\"\nschedule = \"episode\"\nmin_steps_per_iteration = 1024\nrollout_steps = 16\ncost_regime = \"measured\"\n\n[run.budget]\niterations = 2\n\n[run.fixed_cost]\nupdate_s_per_step = 0.0001\n\n[run.fixed_cost.sample_s_per_step]\nHF = 0.005\n\n[curriculum]\ndifficulties = [\"far\"]\nfidelities = [\"HF\"]\n";
+        let p = write(dir.path(), "config.toml", old);
+        let c = load_resolved(&p, &[]).unwrap();
+        assert_eq!(
+            (c.run.min_steps_per_iteration, c.run.rollout_steps),
+            (None, Some(16))
+        );
+        assert_eq!(c.run.regime_name(), "fixed");
+        assert_eq!(c.run.cost_table().unwrap().sample_s_per_step["HF"], 0.005);
+        // A user config may not use the old field: the error says what replaces it.
+        let e = format!("{:#}", load_experiment(&p, &[]).unwrap_err());
+        assert!(
+            e.contains("run.fixed_cost: replaced by run.cost_regime = {"),
+            "{e}"
+        );
+        // Both regimes at once cannot be migrated.
+        let both = old.replace("cost_regime = \"measured\"", "cost_regime = \"thesis\"");
+        let p = write(dir.path(), "both.toml", &both);
+        let e = format!("{:#}", load_resolved(&p, &[]).unwrap_err());
+        assert!(e.contains("are both set"), "{e}");
+    }
+
+    #[test]
+    fn the_cost_regime_is_the_one_fixed_cost_mechanism() {
+        let dir = tempfile::tempdir().unwrap();
+        let cur = "[curriculum]\ndifficulties = [\"far\"]\nfidelities = [\"HF\"]\n";
+        let load = |name: &str, run: &str, extra: &str| {
+            let p = write(
+                dir.path(),
+                name,
+                &format!(
+                    "[run]\nmethod = \"a\"\nbudget = {{ iterations = 1 }}\n{run}\n{cur}{extra}"
+                ),
+            );
+            load_experiment(&p, &[]).map_err(|e| format!("{e:#}"))
+        };
+        let c = load(
+            "t.toml",
+            "cost_regime = { sample_s_per_step = { HF = 0.01 }, update_s_per_step = 0.001 }",
+            "",
+        )
+        .unwrap();
+        assert_eq!(c.run.regime_name(), "fixed");
+        assert_eq!(c.run.cost_table().unwrap().update_s_per_step, 0.001);
+        assert_eq!(
+            load("th.toml", "cost_regime = \"thesis\"", "")
+                .unwrap()
+                .run
+                .cost_table(),
+            Some(FixedCost::thesis())
+        );
+        let e = load("bad.toml", "cost_regime = \"thesys\"", "").unwrap_err();
+        assert!(
+            e.contains("run.cost_regime") && e.contains("\"measured\", \"thesis\", or a table"),
+            "{e}"
+        );
+        let e = load(
+            "typo.toml",
+            "cost_regime = { sample_s_per_stp = { HF = 0.01 } }",
+            "",
+        )
+        .unwrap_err();
+        assert!(
+            e.contains("run.cost_regime") && e.contains("sample_s_per_stp"),
+            "{e}"
+        );
+        let e = load(
+            "missing.toml",
+            "cost_regime = { sample_s_per_step = { LF1 = 0.01 } }",
+            "",
+        )
+        .unwrap_err();
+        assert!(e.contains("no entry for fidelity \"HF\""), "{e}");
+        let e = load("teacher.toml", "", "[teacher]\ncost = { fixed = [1.0] }\n").unwrap_err();
+        assert!(
+            e.contains("teacher.cost.fixed") && e.contains("run.cost_regime"),
+            "{e}"
+        );
+        // The resolved text round-trips.
+        let c = load(
+            "rt.toml",
+            "cost_regime = { sample_s_per_step = { HF = 0.01 } }",
+            "",
+        )
+        .unwrap();
+        let text = c.resolved_toml().unwrap();
+        let p = write(dir.path(), "config.toml", &text);
+        assert_eq!(
+            load_resolved(&p, &[]).unwrap().run.cost_regime,
+            c.run.cost_regime
+        );
+    }
+
+    #[test]
+    fn shipped_budgets_are_what_their_files_say() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let paper = load_experiment(&root.join("paper/ficl.toml"), &[]).unwrap();
+        assert_eq!(
+            paper.run.budget,
+            Budget {
+                train_seconds: Some(36000.0),
+                ..Budget::default()
+            }
+        );
+        let compare = load_compare(&root.join("compare.toml"), &[]).unwrap();
+        for (path, c) in &compare.methods {
+            assert_eq!(
+                c.run.budget,
+                Budget {
+                    train_seconds: Some(300.0),
+                    ..Budget::default()
+                },
+                "{}",
+                path.display()
+            );
+        }
     }
 }

@@ -27,18 +27,18 @@ use crate::run_dir::{write_atomic, RunDir, GENERALISATION_FILE, TRAJECTORIES_FIL
 use crate::summary::Summary;
 
 /// Re-costs the finished run in `run` under the cost regime of `target` (a copy of the run's
-/// config with `run.cost_regime` / `run.fixed_cost` and, usually, `run.method` changed), into a
+/// config with `run.cost_regime` and, usually, `run.method` changed), into a
 /// new run directory under `out`. Returns that directory.
 pub fn recost(run: &Path, target: &ExperimentConfig, out: &Path) -> Result<PathBuf> {
     let dir = RunDir::open(run)?;
-    let source = crate::load::load_experiment(&dir.config(), &[])?;
+    let source = crate::load::load_resolved(&dir.config(), &[])?;
     check_recostable(&source, target)
         .with_context(|| format!("{} cannot be re-costed", run.display()))?;
     let summary = Summary::read(&dir.summary())
         .with_context(|| format!("{} has not finished (no summary.json)", run.display()))?;
     let curriculum = Curriculum::from_config(&target.curriculum)?;
     let Some(table) = target.run.cost_table() else {
-        bail!("re-costing needs a modelled cost regime (run.cost_regime = \"thesis\" or run.fixed_cost)");
+        bail!("re-costing needs a modelled cost regime (run.cost_regime = \"thesis\" or a cost table)");
     };
     let clock = Clock::modelled(&table, &curriculum)?;
 
@@ -157,12 +157,11 @@ fn check_recostable(source: &ExperimentConfig, target: &ExperimentConfig) -> Res
     for c in [&mut a, &mut b] {
         c.run.method = String::new();
         c.run.cost_regime = Default::default();
-        c.run.fixed_cost = None;
         c.run.teacher_cost = Default::default();
         c.run.progress = true;
     }
     if toml::to_string(&a)? != toml::to_string(&b)? {
-        bail!("the target config differs from the run's in more than run.method, run.cost_regime, run.fixed_cost and run.teacher_cost");
+        bail!("the target config differs from the run's in more than run.method, run.cost_regime and run.teacher_cost");
     }
     Ok(())
 }
@@ -170,7 +169,7 @@ fn check_recostable(source: &ExperimentConfig, target: &ExperimentConfig) -> Res
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{Budget, FixedCost};
+    use crate::config::{Budget, CostRegime, FixedCost};
     use crate::runner::{run, RunOptions, Start};
     use crate::test_support::{config, setup, NudgeStudent};
 
@@ -183,7 +182,7 @@ mod tests {
 
     fn made_under(cfg: &ExperimentConfig, fixed: FixedCost, out: &Path) -> PathBuf {
         let mut cfg = cfg.clone();
-        cfg.run.fixed_cost = Some(fixed);
+        cfg.run.cost_regime = CostRegime::Table(fixed);
         run(
             setup(cfg, NudgeStudent::new(1)),
             Start::Fresh(out.into()),
@@ -202,7 +201,7 @@ mod tests {
         let cheap = made_under(&cfg, table(0.001, 0.005, 0.0001), a.path());
         let costly = made_under(&cfg, table(0.007, 0.035, 0.00125), b.path());
         let mut target = cfg.clone();
-        target.run.fixed_cost = Some(table(0.007, 0.035, 0.00125));
+        target.run.cost_regime = CostRegime::Table(table(0.007, 0.035, 0.00125));
         let recosted = recost(&cheap, &target, c.path()).unwrap();
         for f in [
             "config.toml",
@@ -229,8 +228,9 @@ mod tests {
         };
         let mut cfg = config(budget, true);
         cfg.teacher.cost_aware = false;
-        cfg.run.schedule = schedule;
-        cfg.run.rollout_steps = 10;
+        if schedule == Schedule::Episode {
+            crate::test_support::on_episode_schedule(&mut cfg, 10);
+        }
         cfg.run.eval_every_env_steps = Some(40);
         cfg
     }
@@ -251,7 +251,7 @@ mod tests {
         let ok = tscl(Schedule::Iteration);
         let target = |cfg: &ExperimentConfig| {
             let mut t = cfg.clone();
-            t.run.fixed_cost = Some(table(0.007, 0.035, 0.00125));
+            t.run.cost_regime = CostRegime::Table(table(0.007, 0.035, 0.00125));
             t
         };
         let refusal = |source: &ExperimentConfig, target: &ExperimentConfig| {

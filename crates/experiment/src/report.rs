@@ -58,7 +58,7 @@ pub struct RunData {
     pub seed: u64,
     pub config_name: String,
     /// The cost regime its seconds are in (`run.cost_regime`): `measured`, `thesis`, or `fixed`
-    /// (a custom `run.fixed_cost` table).
+    /// (a custom cost table).
     pub regime: String,
     pub difficulties: Vec<String>,
     pub fidelities: Vec<String>,
@@ -97,8 +97,10 @@ impl RunData {
     pub fn load(dir: &Path) -> Result<RunData> {
         let text = std::fs::read_to_string(dir.join(CONFIG_FILE))
             .with_context(|| format!("while reading {}", dir.join(CONFIG_FILE).display()))?;
-        let cfg: toml::Table = toml::from_str(&text)
+        let mut cfg: toml::Table = toml::from_str(&text)
             .with_context(|| format!("while parsing {}", dir.join(CONFIG_FILE).display()))?;
+        crate::load::migrate_legacy(&mut cfg)
+            .with_context(|| format!("in {}", dir.join(CONFIG_FILE).display()))?;
         let run = cfg.get("run").and_then(|v| v.as_table());
         let method = run
             .and_then(|r| r.get("method"))
@@ -115,9 +117,7 @@ impl RunData {
             })?,
             None => CostRegime::default(),
         };
-        let regime = cost_regime
-            .name(run.is_some_and(|r| r.contains_key("fixed_cost")))
-            .to_string();
+        let regime = cost_regime.name().to_string();
         let names = |key: &str| -> Vec<String> {
             cfg.get("curriculum")
                 .and_then(|c| c.get(key))

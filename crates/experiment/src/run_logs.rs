@@ -66,7 +66,7 @@ impl RunLogs {
         let n_tasks = curriculum.len();
         let rc = &config.run;
         let dir = RunDir::create(out, &rc.method, config_name, rc.seed)?;
-        let text = toml::to_string(config).context("while serialising the resolved config")?;
+        let text = config.resolved_toml()?;
         write_atomic(&dir.config(), text.as_bytes())?;
         Ok(RunLogs {
             iteration_sink: CsvSink::create(&dir.iterations(), &iteration_columns(n_tasks))?,

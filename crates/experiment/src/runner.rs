@@ -32,7 +32,7 @@
 //! iteration just logged) or at an error of the student (a NaN loss: the message says where, `last`
 //! keeps the last good parameters). `summary.json` is written in every case.
 //!
-//! With a modelled cost regime (`run.cost_regime = "thesis"`, `run.fixed_cost`) every time is
+//! With a modelled cost regime (`run.cost_regime = "thesis"` or a cost table) every time is
 //! modelled from step counts instead of measured (`clock`), which makes the logs reproducible
 //! bit for bit. The training environments are re-seeded from (run
 //! seed, iteration) at the start of every iteration, and with the episode schedule the episodes
@@ -447,7 +447,7 @@ impl<'a, E: Env> OuterLoop<'a, E> {
                     &mut self.envs,
                     student,
                     task,
-                    rc.min_steps_per_iteration as u64,
+                    rc.min_steps_per_iteration(),
                     env_seed,
                     teacher.n_tasks(),
                     &self.stop,
@@ -461,7 +461,7 @@ impl<'a, E: Env> OuterLoop<'a, E> {
                     teacher,
                     &mut self.rng,
                     self.envs_running,
-                    rc.rollout_steps as u64,
+                    rc.rollout_steps(),
                     env_seed,
                     &self.stop,
                 )?;
@@ -727,7 +727,7 @@ mod tests {
         let (state, _) = checkpoint::read(&rd.checkpoint("last")).unwrap();
         assert_eq!(state.iteration, 5);
         assert!(!out.interrupted);
-        let cfg = crate::load::load_experiment(&rd.config(), &[]).unwrap();
+        let cfg = crate::load::load_resolved(&rd.config(), &[]).unwrap();
         assert_eq!(
             cfg.run.budget,
             iterations(5),
@@ -764,8 +764,7 @@ mod tests {
 
     fn episode_config(budget: Budget) -> ExperimentConfig {
         let mut cfg = config(budget, true);
-        cfg.run.schedule = Schedule::Episode;
-        cfg.run.rollout_steps = 12;
+        crate::test_support::on_episode_schedule(&mut cfg, 12);
         cfg.run.num_envs = 3;
         // Warm enough that the window teacher keeps sampling every task of this toy.
         cfg.teacher.temperature = 50.0;

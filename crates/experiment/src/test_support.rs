@@ -13,7 +13,7 @@ use ficl_core::{Task, TaskId};
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::config::{Budget, ExperimentConfig, FixedCost, RunConfig};
+use crate::config::{Budget, CostRegime, ExperimentConfig, FixedCost, RunConfig, Schedule};
 use crate::metrics::UpdateMetrics;
 use crate::runner::RunSetup;
 use crate::student::{Act, StepRecord, Student};
@@ -205,16 +205,18 @@ pub(crate) fn config(budget: Budget, fixed: bool) -> ExperimentConfig {
             eval_every_env_steps: None,
             eval_episodes: 3,
             num_envs: 2,
-            schedule: crate::config::Schedule::Iteration,
-            min_steps_per_iteration: 20,
-            rollout_steps: 16,
+            schedule: Schedule::Iteration,
+            min_steps_per_iteration: Some(20),
+            rollout_steps: None,
             threads: 1,
-            cost_regime: Default::default(),
+            cost_regime: match fixed {
+                true => CostRegime::Table(FixedCost {
+                    sample_s_per_step: sample,
+                    update_s_per_step: 0.0001,
+                }),
+                false => CostRegime::Measured,
+            },
             teacher_cost: Default::default(),
-            fixed_cost: fixed.then_some(FixedCost {
-                sample_s_per_step: sample,
-                update_s_per_step: 0.0001,
-            }),
             progress: false,
             device: ficl_agent::ComputeDevice::Cpu,
         },
@@ -243,4 +245,12 @@ pub(crate) fn setup(config: ExperimentConfig, student: NudgeStudent) -> RunSetup
         student: Box::new(student),
         make_envs: Box::new(move |n| Ok((0..n).map(|_| LineEnv::new(tasks.clone())).collect())),
     }
+}
+
+/// Moves a test config to the episode schedule with `rollout_steps` steps per environment (the
+/// iteration schedule's knob dropped, as a user config must).
+pub(crate) fn on_episode_schedule(cfg: &mut ExperimentConfig, rollout_steps: i64) {
+    cfg.run.schedule = Schedule::Episode;
+    cfg.run.rollout_steps = Some(rollout_steps);
+    cfg.run.min_steps_per_iteration = None;
 }
