@@ -706,7 +706,10 @@ fn eval_blank_camera_writes_vision_reliance_and_the_report_shows_it() {
         report.contains("## Is the camera used? Vision reliance"),
         "{report}"
     );
-    assert!(report.contains("| ficl | best_return | 1 |"), "{report}");
+    assert!(
+        report.contains("| ficl | best_return (selected) | 1 |"),
+        "{report}"
+    );
     // The first evaluation episodes of best_return with the camera, from the start (step 0,
     // at the origin, with the goal and the told target) step by step.
     let rows =

@@ -24,17 +24,16 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{bail, Context, Result};
 use indicatif::MultiProgress;
-use serde::{Deserialize, Serialize};
 
-use crate::config::{CostRegime, ExperimentConfig, SlurmSection};
+use crate::config::{CostRegime, ExperimentConfig, ReportSection, SlurmSection};
 use crate::eval::{generalisation, vision_reliance, TaskSelection};
 use crate::load::load_compare;
 use crate::machine::Machine;
 use crate::recost::{cost_blind, recost};
 use crate::report::build_report;
 use crate::run_dir::{
-    write_atomic, RunDir, CHECKPOINTS, CONFIG_FILE, GENERALISATION_FILE, TRAJECTORIES_FILE,
-    VISION_FILE,
+    write_atomic, CompareManifest, RunDir, CHECKPOINTS, CONFIG_FILE, GENERALISATION_FILE,
+    TRAJECTORIES_FILE, VISION_FILE,
 };
 use crate::runner::{run, RunOptions, Start};
 use crate::scenario::build_run;
@@ -61,16 +60,6 @@ pub struct CompareOptions {
     pub run: RunOptions,
 }
 
-/// `compare.json`.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct CompareManifest {
-    pub name: String,
-    pub methods: Vec<String>,
-    pub seeds: Vec<u64>,
-    pub source: String,
-    pub machine: Machine,
-}
-
 /// One cell of the comparison.
 pub struct Job {
     pub method: String,
@@ -89,6 +78,8 @@ pub struct ComparePlan {
     /// The cells to run, seed-major, after `--only`; `--job K` runs `jobs[K]`.
     pub jobs: Vec<Job>,
     pub slurm: SlurmSection,
+    /// The report's declared thresholds (`[report]`), written into `compare.json`.
+    pub report: ReportSection,
     post: PostRun,
 }
 
@@ -140,6 +131,7 @@ pub fn plan(path: &Path, options: &CompareOptions) -> Result<ComparePlan> {
         seeds,
         jobs,
         slurm: setup.config.slurm.clone(),
+        report: setup.config.report.clone(),
         post,
     })
 }
@@ -162,6 +154,7 @@ pub fn prepare_dir(path: &Path, plan: &ComparePlan, resume: bool) -> Result<()> 
         seeds: plan.seeds.clone(),
         source: path.display().to_string(),
         machine: Machine::current(),
+        report: plan.report.clone(),
     };
     write_atomic(
         &plan.dir.join("compare.json"),

@@ -558,6 +558,47 @@ pub struct CompareConfig {
     /// How `ficl compare --launcher slurm` asks for resources (`[slurm]`).
     #[serde(default)]
     pub slurm: SlurmSection,
+    /// What the report measures against (`[report]`), declared before the runs are made.
+    #[serde(default)]
+    pub report: ReportSection,
+}
+
+/// `[report]`: the thresholds of the report's headline (SPEC §9.5), cost to the first
+/// evaluation whose trailing 3-evaluation average reaches each.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReportSection {
+    /// Target-task mean return thresholds. Default `[0.03, 0.06]`: 0.25 and 0.5 × the ≈ 0.12
+    /// an episode that reaches the goal earns (the 0.1 goal bonus plus ~0.02 of approach).
+    pub return_thresholds: Vec<f64>,
+    /// Target-task success-rate thresholds. Default `[0.25, 0.5]`.
+    pub success_thresholds: Vec<f64>,
+}
+
+impl ReportSection {
+    /// Every threshold finite, success rates within [0, 1].
+    pub fn validate(&self) -> Result<()> {
+        for (i, &t) in self.return_thresholds.iter().enumerate() {
+            if !t.is_finite() {
+                bail!("report.return_thresholds[{i}] must be finite (got {t})");
+            }
+        }
+        for (i, &t) in self.success_thresholds.iter().enumerate() {
+            if !(0.0..=1.0).contains(&t) {
+                bail!("report.success_thresholds[{i}] must be in [0, 1] (got {t})");
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for ReportSection {
+    fn default() -> Self {
+        ReportSection {
+            return_thresholds: vec![0.03, 0.06],
+            success_thresholds: vec![0.25, 0.5],
+        }
+    }
 }
 
 /// `[slurm]`: the resources of one array task (one run) of `ficl compare --launcher slurm`;

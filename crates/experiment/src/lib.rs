@@ -54,7 +54,8 @@
 //!   paths as maps; [`video`]: `ficl eval --video`, episodes as an animated GIF.
 //! - [`compare`]: methods × seeds; [`slurm`]: the same as a Slurm job array; [`recost`]: a
 //!   cost-blind run under another cost regime.
-//! - [`stats`], [`report`], [`plots`], [`machine`]: mean ± 95% CI, `report.md`, PNG figures, and
+//! - [`stats`], [`report`], [`plots`], [`machine`]: intervals, threshold crossings and areas;
+//!   `report.md` (headline: cost to declared thresholds and area at equal cost); PNG figures;
 //!   the machine stamp every figure carries.
 
 pub mod checkpoint;

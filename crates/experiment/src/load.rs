@@ -311,6 +311,7 @@ pub fn load_compare(path: &Path, sets: &[String]) -> Result<CompareSetup> {
     config
         .compare
         .validate()
+        .and_then(|()| config.report.validate())
         .with_context(|| format!("in compare config {}", path.display()))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut methods: Vec<(PathBuf, ExperimentConfig)> = Vec::new();

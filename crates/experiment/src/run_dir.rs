@@ -17,6 +17,10 @@ use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+
+use crate::config::ReportSection;
+use crate::machine::Machine;
 
 /// Names of the files of a run directory.
 pub const CONFIG_FILE: &str = "config.toml";
@@ -30,6 +34,22 @@ pub const TRAJECTORIES_FILE: &str = "trajectories.csv";
 pub const CHECKPOINT_DIR: &str = "checkpoints";
 /// The three checkpoints a run keeps.
 pub const CHECKPOINTS: [&str; 3] = ["best_return", "best_frac_tmax", "last"];
+
+/// `compare.json`, the manifest of a comparison folder (`<out>/<name>/`, holding `runs/` and
+/// the report): what `ficl compare` was asked to run, where, and what the report declares.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CompareManifest {
+    pub name: String,
+    /// Every method label, in the config's order (the report's order).
+    pub methods: Vec<String>,
+    pub seeds: Vec<u64>,
+    /// The compare config it was made from.
+    pub source: String,
+    pub machine: Machine,
+    /// The report's thresholds (`[report]`); manifests written before it take the defaults.
+    #[serde(default)]
+    pub report: ReportSection,
+}
 
 /// A run directory on disk.
 #[derive(Clone, Debug)]

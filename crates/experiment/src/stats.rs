@@ -10,6 +10,13 @@
 //!   `P(X > Y) = mean over pairs of [x > y] + ½[x = y]` ([`probability_of_improvement`], with its
 //!   own bootstrap interval). Resampling draws from a seeded ChaCha8 stream, so a report is
 //!   reproducible.
+//! - Costs to a threshold (SPEC §9.5): [`first_reaching`] finds the first evaluation whose
+//!   value (raw, or the trailing mean of the last [`SMOOTHING`] evaluations) reaches τ; a run
+//!   that never does is *censored* and costs `+∞`. [`iqm`] and the bootstrap take `∞` as a value
+//!   like any other: it sorts last, so the IQM is finite while the censored seeds stay in the
+//!   cut quarter, and an interval end is `∞` when that many resamples have a censored middle.
+//! - [`mean_of_curve`]: the mean of a piecewise-linear curve over `[0, c]` (the area under it
+//!   divided by `c`), and [`wilson`]: the Wilson 95% interval of a proportion.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -167,7 +174,8 @@ fn percentile_interval(draws: &mut [f64]) -> (f64, f64) {
     (percentile(draws, 2.5), percentile(draws, 97.5))
 }
 
-/// The `q`-th percentile of sorted `v` (numpy's `linear` method).
+/// The `q`-th percentile of sorted `v` (numpy's `linear` method; between two equal or
+/// infinite neighbours it is that neighbour, never `∞ − ∞`).
 pub fn percentile(v: &[f64], q: f64) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -175,8 +183,110 @@ pub fn percentile(v: &[f64], q: f64) -> f64 {
     let pos = q / 100.0 * (v.len() - 1) as f64;
     let (i, frac) = (pos.floor() as usize, pos - pos.floor());
     match v.get(i + 1) {
-        Some(next) => v[i] + frac * (next - v[i]),
-        None => v[i],
+        Some(&next) if frac > 0.0 && next != v[i] => {
+            if next.is_infinite() {
+                next
+            } else {
+                v[i] + frac * (next - v[i])
+            }
+        }
+        _ => v[i],
+    }
+}
+
+/// Evaluations averaged by the smoothed threshold crossing (SPEC §9.5's 3-point average).
+pub const SMOOTHING: usize = 3;
+
+/// Index of the first value that reaches `tau` (`values[k] >= tau`), or with `smooth` the first
+/// `k` whose trailing mean of `values[k+1−SMOOTHING ..= k]` (fewer at the start) does; `None`
+/// when none does (the run is censored).
+pub fn first_reaching(values: &[f64], tau: f64, smooth: bool) -> Option<usize> {
+    (0..values.len()).find(|&k| {
+        let from = if smooth {
+            (k + 1).saturating_sub(SMOOTHING)
+        } else {
+            k
+        };
+        let window = &values[from..=k];
+        window.iter().sum::<f64>() / window.len() as f64 >= tau
+    })
+}
+
+/// The mean of the piecewise-linear curve through `points` (x ascending, held constant beyond
+/// its ends) over `[0, c]`: the trapezoid area under it up to `c`, divided by `c`.
+pub fn mean_of_curve(points: &[(f64, f64)], c: f64) -> f64 {
+    if points.is_empty() || c.is_nan() || c <= 0.0 {
+        return f64::NAN;
+    }
+    let at = |x: f64| -> f64 {
+        if x <= points[0].0 {
+            return points[0].1;
+        }
+        for w in points.windows(2) {
+            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+            if x <= x1 {
+                return if x1 > x0 {
+                    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+                } else {
+                    y1
+                };
+            }
+        }
+        points[points.len() - 1].1
+    };
+    let mut xs: Vec<f64> = std::iter::once(0.0)
+        .chain(points.iter().map(|p| p.0).filter(|&x| x > 0.0 && x < c))
+        .chain(std::iter::once(c))
+        .collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    let area: f64 = xs
+        .windows(2)
+        .map(|w| (w[1] - w[0]) * (at(w[0]) + at(w[1])) / 2.0)
+        .sum();
+    area / c
+}
+
+/// The Wilson score 95% interval (z = 1.959964) of `successes` out of `n`; `(0, 1)` for n = 0.
+pub fn wilson(successes: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let z = 1.959_964_f64;
+    let (k, n) = (successes as f64, n as f64);
+    let p = k / n;
+    let denom = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// `stat(x, y)` of two independent samples with a 95% interval from `reps` bootstrap resamples,
+/// each side resampled on its own (as for the probability of improvement).
+pub fn bootstrap_two<T: Copy>(
+    x: &[T],
+    y: &[T],
+    stat: impl Fn(&[T], &[T]) -> f64,
+    reps: usize,
+    seed: u64,
+) -> Estimate {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut draw = |v: &[T]| -> Vec<T> {
+        (0..v.len())
+            .map(|_| v[rng.random_range(0..v.len())])
+            .collect()
+    };
+    let mut draws: Vec<f64> = (0..reps)
+        .map(|_| {
+            let (rx, ry) = (draw(x), draw(y));
+            stat(&rx, &ry)
+        })
+        .collect();
+    let (lo, hi) = percentile_interval(&mut draws);
+    Estimate {
+        value: stat(x, y),
+        lo,
+        hi,
     }
 }
 
@@ -255,6 +365,75 @@ mod tests {
         assert_eq!(iqm(&[5.0, 1.0, 9.0, 2.0, 3.0]), (2.0 + 3.0 + 5.0) / 3.0);
         assert_eq!(iqm(&[1.0, 2.0, 6.0]), 3.0);
         assert!(iqm(&[]).is_nan());
+    }
+
+    #[test]
+    fn thresholds_are_crossed_raw_and_on_the_trailing_average() {
+        let v = [0.0, 0.6, 0.2, 0.5, 0.7, 0.9];
+        assert_eq!(first_reaching(&v, 0.5, false), Some(1));
+        // Trailing means: 0, 0.3, 0.2667, 0.4333, 0.4667, 0.7.
+        assert_eq!(first_reaching(&v, 0.5, true), Some(5));
+        assert_eq!(first_reaching(&v, 0.4, true), Some(3));
+        assert_eq!(first_reaching(&v, 0.95, false), None, "censored");
+        assert_eq!(first_reaching(&[], 0.1, true), None);
+        // A first evaluation already at τ counts (k = 0 averages itself).
+        assert_eq!(first_reaching(&[0.3, 0.0], 0.3, true), Some(0));
+    }
+
+    #[test]
+    fn censored_costs_sort_last_in_the_iqm_and_its_interval() {
+        // 8 seeds, 2 censored: both fall in the cut top quarter, the IQM stays finite.
+        let inf = f64::INFINITY;
+        let v = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, inf, inf];
+        assert_eq!(iqm(&v), (3.0 + 4.0 + 5.0 + 6.0) / 4.0);
+        // 4 seeds, 2 censored: one sits in the middle half, so the IQM is ∞.
+        assert_eq!(iqm(&[1.0, 2.0, inf, inf]), inf);
+        let e = bootstrap_ci(&[v.to_vec()], iqm, 2000, 1);
+        assert!(
+            e.value.is_finite() && e.lo.is_finite() && e.hi == inf,
+            "{e:?}"
+        );
+        assert_eq!(percentile(&[1.0, inf], 50.0), inf);
+        assert_eq!(percentile(&[inf, inf], 50.0), inf);
+        assert_eq!(percentile(&[1.0, 1.0, inf], 25.0), 1.0);
+    }
+
+    #[test]
+    fn curve_means_by_hand() {
+        // (0,0) → (2,1) → (4,1): area up to 4 = 1 + 2 = 3, mean 0.75; up to 1: 0.25, mean 0.25.
+        let pts = [(0.0, 0.0), (2.0, 1.0), (4.0, 1.0)];
+        assert!((mean_of_curve(&pts, 4.0) - 0.75).abs() < 1e-12);
+        assert!((mean_of_curve(&pts, 1.0) - 0.25).abs() < 1e-12);
+        // Beyond the last point the curve is held: up to 6 the area is 3 + 2 = 5.
+        assert!((mean_of_curve(&pts, 6.0) - 5.0 / 6.0).abs() < 1e-12);
+        assert!(mean_of_curve(&[], 1.0).is_nan());
+    }
+
+    #[test]
+    fn wilson_interval_by_hand() {
+        // 8 of 10: p = 0.8, z² = 3.841459; centre (0.8 + 0.192073) / 1.384146 = 0.716741,
+        // half 1.959964·√(0.016 + 0.009604) / 1.384146 = 0.226622.
+        let (lo, hi) = wilson(8, 10);
+        assert!(
+            (lo - 0.490_2).abs() < 1e-4 && (hi - 0.943_3).abs() < 1e-4,
+            "{lo} {hi}"
+        );
+        // 0 of 40: lower bound 0, upper z²/(n + z²) = 3.841459 / 43.841459 = 0.087622.
+        let (lo, hi) = wilson(0, 40);
+        assert_eq!(lo, 0.0);
+        assert!((hi - 0.087_622).abs() < 1e-6, "{hi}");
+        let (lo, hi) = wilson(40, 40);
+        assert!((lo - 0.912_378).abs() < 1e-6 && hi == 1.0, "{lo}");
+        assert_eq!(wilson(0, 0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn two_sample_bootstrap_keeps_separated_samples_apart() {
+        let ratio = |x: &[f64], y: &[f64]| iqm(x) / iqm(y);
+        let e = bootstrap_two(&[2.0, 2.0], &[1.0, 1.0], ratio, 200, 3);
+        assert_eq!((e.value, e.lo, e.hi), (2.0, 2.0, 2.0));
+        let e = bootstrap_two(&[2.0, 4.0, 3.0], &[1.0, 2.0], ratio, 2000, 3);
+        assert!(e.lo < e.value && e.value < e.hi, "{e:?}");
     }
 
     #[test]
