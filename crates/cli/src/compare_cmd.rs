@@ -69,6 +69,10 @@ pub struct CompareArgs {
     /// No progress bars.
     #[arg(long)]
     no_progress: bool,
+    /// Take over the comparison folder's (and its runs') lock although another process seems
+    /// to hold it: only when that process is known to be gone (e.g. its host went down).
+    #[arg(long)]
+    break_lock: bool,
 }
 
 pub fn run_cmd(args: CompareArgs) -> anyhow::Result<()> {
@@ -87,6 +91,7 @@ pub fn run_cmd(args: CompareArgs) -> anyhow::Result<()> {
         run: RunOptions {
             stop: stop_flag(),
             multi: None,
+            break_lock: args.break_lock,
         },
     };
     if args.launcher == Launcher::Slurm {

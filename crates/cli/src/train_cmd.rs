@@ -12,7 +12,9 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context};
 use ficl_experiment::load::{load_compare, load_experiment};
+use ficl_experiment::lock::RunLock;
 use ficl_experiment::run_dir::write_atomic;
+use ficl_experiment::run_logs::record_settings;
 use ficl_experiment::runner::{config_name, run, RunOptions, Start};
 use ficl_experiment::scenario::build_run;
 
@@ -31,7 +33,8 @@ pub struct TrainArgs {
     #[arg(long, default_value = "runs")]
     out: PathBuf,
     /// Override a config value, e.g. --set ppo.learning_rate=1e-4 (repeatable). With --resume
-    /// only run.budget.* and run.progress may change.
+    /// only run.budget.*, run.progress and ppo.learning_rate may change (a lower learning rate
+    /// is the usual way on after a NaN); each change is recorded in the run's settings.csv.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
     /// Continue the interrupted run in this directory from its last checkpoint.
@@ -40,6 +43,10 @@ pub struct TrainArgs {
     /// No progress bar.
     #[arg(long)]
     no_progress: bool,
+    /// With --resume: take over the run directory's lock although another process seems to
+    /// hold it; only when that process is known to be gone (e.g. its host went down).
+    #[arg(long, requires = "resume")]
+    break_lock: bool,
 }
 
 /// A stop flag raised by Ctrl-C (a second Ctrl-C exits with status 130).
@@ -72,19 +79,27 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
     let options = RunOptions {
         stop: stop_flag(),
         multi: None,
+        break_lock: args.break_lock,
     };
     let outcome = if let Some(dir) = &args.resume {
         for s in &args.sets {
             let key = s.split('=').next().unwrap_or_default().trim();
-            if !(key.starts_with("run.budget.") || key == "run.progress") {
-                bail!("--resume accepts --set only for run.budget.* and run.progress (got {key:?}): other changes would make the run inconsistent");
+            if !(key.starts_with("run.budget.")
+                || key == "run.progress"
+                || key == "ppo.learning_rate")
+            {
+                bail!("--resume accepts --set only for run.budget.*, run.progress and ppo.learning_rate (got {key:?}): other changes would make the run inconsistent");
             }
         }
         let cfg_path = dir.join("config.toml");
         let config = load_experiment(&cfg_path, &sets)
             .with_context(|| format!("while loading the run's config ({})", cfg_path.display()))?;
         if !args.sets.is_empty() {
+            // Under the run's lock, so a live writer's config is never rewritten; released
+            // again for `run`, which takes it for the whole run.
+            let _lock = RunLock::acquire(dir, args.break_lock)?;
             write_atomic(&cfg_path, toml::to_string(&config)?.as_bytes())?;
+            record_settings(dir, &args.sets)?;
         }
         let setup = build_run(config, &dir_config_name(dir))?;
         eprintln!("resuming {}", dir.display());

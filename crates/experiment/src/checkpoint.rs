@@ -101,3 +101,86 @@ mod tests {
         assert!(decode(&cut).is_err());
     }
 }
+
+#[cfg(test)]
+mod format_1 {
+    //! `tests/fixtures/v1-run/` is a run directory written by the format-1 code (the commit
+    //! before format 2): the iteration schedule of the test environment, fixed costs, stopped
+    //! after 3 of 7 iterations.
+    use std::path::Path;
+
+    use crate::config::Budget;
+    use crate::runner::{run, RunOptions, Start};
+    use crate::test_support::{config, setup, NudgeStudent};
+
+    fn fixture() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/v1-run")
+    }
+
+    fn seven() -> Budget {
+        Budget {
+            iterations: Some(7),
+            ..Budget::default()
+        }
+    }
+
+    #[test]
+    fn a_format_1_checkpoint_still_loads() {
+        let bytes = std::fs::read(fixture().join("checkpoints/last.ckpt")).unwrap();
+        assert_eq!(
+            &bytes[8..12],
+            &1u32.to_le_bytes(),
+            "the fixture is format 1"
+        );
+        let (state, student) = super::decode(&bytes).unwrap();
+        assert_eq!(state.iteration, 3);
+        assert_eq!(state.last_eval, Some(2));
+        assert_eq!(
+            student.len(),
+            28,
+            "the test student's w, RNG position and update count"
+        );
+    }
+
+    #[test]
+    fn a_format_1_run_resumes_to_the_uninterrupted_result() {
+        let whole = tempfile::tempdir().unwrap();
+        let full = run(
+            setup(config(seven(), true), NudgeStudent::new(1)),
+            Start::Fresh(whole.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let copy = tempfile::tempdir().unwrap();
+        let dir = copy.path().join("run");
+        std::fs::create_dir_all(dir.join("checkpoints")).unwrap();
+        for f in [
+            "config.toml",
+            "iterations.csv",
+            "teacher.csv",
+            "eval.csv",
+            "summary.json",
+        ] {
+            std::fs::copy(fixture().join(f), dir.join(f)).unwrap();
+        }
+        for c in ["last", "best_return", "best_frac_tmax"] {
+            let f = format!("checkpoints/{c}.ckpt");
+            std::fs::copy(fixture().join(&f), dir.join(&f)).unwrap();
+        }
+        // The same student seed: its checkpoint holds its RNG's position, not its seed.
+        let resumed = run(
+            setup(config(seven(), true), NudgeStudent::new(1)),
+            Start::Resume(dir.clone()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        for f in ["iterations.csv", "teacher.csv", "eval.csv"] {
+            let a = std::fs::read_to_string(full.dir.join(f)).unwrap();
+            let b = std::fs::read_to_string(resumed.dir.join(f)).unwrap();
+            assert_eq!(a, b, "{f}");
+        }
+        // What it writes from now on is format 2.
+        let bytes = std::fs::read(dir.join("checkpoints/last.ckpt")).unwrap();
+        assert_eq!(&bytes[8..12], &super::VERSION.to_le_bytes());
+    }
+}

@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{CostRegime, ExperimentConfig, SlurmSection};
 use crate::eval::{generalisation, vision_reliance, TaskSelection};
 use crate::load::load_compare;
+use crate::lock::RunLock;
 use crate::machine::Machine;
 use crate::recost::{cost_blind, recost};
 use crate::report::build_report;
@@ -186,6 +187,16 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         let job = plan.jobs.swap_remove(k);
         plan.jobs = vec![job];
     }
+    // One driver per comparison folder; a Slurm array's tasks (`job`) run side by side in it,
+    // each holding only its own run directory's lock.
+    let _lock = match options.job {
+        Some(_) => None,
+        None => {
+            std::fs::create_dir_all(&plan.dir)
+                .with_context(|| format!("while creating {}", plan.dir.display()))?;
+            Some(RunLock::acquire(&plan.dir, options.run.break_lock)?)
+        }
+    };
     prepare_dir(path, &plan, resume)?;
     let ComparePlan {
         name,

@@ -31,13 +31,25 @@
 //! `iteration, cum_train_s, cum_sample_s, cum_steps, episodes, mean_return, std_return,
 //! mean_frac_tmax, success_rate, mean_length, eval_s`, where `mean_frac_tmax` is SPEC §5's
 //! `Σ (T_w / Tmax_w) / W` (lower is better).
+//!
+//! **Durability.** Rows are appended whole and handed to the OS at once (a killed process keeps
+//! them) and fsynced at the points that matter ([`CsvSink::sync`]). **Invariant (ordering):**
+//! every row a checkpoint describes is fsynced before that checkpoint is written — the run
+//! syncs `iterations.csv`, `teacher.csv`, `eval.csv` (and the TensorBoard file) right before
+//! every checkpoint write (`RunLogs::checkpoint`), and a checkpoint is a temp file fsynced,
+//! renamed and its folder fsynced — so after a kill *or a lost host* the CSVs hold at least the
+//! rows through the checkpoint's iteration; what follows them (rows of an iteration the
+//! checkpoint does not describe, a torn last row) is dropped on resume ([`CsvSink::resume`]).
+//! A checkpoint can therefore never be ahead of its rows (the lost campaign run of
+//! docs/results/2026-12-15 had 39 rows against a checkpoint of 47 iterations). Readers skip a
+//! torn last row, so `ficl report` works on a run being written.
 
-use std::fs::{File, OpenOptions};
 use std::path::Path;
 
 use anyhow::{anyhow, bail, Context, Result};
 use serde::{Deserialize, Serialize, Serializer};
 
+use crate::durable::AppendFile;
 use crate::run_dir::write_atomic;
 
 /// Writes a float as Rust's `Display` does (`0`, `50`, `0.0002`): the files' format, which the
@@ -355,9 +367,14 @@ fn read_rows<T>(
     path: &Path,
     parse: impl Fn(&Record) -> Result<T>,
 ) -> Result<(Vec<String>, Vec<T>)> {
-    let mut reader = csv::Reader::from_path(path)
-        .with_context(|| format!("while opening {}", path.display()))?;
-    let header: Vec<String> = reader.headers()?.iter().map(str::to_string).collect();
+    let bytes = complete_rows(path)?;
+    let mut reader = csv::Reader::from_reader(bytes.as_slice());
+    let header: Vec<String> = reader
+        .headers()
+        .with_context(|| format!("while reading the header of {}", path.display()))?
+        .iter()
+        .map(str::to_string)
+        .collect();
     let mut rows = Vec::new();
     for (k, rec) in reader.records().enumerate() {
         let rec = rec.with_context(|| format!("while reading {}", path.display()))?;
@@ -401,75 +418,101 @@ pub(crate) fn write_derived<T: serde::Serialize>(path: &Path, rows: &[T]) -> Res
 
 /// Reads a CSV file whose columns are `T`'s field names (by name, through its derive).
 pub(crate) fn read_derived<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
-    let mut r = csv::Reader::from_path(path)
-        .with_context(|| format!("while opening {}", path.display()))?;
+    let bytes = complete_rows(path)?;
+    let mut r = csv::Reader::from_reader(bytes.as_slice());
     r.deserialize()
         .collect::<Result<Vec<T>, _>>()
         .with_context(|| format!("while reading {}", path.display()))
 }
 
-/// An append-only CSV file, flushed after every row so a killed run keeps what it logged.
+/// An append-only CSV file. Each row is handed to the OS whole as it is written, so a killed
+/// run keeps what it logged; [`CsvSink::sync`] makes the rows durable, so that a lost host
+/// keeps them too (the run syncs before every checkpoint: the ordering invariant in this
+/// module's doc).
 pub struct CsvSink {
-    writer: csv::Writer<File>,
+    /// Encodes one row at a time into `encoded`; the csv crate checks that every row has as
+    /// many fields as the header.
+    encoder: csv::Writer<SharedBuf>,
+    encoded: SharedBuf,
+    file: AppendFile,
 }
 
-/// A writer of rows through their `Serialize` derives; the header is written apart (its
-/// per-task tail cannot come from field names), and the csv crate checks that every row has as
-/// many fields as the first record written.
-fn row_writer(file: File) -> csv::Writer<File> {
-    csv::WriterBuilder::new()
+/// The bytes the encoder wrote, shared with it (the csv writer owns its output and lends it
+/// back only by shared reference).
+#[derive(Clone, Default)]
+struct SharedBuf(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl std::io::Write for SharedBuf {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// An encoder of rows through their `Serialize` derives, and its output; the header is written
+/// apart (its per-task tail cannot come from field names).
+fn row_encoder() -> (csv::Writer<SharedBuf>, SharedBuf) {
+    let out = SharedBuf::default();
+    let encoder = csv::WriterBuilder::new()
         .has_headers(false)
-        .from_writer(file)
+        .from_writer(out.clone());
+    (encoder, out)
+}
+
+/// The bytes `encoder` has encoded into `out` since the last call.
+fn take_encoded(encoder: &mut csv::Writer<SharedBuf>, out: &SharedBuf) -> Result<Vec<u8>> {
+    encoder.flush()?;
+    Ok(std::mem::take(
+        &mut *out.0.lock().unwrap_or_else(|e| e.into_inner()),
+    ))
 }
 
 impl CsvSink {
-    /// Creates the file with its header (replacing any old one).
+    /// Creates the file with its header (replacing any old one), durably.
     pub fn create(path: &Path, header: &[String]) -> Result<Self> {
-        let file =
-            File::create(path).with_context(|| format!("while creating {}", path.display()))?;
-        let mut writer = row_writer(file);
-        writer.write_record(header)?;
-        writer.flush()?;
-        Ok(CsvSink { writer })
+        let (mut encoder, encoded) = row_encoder();
+        encoder.write_record(header)?;
+        let first = take_encoded(&mut encoder, &encoded)?;
+        Ok(CsvSink {
+            file: AppendFile::create(path, &first)?,
+            encoder,
+            encoded,
+        })
     }
 
     /// Reopens an existing file for a resumed run: rows whose `iteration` is greater than
-    /// `keep_through` are dropped first (atomically), so no row is ever duplicated.
+    /// `keep_through` are dropped first (atomically), so no row is ever duplicated, and so is a
+    /// torn last row (a kill or a power loss in the middle of an append). A damaged row before
+    /// the last one is an error: that is not what an interrupted append leaves.
     pub fn resume(path: &Path, header: &[String], keep_through: u64) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
+        let text = std::fs::read(path)
             .with_context(|| format!("while reading {} to resume", path.display()))?;
-        let mut lines = text.lines();
-        let first = lines.next().unwrap_or_default();
-        if first != header.join(",") {
-            bail!(
-                "{} has an unexpected header; cannot resume into it",
-                path.display()
-            );
-        }
-        let mut kept = String::from(first);
-        kept.push('\n');
-        for line in lines {
-            let iter: u64 = line
-                .split(',')
-                .next()
-                .and_then(|s| s.parse().ok())
-                .ok_or_else(|| anyhow!("{}: bad row {line:?}", path.display()))?;
-            if iter <= keep_through {
-                kept.push_str(line);
-                kept.push('\n');
-            }
-        }
+        let text = String::from_utf8_lossy(&text);
+        let kept = rows_through(&text, header, keep_through)
+            .map_err(|e| anyhow!("{} {e}; cannot resume into it", path.display()))?;
         write_atomic(path, kept.as_bytes())?;
-        let file = OpenOptions::new().append(true).open(path)?;
+        let (mut encoder, encoded) = row_encoder();
+        // The field count the encoder checks rows against comes from the first record it
+        // encodes: the header (already in the file).
+        encoder.write_record(header)?;
+        take_encoded(&mut encoder, &encoded)?;
         Ok(CsvSink {
-            writer: row_writer(file),
+            file: AppendFile::open(path)?,
+            encoder,
+            encoded,
         })
     }
 
     fn write(&mut self, row: &impl Serialize) -> Result<()> {
-        self.writer.serialize(row)?;
-        self.writer.flush()?;
-        Ok(())
+        self.encoder.serialize(row)?;
+        let bytes = take_encoded(&mut self.encoder, &self.encoded)?;
+        self.file.append(&bytes)
     }
 
     pub fn write_iteration(&mut self, row: &IterationRow) -> Result<()> {
@@ -483,6 +526,65 @@ impl CsvSink {
     pub fn write_teacher(&mut self, row: &TeacherRow) -> Result<()> {
         self.write(row)
     }
+
+    /// Makes every row written so far durable (fsync).
+    pub fn sync(&mut self) -> Result<()> {
+        self.file.sync()
+    }
+}
+
+/// The header and the rows of `text` whose iteration is at most `keep_through`, without a torn
+/// last row.
+fn rows_through(text: &str, header: &[String], keep_through: u64) -> Result<String> {
+    let mut lines = text.split_inclusive('\n');
+    let first = lines.next().unwrap_or_default();
+    if first.trim_end_matches('\n') != header.join(",") {
+        bail!("has an unexpected header");
+    }
+    let mut kept = String::from(first);
+    let rows: Vec<&str> = lines.collect();
+    for (k, line) in rows.iter().enumerate() {
+        match row_iteration(line, header.len()) {
+            Some(i) if i <= keep_through => kept.push_str(line),
+            Some(_) => {}
+            // The append a kill or a power loss interrupted (or one past the checkpoint).
+            None if k + 1 == rows.len() => {}
+            None => bail!(
+                "is damaged: line {} is not a whole row ({line:?}) and not the last line",
+                k + 2
+            ),
+        }
+    }
+    Ok(kept)
+}
+
+/// The iteration of a whole row (`n` fields, ending in its newline), else `None`.
+fn row_iteration(line: &str, n: usize) -> Option<u64> {
+    if !line.ends_with('\n') {
+        return None;
+    }
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(line.as_bytes());
+    let rec = reader.records().next()?.ok()?;
+    if rec.len() != n {
+        return None;
+    }
+    rec.get(0)?.parse().ok()
+}
+
+/// A CSV file's bytes without a torn last row. The row a writer is appending right now, or one
+/// a kill interrupted, ends without its newline: `ficl report` on a run being written (or
+/// killed) reads the rows before it instead of failing on it.
+fn complete_rows(path: &Path) -> Result<Vec<u8>> {
+    let mut bytes =
+        std::fs::read(path).with_context(|| format!("while opening {}", path.display()))?;
+    if !bytes.ends_with(b"\n") {
+        if let Some(last_newline) = bytes.iter().rposition(|&b| b == b'\n') {
+            bytes.truncate(last_newline + 1);
+        }
+    }
+    Ok(bytes)
 }
 
 /// One row of `generalisation.csv` (written by `ficl eval`): a checkpoint on one task.

@@ -69,6 +69,15 @@ impl Student for PpoStudent {
     }
 
     fn record(&mut self, env: usize, s: &StepRecord) -> Result<()> {
+        // Test-only (`FICL_FAULT=nan@I`, see `faults`): the first step of the I-th update gets
+        // a NaN reward, as a diverged environment or reward would give.
+        if self.rollout.is_empty() && crate::faults::nan_at_update(self.agent.updates() + 1) {
+            let poisoned = StepRecord {
+                reward: f32::NAN,
+                ..*s
+            };
+            return Ok(self.rollout.push(env, &poisoned)?);
+        }
         Ok(self.rollout.push(env, s)?)
     }
 

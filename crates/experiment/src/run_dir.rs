@@ -12,7 +12,6 @@
 //! The timestamp is UTC, `YYYYMMDDTHHMMSSZ`; a name already taken gets `-2`, `-3`, … appended.
 //! Only this crate and the CLI touch the filesystem (DESIGN.md).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -46,13 +45,22 @@ impl RunDir {
             "{method}__{config_name}__seed{seed}__{}",
             utc_timestamp(SystemTime::now())
         );
+        // `create_dir` fails on a name taken meanwhile, so two runs started in the same second
+        // (two Slurm tasks, say) never share a directory.
         let mut root = out.join(&base);
         let mut k = 2;
-        while root.exists() {
-            root = out.join(format!("{base}-{k}"));
-            k += 1;
+        loop {
+            match std::fs::create_dir(&root) {
+                Ok(()) => break,
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    root = out.join(format!("{base}-{k}"));
+                    k += 1;
+                }
+                Err(e) => {
+                    return Err(e).with_context(|| format!("while creating {}", root.display()))
+                }
+            }
         }
-        std::fs::create_dir(&root).with_context(|| format!("while creating {}", root.display()))?;
         std::fs::create_dir(root.join(CHECKPOINT_DIR))?;
         Ok(RunDir { root })
     }
@@ -104,25 +112,11 @@ impl RunDir {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temp file in the same folder, fsync, rename. A reader
-/// (or a crash) sees the old file or the new one, never half of one.
+/// Writes `bytes` to `path` atomically and durably: a temp file in the same folder, fsync,
+/// rename, fsync of the folder (`durable::write_atomic`). A reader (or a crash, or a power
+/// loss) sees the old file or the new one, never half of one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("while writing {}", path.display()))
+    crate::durable::write_atomic(path, bytes)
 }
 
 /// `YYYYMMDDTHHMMSSZ` for a system time (UTC, proleptic Gregorian).

@@ -5,8 +5,10 @@
 //! starts) and empty `iterations.csv`, `teacher.csv`, `eval.csv`. A resumed run reopens them from
 //! the `last` checkpoint: rows past the checkpoint's iteration (written by an iteration the
 //! checkpoint does not describe) are dropped, and the teacher's observations are read back from
-//! `teacher.csv` so the teacher can replay them. Every row is flushed as it is written, and
-//! checkpoints are written atomically, so a killed run loses at most the iteration in progress.
+//! `teacher.csv` so the teacher can replay them. Every row goes to the OS as it is written, the
+//! rows are fsynced before every checkpoint, and checkpoints are written atomically and durably
+//! (the ordering invariant is in `metrics`), so a killed run — or a lost host — loses at most the
+//! iteration in progress, and a checkpoint is never ahead of its rows.
 //!
 //! The same rows also go to TensorBoard event files in the run directory, on the env-step
 //! axis, with CleanRL's names: `charts/episodic_return`, `charts/episodic_length`,
@@ -25,6 +27,7 @@ use ficl_tensorboard::EventWriter;
 
 use crate::checkpoint::{self, RunnerState};
 use crate::config::ExperimentConfig;
+use crate::lock::RunLock;
 use crate::metrics::{
     eval_columns, iteration_columns, read_evals, read_iterations, read_teacher, teacher_columns,
     CsvSink, EvalRow, IterationRow, TeacherRow,
@@ -36,6 +39,8 @@ use crate::summary::Summary;
 /// The open files of a run directory and the rows written so far.
 pub struct RunLogs {
     dir: RunDir,
+    /// This process's claim on the directory (one writer), released when the logs are dropped.
+    _lock: RunLock,
     iteration_sink: CsvSink,
     teacher_sink: CsvSink,
     eval_sink: CsvSink,
@@ -66,6 +71,7 @@ impl RunLogs {
         let n_tasks = curriculum.len();
         let rc = &config.run;
         let dir = RunDir::create(out, &rc.method, config_name, rc.seed)?;
+        let lock = RunLock::acquire(dir.root(), false)?;
         let text = toml::to_string(config).context("while serialising the resolved config")?;
         write_atomic(&dir.config(), text.as_bytes())?;
         Ok(RunLogs {
@@ -75,15 +81,22 @@ impl RunLogs {
             tensorboard: open_tensorboard(&dir)?,
             task_tags: task_tags(curriculum),
             dir,
+            _lock: lock,
             iterations: Vec::new(),
             evals: Vec::new(),
         })
     }
 
-    /// Reopens the run in `path` at its `last` checkpoint.
-    pub fn resume(path: &Path, curriculum: &Curriculum) -> Result<(RunLogs, Resumed)> {
+    /// Reopens the run in `path` at its `last` checkpoint, once this process holds its lock
+    /// (refused while another process writes it; `break_lock` takes it over regardless).
+    pub fn resume(
+        path: &Path,
+        curriculum: &Curriculum,
+        break_lock: bool,
+    ) -> Result<(RunLogs, Resumed)> {
         let n_tasks = curriculum.len();
         let dir = RunDir::open(path)?;
+        let lock = RunLock::acquire(dir.root(), break_lock)?;
         let last = dir.checkpoint("last");
         if !last.is_file() {
             bail!(
@@ -125,6 +138,7 @@ impl RunLogs {
             evals: read_evals(&dir.eval())?,
             iterations,
             dir,
+            _lock: lock,
         };
         let resumed = Resumed {
             state,
@@ -195,8 +209,27 @@ impl RunLogs {
         Ok(())
     }
 
-    /// Writes checkpoint `name` (`last`, `best_return`, `best_frac_tmax`) atomically.
-    pub fn checkpoint(&self, name: &str, state: &RunnerState, student: &dyn Student) -> Result<()> {
+    /// Makes every row and event written so far durable (fsync).
+    pub fn sync(&mut self) -> Result<()> {
+        crate::durable::before_sync(self.dir.root())?;
+        self.iteration_sink.sync()?;
+        self.teacher_sink.sync()?;
+        self.eval_sink.sync()?;
+        let path = self.tensorboard.path().to_path_buf();
+        self.tensorboard
+            .sync()
+            .map_err(|e| crate::durable::io_error(e, "while syncing", &path))
+    }
+
+    /// Writes checkpoint `name` (`last`, `best_return`, `best_frac_tmax`) atomically, after
+    /// syncing the rows it describes (the ordering invariant of `metrics`).
+    pub fn checkpoint(
+        &mut self,
+        name: &str,
+        state: &RunnerState,
+        student: &dyn Student,
+    ) -> Result<()> {
+        self.sync()?;
         let bytes = student.to_bytes()?;
         write_atomic(
             &self.dir.checkpoint(name),
@@ -208,6 +241,43 @@ impl RunLogs {
         write_atomic(&self.dir.summary(), summary.to_json().as_bytes())
     }
 }
+
+/// The settings changed when a run was resumed (`ficl train --resume … --set k=v`): one row per
+/// change, `from_iteration,utc,set`, appended durably to the run directory's `settings.csv`, so
+/// the run says which of its iterations ran with what. `from_iteration` is the first iteration
+/// after the `last` checkpoint.
+pub fn record_settings(path: &Path, sets: &[String]) -> Result<()> {
+    if sets.is_empty() {
+        return Ok(());
+    }
+    let dir = RunDir::open(path)?;
+    let (state, _) = checkpoint::read(&dir.checkpoint("last"))?;
+    let file = dir.root().join(SETTINGS_FILE);
+    let mut encoder = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    let new = !file.is_file();
+    if new {
+        encoder.write_record(["from_iteration", "utc", "set"])?;
+    }
+    let utc = crate::run_dir::utc_timestamp(std::time::SystemTime::now());
+    for set in sets {
+        encoder.write_record([&(state.iteration + 1).to_string(), &utc, set])?;
+    }
+    let bytes = encoder
+        .into_inner()
+        .context("while encoding settings.csv")?;
+    let mut out = if new {
+        crate::durable::AppendFile::create(&file, &[])?
+    } else {
+        crate::durable::AppendFile::open(&file)?
+    };
+    out.append(&bytes)?;
+    out.sync()
+}
+
+/// `settings.csv`: the settings changed on resume (see [`record_settings`]).
+pub const SETTINGS_FILE: &str = "settings.csv";
 
 fn open_tensorboard(dir: &RunDir) -> Result<EventWriter> {
     EventWriter::create(dir.root()).with_context(|| {

@@ -98,6 +98,8 @@ pub struct RunOptions {
     pub stop: Arc<AtomicBool>,
     /// Draw the progress bar into this group (compare with several jobs).
     pub multi: Option<MultiProgress>,
+    /// Take over the run directory's lock even if another process seems to hold it.
+    pub break_lock: bool,
 }
 
 /// What a finished (or stopped) run left behind.
@@ -160,7 +162,7 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
             RunnerState::default(),
         ),
         Start::Resume(path) => {
-            let (logs, resumed) = RunLogs::resume(path, &curriculum)?;
+            let (logs, resumed) = RunLogs::resume(path, &curriculum, options.break_lock)?;
             student
                 .load_bytes(&resumed.student)
                 .context("while restoring the student from checkpoints/last.ckpt")?;
@@ -197,14 +199,19 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
         &logs.iterations,
         &logs.evals,
     );
-    logs.write_summary(&summary)?;
+    let summary_written = logs.write_summary(&summary);
     let root = logs.root().display();
     if let Err(e) = ended {
+        // The run's own error comes first (a full disk fails the summary too).
+        if let Err(s) = summary_written {
+            eprintln!("warning: summary.json not written either: {s:#}");
+        }
         return Err(e.context(format!(
             "run {root} stopped at iteration {}; checkpoints/last.ckpt holds the last good state (resume with `ficl train --resume {root}`)",
             outer.state.iteration + 1,
         )));
     }
+    summary_written?;
     Ok(RunOutcome {
         dir: logs.root().to_path_buf(),
         summary,
@@ -543,7 +550,7 @@ impl<'a, E: Env> OuterLoop<'a, E> {
     }
 
     /// Rewrites `last`: the runner state, the teacher RNG's position, the episodes in progress.
-    fn checkpoint(&mut self, logs: &RunLogs, student: &dyn Student) -> Result<()> {
+    fn checkpoint(&mut self, logs: &mut RunLogs, student: &dyn Student) -> Result<()> {
         self.state.rng_word_pos = self.rng.get_word_pos().to_string();
         if self.envs_running {
             self.state.envs = self.envs.save_episodes()?;

@@ -140,6 +140,13 @@ impl EventWriter {
     pub fn flush(&mut self) -> io::Result<()> {
         self.out.flush()
     }
+
+    /// Writes buffered records to the file and makes them durable (fsync), so that a lost host
+    /// keeps them.
+    pub fn sync(&mut self) -> io::Result<()> {
+        self.out.flush()?;
+        self.out.get_ref().sync_data()
+    }
 }
 
 /// Every event of the event file at `path`, in order (checks every record's CRCs).
