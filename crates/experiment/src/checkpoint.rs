@@ -1,17 +1,31 @@
-//! Run checkpoints: the runner's own state plus the student's bytes, in one atomically written file.
+//! Run checkpoints: the runner's own state plus the student's bytes, in one atomically written
+//! file with a whole-file checksum.
 //!
-//! Layout: `b"FICLCKPT"`, a little-endian `u32` format version (1), a `u64` byte length of a JSON
-//! document ([`RunnerState`]), that document, then the student's bytes to the end of the file.
+//! Format 2 (written): `b"FICLCKPT"`, a little-endian `u32` format version (2), a `u64` byte
+//! length of a JSON document ([`RunnerState`]), a `u64` byte length of the student's bytes, the
+//! document, the student's bytes, and a `u32` CRC-32C (Castagnoli) of every byte before it.
+//! Format 1 (still read, never written) had no student length and no checksum: the student's
+//! bytes ran to the end of the file.
+//!
 //! One file (not two) so that the runner state and the parameters can never disagree after a
-//! crash. The teacher is not stored: on resume it is rebuilt by replaying `teacher.csv`, which
+//! crash; the checksum so that a truncated or bit-flipped file is an error naming the file, not
+//! a run that goes on from corrupt parameters (CRC-32C detects every burst of up to 32 flipped
+//! bits). The teacher is not stored: on resume it is rebuilt by replaying `teacher.csv`, which
 //! holds every outcome it ever observed (teachers are deterministic given their outcomes).
+//!
+//! A later format (a new optimiser state in the student's bytes, say) bumps [`VERSION`], keeps
+//! [`decode`] reading the older ones, and adds a fixture of the old format to the tests.
 
 use anyhow::{bail, Context, Result};
 use ficl_core::vec_env::EpisodeSnapshot;
 use serde::{Deserialize, Serialize};
 
 const MAGIC: &[u8; 8] = b"FICLCKPT";
-const VERSION: u32 = 1;
+/// The format this build writes.
+pub const VERSION: u32 = 2;
+/// Magic, version, state length, student length.
+const HEADER_V2: usize = 8 + 4 + 8 + 8;
+const HEADER_V1: usize = 8 + 4 + 8;
 
 /// Where the outer loop stood after an iteration.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -35,34 +49,104 @@ pub struct RunnerState {
     pub envs: Vec<EpisodeSnapshot>,
 }
 
-/// Serialises a checkpoint.
+/// Serialises a checkpoint (format [`VERSION`]).
 pub fn encode(state: &RunnerState, student: &[u8]) -> Vec<u8> {
     let json = serde_json::to_vec(state).unwrap_or_default();
-    let mut out = Vec::with_capacity(20 + json.len() + student.len());
+    let mut out = Vec::with_capacity(HEADER_V2 + json.len() + student.len() + 4);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+    out.extend_from_slice(&(student.len() as u64).to_le_bytes());
     out.extend_from_slice(&json);
     out.extend_from_slice(student);
+    let crc = crc32c::crc32c(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
     out
 }
 
-/// Parses a checkpoint into the runner state and the student's bytes.
+fn u32_at(bytes: &[u8], at: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
+}
+
+fn u64_at(bytes: &[u8], at: usize) -> Option<u64> {
+    Some(u64::from_le_bytes(bytes.get(at..at + 8)?.try_into().ok()?))
+}
+
+/// Parses a checkpoint (format 1 or 2) into the runner state and the student's bytes. A file
+/// cut short, with bytes past its end, or whose checksum does not match is an error that says
+/// which; nothing here panics on any input.
 pub fn decode(bytes: &[u8]) -> Result<(RunnerState, &[u8])> {
-    if bytes.len() < 20 || &bytes[..8] != MAGIC {
+    if bytes.get(..8) != Some(MAGIC.as_slice()) {
         bail!("not a FICL run checkpoint (bad magic)");
     }
-    let version = u32::from_le_bytes(bytes[8..12].try_into().unwrap_or_default());
-    if version != VERSION {
-        bail!("checkpoint format version {version}, this build reads {VERSION}");
-    }
-    let len = u64::from_le_bytes(bytes[12..20].try_into().unwrap_or_default()) as usize;
-    let end = 20usize.checked_add(len).filter(|&e| e <= bytes.len());
-    let Some(end) = end else {
-        bail!("checkpoint truncated")
+    let Some(version) = u32_at(bytes, 8) else {
+        bail!(
+            "checkpoint truncated: {} bytes, shorter than its header",
+            bytes.len()
+        )
     };
-    let state: RunnerState = serde_json::from_slice(&bytes[20..end]).context("checkpoint state")?;
-    Ok((state, &bytes[end..]))
+    let (json, student) = match version {
+        1 => {
+            let Some(len) = u64_at(bytes, 12) else {
+                bail!(
+                    "checkpoint truncated: {} bytes, shorter than its header",
+                    bytes.len()
+                )
+            };
+            let end = usize::try_from(len)
+                .ok()
+                .and_then(|l| HEADER_V1.checked_add(l))
+                .filter(|&e| e <= bytes.len());
+            let Some(end) = end else {
+                bail!(
+                    "checkpoint truncated: {} bytes, its state alone announces {len}",
+                    bytes.len()
+                )
+            };
+            (&bytes[HEADER_V1..end], &bytes[end..])
+        }
+        2 => {
+            let (Some(json_len), Some(student_len)) = (u64_at(bytes, 12), u64_at(bytes, 20)) else {
+                bail!(
+                    "checkpoint truncated: {} bytes, shorter than its header",
+                    bytes.len()
+                )
+            };
+            let total = [json_len, student_len, (HEADER_V2 + 4) as u64]
+                .iter()
+                .try_fold(0u64, |acc, &x| acc.checked_add(x));
+            let Some(total) = total.and_then(|t| usize::try_from(t).ok()) else {
+                bail!(
+                    "checkpoint header is corrupt (lengths {json_len} and {student_len} overflow)"
+                )
+            };
+            if bytes.len() < total {
+                bail!(
+                    "checkpoint truncated: {} of the {total} bytes its header announces",
+                    bytes.len()
+                );
+            }
+            if bytes.len() > total {
+                bail!(
+                    "checkpoint has {} bytes past the {total} its header announces: corrupt",
+                    bytes.len() - total
+                );
+            }
+            let body = &bytes[..total - 4];
+            let stored = u32_at(bytes, total - 4).unwrap_or_default();
+            let computed = crc32c::crc32c(body);
+            if stored != computed {
+                bail!(
+                    "checkpoint is corrupt: its checksum does not match (stored {stored:#010x}, computed {computed:#010x}); resume from another copy or start again"
+                );
+            }
+            let json_end = HEADER_V2 + json_len as usize;
+            (&body[HEADER_V2..json_end], &body[json_end..])
+        }
+        v => bail!("checkpoint format version {v}; this build reads 1 and {VERSION}"),
+    };
+    let state: RunnerState = serde_json::from_slice(json).context("checkpoint state")?;
+    Ok((state, student))
 }
 
 /// Reads and decodes a checkpoint file; returns the state and the student's bytes.
@@ -99,6 +183,46 @@ mod tests {
         let mut cut = bytes.clone();
         cut.truncate(25);
         assert!(decode(&cut).is_err());
+    }
+
+    #[test]
+    fn every_truncation_and_every_bit_flip_is_an_error_that_says_so() {
+        let s = RunnerState {
+            iteration: 4,
+            rng_word_pos: "7".into(),
+            ..RunnerState::default()
+        };
+        let bytes = encode(&s, b"parameters and optimiser state");
+        for n in 0..bytes.len() {
+            let e = format!("{:#}", decode(&bytes[..n]).unwrap_err());
+            assert!(
+                e.contains("truncated") || e.contains("bad magic"),
+                "cut at {n}: {e}"
+            );
+        }
+        for bit in 0..bytes.len() * 8 {
+            let mut flipped = bytes.clone();
+            flipped[bit / 8] ^= 1 << (bit % 8);
+            let e = format!("{:#}", decode(&flipped).unwrap_err());
+            assert!(
+                [
+                    "checksum",
+                    "truncated",
+                    "past the",
+                    "bad magic",
+                    "version",
+                    "overflow"
+                ]
+                .iter()
+                .any(|w| e.contains(w)),
+                "bit {bit}: {e}"
+            );
+        }
+        let e = format!(
+            "{:#}",
+            decode(&[bytes.as_slice(), b"x"].concat()).unwrap_err()
+        );
+        assert!(e.contains("1 bytes past the"), "{e}");
     }
 }
 

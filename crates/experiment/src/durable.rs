@@ -132,6 +132,23 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     result.map_err(|e| io_error(e, "while writing", path))
 }
 
+/// Removes the temp files (`.<name>.<pid>.tmp`) that interrupted [`write_atomic`]s left in
+/// `dir`; the caller holds the directory's lock, so none of them is being written.
+pub fn remove_temp_files(dir: &Path) -> Result<()> {
+    let entries = std::fs::read_dir(dir).map_err(|e| io_error(e, "while listing", dir))?;
+    for entry in entries {
+        let path = entry.map_err(|e| io_error(e, "while listing", dir))?.path();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if name.starts_with('.') && name.ends_with(".tmp") && path.is_file() {
+            std::fs::remove_file(&path).map_err(|e| io_error(e, "while removing", &path))?;
+        }
+    }
+    Ok(())
+}
+
 /// The test-only write point before a run's logs are fsynced (one per [`AppendFile::sync`]
 /// group, so that a kill or a full disk can land there).
 pub fn before_sync(dir: &Path) -> Result<()> {

@@ -106,6 +106,12 @@ impl RunLogs {
         }
         let (state, student) = checkpoint::read(&last)?;
         let kept = state.iteration;
+        // What the interrupted leg left past the checkpoint: temp files of writes it did not
+        // finish (this process holds the lock, so no one else is writing them), and events
+        // after the checkpoint's step, which this leg logs again.
+        crate::durable::remove_temp_files(dir.root())?;
+        crate::durable::remove_temp_files(&dir.root().join(crate::run_dir::CHECKPOINT_DIR))?;
+        trim_event_files(&dir, state.cum_steps)?;
         if !dir.teacher().is_file() {
             rebuild_teacher_log(&dir, n_tasks)?;
         }
@@ -218,6 +224,8 @@ impl RunLogs {
         let path = self.tensorboard.path().to_path_buf();
         self.tensorboard
             .sync()
+            .and_then(|()| std::fs::metadata(&path))
+            .map(|m| crate::faults::synced(&path, m.len()))
             .map_err(|e| crate::durable::io_error(e, "while syncing", &path))
     }
 
@@ -278,6 +286,28 @@ pub fn record_settings(path: &Path, sets: &[String]) -> Result<()> {
 
 /// `settings.csv`: the settings changed on resume (see [`record_settings`]).
 pub const SETTINGS_FILE: &str = "settings.csv";
+
+/// Cuts every event file of `dir` back to the steps ≤ `max_step` (see
+/// `ficl_tensorboard::writer::events_through`).
+fn trim_event_files(dir: &RunDir, max_step: u64) -> Result<()> {
+    let entries = std::fs::read_dir(dir.root())
+        .with_context(|| format!("while listing {}", dir.root().display()))?;
+    for entry in entries {
+        let path = entry?.path();
+        let is_events = path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with("events.out.tfevents."));
+        if !is_events {
+            continue;
+        }
+        let (kept, changed) = ficl_tensorboard::writer::events_through(&path, max_step as i64)
+            .with_context(|| format!("while reading {}", path.display()))?;
+        if changed {
+            write_atomic(&path, &kept)?;
+        }
+    }
+    Ok(())
+}
 
 fn open_tensorboard(dir: &RunDir) -> Result<EventWriter> {
     EventWriter::create(dir.root()).with_context(|| {

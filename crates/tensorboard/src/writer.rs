@@ -149,6 +149,42 @@ impl EventWriter {
     }
 }
 
+/// The event file at `path` cut back to its events at steps ≤ `max_step`, as bytes to write in
+/// its place, and whether anything was dropped. A torn or damaged record ends the file there (a
+/// writer killed in the middle of one). For a resumed run whose earlier leg logged past the
+/// checkpoint it resumes from: without the cut, TensorBoard would show those steps twice.
+pub fn events_through(path: &Path, max_step: i64) -> io::Result<(Vec<u8>, bool)> {
+    let bytes = std::fs::read(path)?;
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut at = 0;
+    while at < bytes.len() {
+        let Some(len) = bytes
+            .get(at..at + 8)
+            .and_then(|b| b.try_into().ok())
+            .map(u64::from_le_bytes)
+        else {
+            break;
+        };
+        let end = usize::try_from(len)
+            .ok()
+            .and_then(|l| (at + 16).checked_add(l))
+            .filter(|&e| e <= bytes.len());
+        let Some(end) = end else { break };
+        let record = &bytes[at..end];
+        let event = match read_records(record).as_deref() {
+            Ok([data]) => Event::decode(*data).ok(),
+            _ => None,
+        };
+        let Some(event) = event else { break };
+        if event.step <= max_step {
+            out.extend_from_slice(record);
+        }
+        at = end;
+    }
+    let changed = out.len() != bytes.len();
+    Ok((out, changed))
+}
+
 /// Every event of the event file at `path`, in order (checks every record's CRCs).
 pub fn read_events(path: &Path) -> io::Result<Vec<Event>> {
     let bytes = std::fs::read(path)?;
@@ -163,6 +199,35 @@ pub fn read_events(path: &Path) -> io::Result<Vec<Event>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn events_through_keeps_early_steps_and_drops_a_torn_tail() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut w = EventWriter::create(dir.path()).unwrap();
+        for step in [0, 10, 20, 30] {
+            w.add_scalar("a", step as f32, step).unwrap();
+        }
+        w.flush().unwrap();
+        let path = w.path().to_path_buf();
+        let (kept, changed) = events_through(&path, 20).unwrap();
+        assert!(changed);
+        std::fs::write(&path, &kept).unwrap();
+        let steps: Vec<i64> = read_events(&path).unwrap().iter().map(|e| e.step).collect();
+        assert_eq!(
+            steps,
+            vec![0, 0, 10, 20],
+            "the version event and steps ≤ 20"
+        );
+        let (same, changed) = events_through(&path, 20).unwrap();
+        assert!(!changed);
+        assert_eq!(same, kept);
+        // A record cut in half (a killed writer) ends the file.
+        std::fs::write(&path, &kept[..kept.len() - 3]).unwrap();
+        let (cut, changed) = events_through(&path, 100).unwrap();
+        assert!(changed);
+        std::fs::write(&path, &cut).unwrap();
+        assert_eq!(read_events(&path).unwrap().len(), 3);
+    }
 
     #[test]
     fn a_new_file_starts_with_the_version_event_and_keeps_scalars_in_order() {
