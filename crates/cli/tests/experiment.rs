@@ -418,7 +418,7 @@ fn resume_continues_the_iteration_count_without_duplicates() {
         ficl()
             .args(["train", "--resume"])
             .arg(&dir)
-            .args(["--set", "ppo.learning_rate=1"]),
+            .args(["--set", "ppo.gamma=0.5"]),
     );
     assert!(err.contains("only for run.budget"), "{err}");
 }

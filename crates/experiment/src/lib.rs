@@ -46,7 +46,8 @@
 //!   budgets, resume, Ctrl-C; [`rollout`]: the collect phase of each schedule and evaluation
 //!   episodes; [`clock`]: measured or modelled times.
 //! - [`run_logs`]: the run directory's files as the loop writes them; [`run_dir`]: directory
-//!   layout and atomic writes; [`checkpoint`]: run checkpoints.
+//!   layout; [`durable`]: fsynced appends and atomic writes; [`lock`]: one writer per
+//!   directory; [`checkpoint`]: run checkpoints; [`faults`]: the tests' injected faults.
 //! - [`metrics`]: `iterations.csv`, `teacher.csv`, `eval.csv`, `generalisation.csv` columns.
 //! - [`summary`]: convergence points (SPEC §5) → `summary.json`.
 //! - [`eval`]: the generalisation matrix (`ficl eval`) and vision reliance; [`trajectory`]: the
@@ -64,6 +65,8 @@ pub mod config;
 pub mod durable;
 pub mod eval;
 pub mod faults;
+#[cfg(test)]
+mod fuzz;
 pub mod load;
 pub mod lock;
 pub mod machine;

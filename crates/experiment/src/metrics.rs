@@ -820,4 +820,31 @@ pub(crate) mod tests {
             .unwrap();
         assert!(err.to_string().contains("unexpected header"));
     }
+
+    #[test]
+    fn a_torn_last_row_is_skipped_by_readers_and_dropped_by_resume() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("iterations.csv");
+        let mut sink = CsvSink::create(&p, &iteration_columns(2)).unwrap();
+        for i in 1..=3 {
+            sink.write_iteration(&iter_row(i, 1, 2)).unwrap();
+        }
+        drop(sink);
+        let whole = std::fs::read_to_string(&p).unwrap();
+        // Every cut inside the last row: a kill in the middle of its append.
+        let last_start = whole[..whole.len() - 1].rfind('\n').unwrap() + 1;
+        for cut in last_start + 1..whole.len() {
+            std::fs::write(&p, &whole[..cut]).unwrap();
+            let rows = read_iterations(&p).unwrap();
+            assert_eq!(rows.len(), 2, "cut at {cut}: the reader skips the torn row");
+            let sink = CsvSink::resume(&p, &iteration_columns(2), 2).unwrap();
+            drop(sink);
+            assert_eq!(std::fs::read_to_string(&p).unwrap(), whole[..last_start]);
+        }
+        // A torn row that is not the last line is damage, not an interrupted append.
+        let damaged = whole.replacen(",near,", ",ne\n", 1);
+        std::fs::write(&p, &damaged).unwrap();
+        let err = CsvSink::resume(&p, &iteration_columns(2), 3).err().unwrap();
+        assert!(err.to_string().contains("is damaged: line 2"), "{err}");
+    }
 }

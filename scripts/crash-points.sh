@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# The long version of the crash-point tests (issue 28): every write point of the test run, on
+# both schedules, both as a SIGKILL and as a simulated power loss, each resumed and compared
+# with an uninterrupted run (crates/cli/tests/reliability.rs says what is compared and the
+# closed list of fields allowed to differ). CI runs the same tests on 32 of the points.
+#   bash scripts/crash-points.sh            # every point (prints the points and the time)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+FICL_CRASH_POINTS=all cargo test --release -p ficl --test reliability crash_points -- \
+    --nocapture --test-threads 1
