@@ -201,7 +201,10 @@ proptest! {
                     let _ = ficl_core::teacher::build_teacher(&cfg.teacher, &curriculum);
                 }
             }
-            Err(e) => prop_assert!(!format!("{e:#}").is_empty()),
+            Err(e) => {
+                let msg = format!("{e:#}");
+                prop_assert!(!msg.is_empty());
+            }
         }
         let _ = load_compare(&configs().join("smoke.toml"), std::slice::from_ref(&set));
     }
