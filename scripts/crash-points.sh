@@ -3,7 +3,8 @@
 # both schedules, both as a SIGKILL and as a simulated power loss, each resumed and compared
 # with an uninterrupted run (crates/cli/tests/reliability.rs says what is compared and the
 # closed list of fields allowed to differ). CI runs the same tests on 32 of the points.
-#   bash scripts/crash-points.sh            # every point (prints the points and the time)
+#   bash scripts/crash-points.sh   # every point: 236 faults (118 points x kill and power loss),
+#                                  # 4 min 30 s on this 2-core machine (2026-12-17), 0 differences
 set -euo pipefail
 cd "$(dirname "$0")/.."
 FICL_CRASH_POINTS=all cargo test --release -p ficl --test reliability crash_points -- \
