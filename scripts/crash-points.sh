@@ -7,5 +7,5 @@
 #                                  # 4 min 30 s on this 2-core machine (2026-12-17), 0 differences
 set -euo pipefail
 cd "$(dirname "$0")/.."
-FICL_CRASH_POINTS=all cargo test --release -p ficl --test reliability crash_points -- \
+FICL_CRASH_POINTS=all cargo test --release --workspace --test reliability crash_points -- \
     --nocapture --test-threads 1

@@ -533,3 +533,29 @@ fn a_second_writer_is_refused_naming_the_first_and_a_dead_ones_lock_is_taken_ove
     ok(compare(&["--break-lock"]), "compare --break-lock");
     assert!(!folder.join("writer.lock").exists());
 }
+
+#[test]
+fn the_report_of_a_folder_being_written_tolerates_a_half_written_last_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("cmp/runs");
+    ok(train(&runs, Schedule::Iteration, ""), "the run");
+    let dir = the_run_dir(&runs);
+    // What a reader sees while the writer is inside an append: a row without its newline.
+    for f in ["iterations.csv", "eval.csv", "teacher.csv"] {
+        let path = dir.join(f);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let last = text.lines().last().unwrap();
+        std::fs::write(&path, format!("{text}{}", &last[..last.len() / 2])).unwrap();
+    }
+    let out = ok(
+        ficl()
+            .arg("report")
+            .arg(tmp.path().join("cmp"))
+            .output()
+            .unwrap(),
+        "ficl report",
+    );
+    let report = std::fs::read_to_string(tmp.path().join("cmp/report.md")).unwrap();
+    assert!(report.contains("| ficl |"), "{report}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("report.md"));
+}
