@@ -559,3 +559,76 @@ fn the_report_of_a_folder_being_written_tolerates_a_half_written_last_row() {
     assert!(report.contains("| ficl |"), "{report}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("report.md"));
 }
+
+/// `ficl compare` of configs/smoke.toml (3 methods × 2 seeds, fixed costs) into `out`, resuming
+/// when `resume`, with `fault` in `FICL_FAULT`.
+fn compare(out: &Path, fault: &str, resume: bool) -> Output {
+    let mut cmd = ficl();
+    cmd.args(["compare", "--no-progress", "--config"])
+        .arg(smoke())
+        .arg("--out")
+        .arg(out)
+        .args(["--set", FIXED, "--set", "ppo.anneal_lr=false"]);
+    if resume {
+        cmd.arg("--resume");
+    }
+    if !fault.is_empty() {
+        cmd.env("FICL_FAULT", fault);
+    }
+    cmd.output().expect("ficl runs")
+}
+
+/// Per (method, seed) of a comparison folder's runs: its CSV logs, and how many directories
+/// the cell has.
+fn cells_of(out: &Path) -> BTreeMap<String, (usize, Vec<String>)> {
+    let mut cells: BTreeMap<String, (usize, Vec<String>)> = BTreeMap::new();
+    for e in std::fs::read_dir(out.join("smoke/runs")).unwrap() {
+        let dir = e.unwrap().path();
+        let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let cell: Vec<&str> = name.split("__").collect();
+        let key = format!("{} {}", cell[0], cell[2]);
+        let logs = ["iterations.csv", "teacher.csv", "eval.csv"]
+            .iter()
+            .map(|f| std::fs::read_to_string(dir.join(f)).unwrap_or_default())
+            .collect();
+        let entry = cells.entry(key).or_insert((0, logs));
+        entry.0 += 1;
+    }
+    cells
+}
+
+#[test]
+fn a_comparison_killed_anywhere_resumes_with_every_cell_finished_once_as_uninterrupted() {
+    let reference = tempfile::tempdir().unwrap();
+    let out = ok(compare(reference.path(), "trace", false), "the reference");
+    let points = traced_points(&out.stderr);
+    let want = cells_of(reference.path());
+    assert_eq!(want.len(), 6, "3 methods × 2 seeds");
+    for n in spread(points.len(), 4) {
+        let tmp = tempfile::tempdir().unwrap();
+        let killed = compare(tmp.path(), &format!("kill@{n}"), false);
+        assert_eq!(
+            killed.status.signal(),
+            Some(9),
+            "kill@{n}: {}",
+            killed.status
+        );
+        ok(
+            compare(tmp.path(), "", true),
+            &format!("compare --resume after kill@{n}"),
+        );
+        let got = cells_of(tmp.path());
+        assert_eq!(
+            got.keys().collect::<Vec<_>>(),
+            want.keys().collect::<Vec<_>>(),
+            "kill@{n}: the same cells"
+        );
+        for (cell, (count, logs)) in &got {
+            assert_eq!(*count, 1, "kill@{n}: {cell} has {count} run directories");
+            assert!(
+                logs == &want[cell].1,
+                "kill@{n}: {cell}'s logs differ from the uninterrupted comparison"
+            );
+        }
+    }
+}
