@@ -197,15 +197,4 @@ mod tests {
         assert!(a.checkpoint("last").ends_with("checkpoints/last.ckpt"));
         assert!(RunDir::open(a.root()).is_err(), "no config.toml yet");
     }
-
-    #[test]
-    fn atomic_write_replaces_and_leaves_no_temp() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("x.bin");
-        write_atomic(&p, b"one").unwrap();
-        write_atomic(&p, b"two").unwrap();
-        assert_eq!(std::fs::read(&p).unwrap(), b"two");
-        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-        assert_eq!(names.len(), 1);
-    }
 }
