@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::camera::Camera;
 use crate::config::ConfigError;
 use crate::levels::FidelityLevels;
-use crate::scene::{build_forest, ForestConfig};
+use crate::scene::{build_forest_with, ForestConfig, Worker};
 
 /// Camera and rendering settings. Embedded as the experiment's `[render]` table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -158,6 +158,8 @@ pub struct ForestCamera {
     forest: ForestConfig,
     profiles: Vec<FidelityProfile>,
     fidelity: usize,
+    /// Whether episodes' scenes hold the worker (default: drawn).
+    worker: Worker,
     scene: Scene,
     renderer: Renderer,
 }
@@ -187,9 +189,17 @@ impl ForestCamera {
             forest: config.forest.clone(),
             profiles,
             fidelity: 0,
+            worker: Worker::Drawn,
             scene,
             renderer: Renderer::new(),
         })
+    }
+
+    /// This camera, drawing the worker or not from the next reset on (the held-out
+    /// evaluation's worker-removed condition).
+    pub fn with_worker(mut self, worker: Worker) -> Self {
+        self.worker = worker;
+        self
     }
 
     /// A [`CameraFactory`](crate::CameraFactory) handing each environment its own camera (clones
@@ -228,7 +238,13 @@ impl Camera for ForestCamera {
             "fidelity index {fidelity} out of range"
         );
         self.fidelity = fidelity.min(self.profiles.len() - 1);
-        build_forest(&mut self.scene, &self.forest, episode_seed, goal);
+        build_forest_with(
+            &mut self.scene,
+            &self.forest,
+            episode_seed,
+            goal,
+            self.worker,
+        );
     }
 
     fn render(&mut self, position: [f32; 3], pitch: f32, yaw: f32, out: &mut [u8]) {

@@ -23,7 +23,8 @@
 //! Modules (an episode uses them in this order): [`config`] (constants), [`episode`] (goal,
 //! offsets, Tmax per episode), [`dynamics`] (eq. 4.3–4.11), [`camera`] (the image seam), [`env`]
 //! (reward, termination, observation: the `Env` impl); then [`forest_camera`], [`levels`] and [`scene`]
-//! (the camera ficl-render draws, its fidelity levels as data) and [`scenario`] (a curriculum's environments with those cameras).
+//! (the camera ficl-render draws, its fidelity levels as data), [`scenario`] (a curriculum's environments with those cameras); [`vest`] (which pixels show the worker's vest) and [`reference`]
+//! (the scripted blind-search and oracle-detector policies of SPEC §9.1).
 
 pub mod camera;
 pub mod config;
@@ -32,8 +33,10 @@ pub mod env;
 pub mod episode;
 pub mod forest_camera;
 pub mod levels;
+pub mod reference;
 pub mod scenario;
 pub mod scene;
+pub mod vest;
 
 pub use camera::{BlackCamera, Camera, CameraFactory};
 pub use config::{ConfigError, DifficultyLevel, DroneConfig};
@@ -43,4 +46,4 @@ pub use episode::{time_limit, EpisodeParams};
 pub use forest_camera::{blank_sky_rgb, ForestCamera, RenderConfig};
 pub use levels::FidelityLevels;
 pub use scenario::Scenario;
-pub use scene::{build_forest, ForestConfig};
+pub use scene::{build_forest, build_forest_with, ForestConfig, Worker};

@@ -28,6 +28,7 @@ use ficl_core::Task;
 use crate::config::{ConfigError, DroneConfig};
 use crate::env::{DroneEnv, OBS_LEN};
 use crate::forest_camera::{ForestCamera, RenderConfig};
+use crate::scene::Worker;
 
 /// Everything needed to build any number of drone environments with cameras for one curriculum.
 #[derive(Clone, Debug)]
@@ -56,6 +57,13 @@ impl Scenario {
             tasks,
             camera,
         })
+    }
+
+    /// The same scenario, its cameras drawing the worker or not ([`Worker::Removed`]: the
+    /// held-out evaluation's third condition; the episodes and forests are unchanged).
+    pub fn with_worker(mut self, worker: Worker) -> Self {
+        self.camera = self.camera.with_worker(worker);
+        self
     }
 
     /// `n` environments with cameras, ready for a `VecEnv`.

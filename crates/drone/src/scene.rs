@@ -140,9 +140,32 @@ fn jitter(rng: &mut SplitMix, c: [f32; 3], amount: f32) -> [f32; 3] {
     ]
 }
 
+/// Whether the scene holds the worker. [`Worker::Removed`] is the held-out evaluation's third
+/// condition: the same forest with nothing to find, so no frame can show a vest pixel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Worker {
+    /// The worker stands at the goal (the scenario).
+    #[default]
+    Drawn,
+    /// The vest (and the rest of the worker) is never drawn; the forest is unchanged.
+    Removed,
+}
+
 /// Fills `scene` (cleared first, buffers kept) with the forest of `seed` and the worker at
 /// `goal`, then builds its grid.
 pub fn build_forest(scene: &mut Scene, config: &ForestConfig, seed: u64, goal: [f32; 3]) {
+    build_forest_with(scene, config, seed, goal, Worker::Drawn)
+}
+
+/// [`build_forest`], with or without the worker. The worker draws nothing from the layout's
+/// random stream, so the forest of a seed is the same either way.
+pub fn build_forest_with(
+    scene: &mut Scene,
+    config: &ForestConfig,
+    seed: u64,
+    goal: [f32; 3],
+    worker: Worker,
+) {
     let g = config.ground_z;
     let mut rng = SplitMix(seed ^ 0x5eed_f0e5_7000_0001);
     scene.clear();
@@ -156,7 +179,9 @@ pub fn build_forest(scene: &mut Scene, config: &ForestConfig, seed: u64, goal: [
         if goal[0].is_finite() { goal[0] } else { 0.0 },
         if goal[1].is_finite() { goal[1] } else { 0.0 },
     );
-    push_worker(scene, gx, gy, g);
+    if worker == Worker::Drawn {
+        push_worker(scene, gx, gy, g);
+    }
 
     let s = config.tree_spacing;
     let x0 = -config.margin_behind;

@@ -1,0 +1,95 @@
+//! Which pixels of a camera frame show the worker's vest: the colour test the oracle detector
+//! of [`reference`](crate::reference) turns on, and the held-out evaluation's tests use to check
+//! that a blanked or worker-less frame shows nothing to find.
+//!
+//! The vest is drawn in [`VEST_RED`](crate::scene::VEST_RED) with full glow (`scene.rs`: as bright in the shade as in
+//! the sun), and nothing else in the scene is red: bark, skin, rocks and soil all have a green
+//! channel above 2/5 of their red one. So a pixel is vest-coloured when it is bright red and
+//! clearly redder than green and blue. Fog blends the vest towards the sky colour, and beyond a
+//! profile's draw distance it is not drawn at all: this test counts the pixels the agent is
+//! actually shown at that fidelity, not where the worker is. It reads pixels only; it knows no
+//! camera geometry.
+
+/// Smallest red channel of a vest pixel (of 255): a fogged or dark remnant is not counted.
+pub const VEST_MIN_RED: u8 = 80;
+
+/// Whether one RGB pixel is vest-coloured: red ≥ [`VEST_MIN_RED`] and red > 2.5 × green and
+/// > 2.5 × blue ([`VEST_RED`](crate::scene::VEST_RED) is 0.86 / 0.06 / 0.06, a ratio of 14).
+#[inline]
+pub fn is_vest_pixel(p: &[u8]) -> bool {
+    let (r, g, b) = (p[0] as u32, p[1] as u32, p[2] as u32);
+    r >= VEST_MIN_RED as u32 && 2 * r > 5 * g && 2 * r > 5 * b
+}
+
+/// Number of vest-coloured pixels in an RGB image (`h · w · 3` bytes, row-major).
+pub fn vest_pixels(image: &[u8]) -> usize {
+    image.chunks_exact(3).filter(|p| is_vest_pixel(p)).count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::forest_camera::{blank_sky_rgb, ForestCamera, RenderConfig};
+    use crate::scene::{Worker, VEST_RED};
+
+    #[test]
+    fn the_vest_colour_passes_and_the_rest_of_the_scene_does_not() {
+        let q = |c: [f32; 3]| c.map(|v| (v * 255.0 + 0.5) as u8);
+        assert!(is_vest_pixel(&q(VEST_RED)));
+        // Bark, skin, rock, foliage, trousers, the sky: the scene's other materials.
+        for c in [
+            [0.36, 0.25, 0.15],
+            [0.80, 0.62, 0.48],
+            [0.50, 0.49, 0.46],
+            [0.22, 0.42, 0.14],
+            [0.16, 0.18, 0.30],
+        ] {
+            assert!(!is_vest_pixel(&q(c)), "{c:?}");
+        }
+        assert!(!is_vest_pixel(&blank_sky_rgb()));
+        // A dark red (a vest deep in fog or shadow) is not counted.
+        assert!(!is_vest_pixel(&[79, 0, 0]));
+        assert!(is_vest_pixel(&[80, 31, 31]));
+        assert!(!is_vest_pixel(&[80, 32, 31]));
+        assert_eq!(vest_pixels(&[200, 10, 10, 0, 0, 0, 90, 5, 5]), 2);
+    }
+
+    /// The held-out conditions' premise: in front of the worker a frame shows vest pixels; the
+    /// same view with the worker removed, or blanked, shows none — at every fidelity, for many
+    /// forests and poses.
+    #[test]
+    fn a_worker_less_or_blank_frame_has_no_vest_pixels_and_a_frame_facing_the_worker_has_some() {
+        let config = RenderConfig::default();
+        let names = config.level_names();
+        let n = 64;
+        let mut seen = ForestCamera::new(&config, n, n, &names).unwrap();
+        let mut empty = seen.clone().with_worker(Worker::Removed);
+        let mut image = vec![0u8; n * n * 3];
+        for seed in 0..6u64 {
+            let goal = [40.0 + seed as f32 * 7.0, -10.0 + 4.0 * seed as f32, 0.0];
+            for fidelity in 0..names.len() {
+                seen.reset(seed, goal, fidelity);
+                empty.reset(seed, goal, fidelity);
+                // 12 m in front of the worker, looking at it.
+                seen.render([goal[0] - 12.0, goal[1], 0.0], 0.0, 0.0, &mut image);
+                assert!(
+                    vest_pixels(&image) >= 2,
+                    "seed {seed} fidelity {fidelity}: no vest pixels in front of the worker"
+                );
+                for k in 0..16 {
+                    let a = k as f32 * std::f32::consts::TAU / 16.0;
+                    let pos = [goal[0] - 15.0 * a.cos(), goal[1] - 15.0 * a.sin(), 0.0];
+                    empty.render(pos, -0.1, a, &mut image);
+                    assert_eq!(
+                        vest_pixels(&image),
+                        0,
+                        "seed {seed} fidelity {fidelity} view {k}: vest pixels without a worker"
+                    );
+                }
+            }
+        }
+        let blank: Vec<u8> = blank_sky_rgb().repeat(n * n);
+        assert_eq!(vest_pixels(&blank), 0);
+    }
+}
