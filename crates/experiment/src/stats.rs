@@ -10,6 +10,9 @@
 //!   `P(X > Y) = mean over pairs of [x > y] + ½[x = y]` ([`probability_of_improvement`], with its
 //!   own bootstrap interval). Resampling draws from a seeded ChaCha8 stream, so a report is
 //!   reproducible.
+//! - Within one run's episodes: a success rate's Wilson score interval ([`wilson`]: unlike the
+//!   normal approximation it stays inside [0, 1] and does not collapse to a point at 0 or n
+//!   successes), and a mean's standard error ([`standard_error`]).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -213,6 +216,37 @@ pub fn t_975(df: usize) -> f64 {
     }
 }
 
+/// z of a two-sided 95% normal interval, Φ⁻¹(0.975).
+pub const Z_95: f64 = 1.959_963_984_540_054;
+
+/// Wilson score interval of `successes` out of `n` trials at normal quantile `z` (95%:
+/// [`Z_95`]): `(p + z²/2n ± z·√(p(1−p)/n + z²/4n²)) / (1 + z²/n)`, clamped to [0, 1].
+/// `(0, 1)` for `n = 0` (nothing is known).
+pub fn wilson(successes: u64, n: u64, z: f64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (k, n) = (successes.min(n) as f64, n as f64);
+    let p = k / n;
+    let z2 = z * z;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = z / denom * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// Standard error of the mean of `xs`: the sample standard deviation (n − 1) over √n; 0 for
+/// fewer than two values.
+pub fn standard_error(xs: &[f64]) -> f64 {
+    let n = xs.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (var / n as f64).sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -304,5 +338,35 @@ mod tests {
         // One run: every resample is that run.
         let one = bootstrap_ci(&[vec![0.7]], iqm, 50, 3);
         assert_eq!((one.lo, one.hi), (0.7, 0.7));
+    }
+
+    #[test]
+    fn wilson_matches_hand_computed_intervals() {
+        // 5 of 10: p = 0.5, z² = 3.841459, denominator 1 + z²/10 = 1.3841459, centre
+        // (0.5 + 0.1920729) / 1.3841459 = 0.5, half-width 1.959964 / 1.3841459 ·
+        // √(0.025 + 0.0096036) = 1.4160 · 0.186020 = 0.263407.
+        let (lo, hi) = wilson(5, 10, Z_95);
+        assert!(
+            (lo - 0.236593).abs() < 1e-6 && (hi - 0.763407).abs() < 1e-6,
+            "{lo} {hi}"
+        );
+        // 0 of 10: centre = half-width = 0.1920729 / 1.3841459 = 0.138766 → [0, 0.277533].
+        let (lo, hi) = wilson(0, 10, Z_95);
+        assert!(lo == 0.0 && (hi - 0.277533).abs() < 1e-6, "{hi}");
+        // 40 of 40 (the blind search of issue 21): [0.912378, 1].
+        let (lo, hi) = wilson(40, 40, Z_95);
+        assert!((lo - 0.912378).abs() < 1e-6 && hi == 1.0, "{lo} {hi}");
+        // 24 of 40: [0.445959, 0.736517].
+        let (lo, hi) = wilson(24, 40, Z_95);
+        assert!((lo - 0.445959).abs() < 1e-6 && (hi - 0.736517).abs() < 1e-6);
+        assert_eq!(wilson(0, 0, Z_95), (0.0, 1.0));
+    }
+
+    #[test]
+    fn standard_error_by_hand() {
+        // 1, 2, 3, 4: mean 2.5, sample variance (2.25 + 0.25 + 0.25 + 2.25) / 3 = 5/3,
+        // se = √(5/12) = 0.645497.
+        assert!((standard_error(&[1.0, 2.0, 3.0, 4.0]) - (5.0f64 / 12.0).sqrt()).abs() < 1e-12);
+        assert_eq!(standard_error(&[3.0]), 0.0);
     }
 }
