@@ -20,9 +20,11 @@
 //! 5. **evaluate**: every `eval_every` iterations, whenever the training seconds cross a multiple
 //!    of `eval_every_train_s` or the env steps one of `eval_every_env_steps` (if set), before
 //!    training and at the end, the deterministic policy
-//!    runs `eval_episodes` episodes of the target task on a separate `VecEnv` whose seed is the
-//!    same at every evaluation; its time is logged as `eval_s` and never charged to the training
-//!    cost; better evaluations replace `best_return` / `best_frac_tmax`;
+//!    runs `eval_episodes` episodes of the target task on a separate `VecEnv` seeded from (run
+//!    seed, iteration), fresh episodes at every evaluation; its time is logged as `eval_s` and
+//!    never charged to the training cost; better evaluations replace `best_return` /
+//!    `best_frac_tmax` (those are *selected* on these episodes: the held-out evaluation,
+//!    `heldout`, measures them again on episodes of their own);
 //! 6. **checkpoint**: `last` is rewritten, so a killed run loses at most the iteration in
 //!    progress.
 //!
@@ -128,15 +130,33 @@ fn derive_seed(seed: u64, stream: u64, extra: u64) -> u64 {
 const STREAM_TEACHER: u64 = 1;
 const STREAM_TRAIN_ENVS: u64 = 2;
 const STREAM_EVAL_ENVS: u64 = 3;
+const STREAM_PERIODIC_EVAL: u64 = 4;
+const STREAM_HELDOUT: u64 = 5;
 
 /// Seed of the teacher-sampling RNG of a run.
 pub fn teacher_seed(seed: u64) -> u64 {
     derive_seed(seed, STREAM_TEACHER, 0)
 }
 
-/// Seed of the evaluation environments (the same at every evaluation of a run).
+/// Seed of `ficl eval`'s generalisation matrix and vision reliance (one seed per run; each task
+/// of the matrix mixes in its id).
 pub fn eval_seed(seed: u64) -> u64 {
     derive_seed(seed, STREAM_EVAL_ENVS, 0)
+}
+
+/// Seed of the periodic evaluation made after iteration `iteration` (0: before training): a
+/// fresh set of episodes at every evaluation, so that the best of many evaluations is not
+/// selected on one fixed set (issue 21), and a function of the run seed and the iteration alone,
+/// so a resumed or re-costed run draws the same ones.
+pub fn periodic_eval_seed(seed: u64, iteration: u64) -> u64 {
+    derive_seed(seed, STREAM_PERIODIC_EVAL, iteration)
+}
+
+/// Seed of the held-out evaluation of a run's checkpoints (`heldout.csv`): its own stream,
+/// disjoint from the training and periodic ones, so no checkpoint was selected on these
+/// episodes.
+pub fn heldout_seed(seed: u64) -> u64 {
+    derive_seed(seed, STREAM_HELDOUT, 0)
 }
 
 /// Seed of the training environments for iteration `i`.
@@ -500,7 +520,7 @@ impl<'a, E: Env> OuterLoop<'a, E> {
             episodes: rc.eval_episodes as usize,
             num_envs: rc.num_envs as usize,
             threads: rc.threads as usize,
-            seed: eval_seed(rc.seed),
+            seed: periodic_eval_seed(rc.seed, self.state.iteration),
             blank_camera: None,
         };
         let Some(ev) = evaluate(student, self.make_envs, &plan, &self.stop)? else {
@@ -673,7 +693,7 @@ mod tests {
     use crate::config::Budget;
     use crate::metrics::{read_evals, read_iterations, read_teacher};
     use crate::run_dir::RunDir;
-    use crate::test_support::{config, setup, NudgeStudent};
+    use crate::test_support::{config, setup, LineEnv, NudgeStudent};
 
     fn iterations(n: i64) -> Budget {
         Budget {
@@ -732,6 +752,105 @@ mod tests {
             cfg.run.budget,
             iterations(5),
             "config.toml is the resolved config"
+        );
+    }
+
+    #[test]
+    fn seed_streams_are_fresh_per_evaluation_and_held_out_is_disjoint() {
+        for seed in [0u64, 1, 7, u64::MAX] {
+            let periodic: Vec<u64> = (0..2000).map(|i| periodic_eval_seed(seed, i)).collect();
+            let training: Vec<u64> = (0..2000).map(|i| train_env_seed(seed, i)).collect();
+            let mut all: Vec<u64> = periodic.iter().chain(&training).copied().collect();
+            all.push(heldout_seed(seed));
+            all.push(eval_seed(seed));
+            all.push(teacher_seed(seed));
+            let n = all.len();
+            all.sort_unstable();
+            all.dedup();
+            assert_eq!(all.len(), n, "seed {seed}: two streams share a seed");
+            // Reproducible from the run seed alone.
+            assert_eq!(periodic_eval_seed(seed, 5), periodic[5]);
+            assert_eq!(heldout_seed(seed), heldout_seed(seed));
+        }
+        assert_ne!(heldout_seed(1), heldout_seed(2));
+    }
+
+    /// The episodes themselves: the held-out evaluation's (8 environments × 16 rounds) never
+    /// appear among a run's first 500 training iterations' or periodic evaluations' first
+    /// episodes of each environment stream (a goal drawn from a different stream coincides with
+    /// probability ~0).
+    #[test]
+    fn held_out_episodes_are_none_of_the_training_or_periodic_ones() {
+        use rand::Rng;
+        let draw = |stream_seed: u64, env: u64, episodes: usize| -> Vec<u32> {
+            let mut rng = ChaCha8Rng::seed_from_u64(stream_seed);
+            rng.set_stream(env);
+            (0..episodes).map(|_| rng.random::<u32>()).collect()
+        };
+        let seed = 3;
+        let mut seen = std::collections::HashSet::new();
+        for i in 0..500 {
+            for env in 0..8 {
+                seen.extend(draw(train_env_seed(seed, i), env, 4));
+                seen.extend(draw(periodic_eval_seed(seed, i), env, 4));
+            }
+        }
+        for env in 0..8 {
+            for x in draw(heldout_seed(seed), env, 16) {
+                assert!(
+                    !seen.contains(&x),
+                    "held-out draw {x} also drawn in training"
+                );
+            }
+        }
+    }
+
+    /// The runner evaluates each time on the episodes of (run seed, iteration): a policy that
+    /// never changes gets different episodes (here: different mean lengths) at each evaluation,
+    /// exactly those of `periodic_eval_seed`.
+    #[test]
+    fn every_periodic_evaluation_draws_its_own_episodes() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut frozen = NudgeStudent::new(1);
+        frozen.frozen = true;
+        let cfg = config(iterations(6), true);
+        let out = run(
+            setup(cfg.clone(), frozen),
+            Start::Fresh(dir.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let evals = read_evals(&RunDir::open(&out.dir).unwrap().eval()).unwrap();
+        assert!(evals.len() >= 3);
+        let curriculum = Curriculum::from_config(&cfg.curriculum).unwrap();
+        let tasks: Vec<ficl_core::Task> = curriculum.tasks().collect();
+        let make = move |n: usize| -> Result<Vec<LineEnv>> {
+            Ok((0..n).map(|_| LineEnv::new(tasks.clone())).collect())
+        };
+        for e in &evals {
+            let plan = EvalPlan {
+                task: curriculum.target(),
+                episodes: cfg.run.eval_episodes as usize,
+                num_envs: cfg.run.num_envs as usize,
+                threads: 1,
+                seed: periodic_eval_seed(cfg.run.seed, e.iteration),
+                blank_camera: None,
+            };
+            let s = evaluate(
+                &mut NudgeStudent::new(1),
+                &make,
+                &plan,
+                &AtomicBool::new(false),
+            )
+            .unwrap()
+            .unwrap();
+            assert_eq!(s.mean_length, e.mean_length, "iteration {}", e.iteration);
+        }
+        let mut lengths: Vec<f64> = evals.iter().map(|e| e.mean_length).collect();
+        lengths.dedup();
+        assert!(
+            lengths.len() > 1,
+            "every evaluation replayed the same episodes"
         );
     }
 

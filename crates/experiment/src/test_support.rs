@@ -117,6 +117,8 @@ pub(crate) struct NudgeStudent {
     pub(crate) fail_at: Option<u64>,
     /// Raise the stop flag after this many updates.
     pub(crate) stop_after: Option<(u64, Arc<AtomicBool>)>,
+    /// Keep `w` where it is (a policy that never changes: evaluations differ only by episodes).
+    pub(crate) frozen: bool,
     updates: u64,
 }
 
@@ -128,6 +130,7 @@ impl NudgeStudent {
             recorded: 0,
             fail_at: None,
             stop_after: None,
+            frozen: false,
             updates: 0,
         }
     }
@@ -164,7 +167,9 @@ impl Student for NudgeStudent {
             bail!("non-finite value in policy_loss (epoch 0, minibatch 0); update abandoned");
         }
         self.updates += 1;
-        self.w += 0.3 * (1.0 - self.w);
+        if !self.frozen {
+            self.w += 0.3 * (1.0 - self.w);
+        }
         self.recorded = 0;
         if let Some((k, flag)) = &self.stop_after {
             if self.updates >= *k {
@@ -204,6 +209,7 @@ pub(crate) fn config(budget: Budget, fixed: bool) -> ExperimentConfig {
             eval_every_train_s: None,
             eval_every_env_steps: None,
             eval_episodes: 3,
+            heldout_episodes: 0,
             num_envs: 2,
             schedule: crate::config::Schedule::Iteration,
             min_steps_per_iteration: 20,
