@@ -1,11 +1,14 @@
 //! `ficl eval`: a run's checkpoint on every difficulty × fidelity — the generalisation matrix,
 //! written to the run's `generalisation.csv` and printed as a table; with `--blank-camera`, the
 //! vision reliance of its best and final policies instead (SPEC §8.5, `vision.csv`); with
-//! `--video FILE.gif`, the checkpoint filmed on the target difficulty at every fidelity.
+//! `--heldout`, checkpoints on held-out episodes of the target task with the camera on, blanked
+//! and with the worker removed (`heldout.csv`, issue 21); with `--video FILE.gif`, the
+//! checkpoint filmed on the target difficulty at every fidelity.
 
 use std::path::PathBuf;
 
 use ficl_experiment::eval::{generalisation, table, vision_reliance, TaskSelection};
+use ficl_experiment::heldout::{heldout, table as heldout_table, HELDOUT_CHECKPOINTS};
 use ficl_experiment::video::record_video;
 
 use crate::train_cmd::stop_flag;
@@ -15,15 +18,22 @@ pub struct EvalArgs {
     /// The run directory.
     #[arg(long)]
     run: PathBuf,
-    /// Which checkpoint: best_return, best_frac_tmax or last.
-    #[arg(long, default_value = "best_return")]
-    checkpoint: String,
+    /// Which checkpoint: best_return, best_frac_tmax or last (default best_return; with
+    /// --heldout, default both best_return and last).
+    #[arg(long)]
+    checkpoint: Option<String>,
     /// Tasks: all (every difficulty × LF1, LF2, HF), run (the run's curriculum) or target.
     #[arg(long, default_value = "all")]
     tasks: TaskSelection,
-    /// Deterministic episodes per task.
-    #[arg(long, default_value_t = 20)]
-    episodes: usize,
+    /// Deterministic episodes per task (default 20; with --heldout, the run's
+    /// run.heldout_episodes, 100 unless its config says otherwise).
+    #[arg(long)]
+    episodes: Option<usize>,
+    /// Held-out evaluation: the checkpoint(s) on episodes from the run's held-out seed stream,
+    /// in three conditions (camera on, camera blanked, worker removed from the render); success
+    /// with its Wilson 95% interval, return with its standard error; merged into heldout.csv.
+    #[arg(long, conflicts_with_all = ["blank_camera", "video"])]
+    heldout: bool,
     /// Vision reliance: the best_return and last policies on the target task with the camera
     /// and with it blanked (one sky colour), and their difference; writes vision.csv.
     #[arg(long)]
@@ -38,12 +48,39 @@ pub struct EvalArgs {
 }
 
 pub fn run_cmd(args: EvalArgs) -> anyhow::Result<()> {
-    if args.episodes == 0 {
-        anyhow::bail!("--episodes must be >= 1");
+    if args.episodes == Some(0) {
+        anyhow::bail!("--episodes must be >= 1 (got 0)");
     }
     let stop = stop_flag();
+    if args.heldout {
+        let episodes = match args.episodes {
+            Some(n) => n,
+            None => {
+                let rd = ficl_experiment::run_dir::RunDir::open(&args.run)?;
+                let config = ficl_experiment::load::load_experiment(&rd.config(), &[])?;
+                match config.run.heldout_episodes {
+                    n if n > 0 => n as usize,
+                    _ => 100,
+                }
+            }
+        };
+        let names: Vec<&str> = match &args.checkpoint {
+            Some(c) => vec![c.as_str()],
+            None => HELDOUT_CHECKPOINTS.to_vec(),
+        };
+        let rows = heldout(&args.run, &names, episodes, &stop)?;
+        println!(
+            "held-out evaluation of {} (target task, {episodes} episodes per row)\n",
+            args.run.display()
+        );
+        print!("{}", heldout_table(&rows));
+        println!("\nmerged into {}", args.run.join("heldout.csv").display());
+        return Ok(());
+    }
+    let checkpoint = args.checkpoint.as_deref().unwrap_or("best_return");
+    let episodes = args.episodes.unwrap_or(20);
     if let Some(out) = &args.video {
-        let summary = record_video(&args.run, &args.checkpoint, args.video_episodes, out, &stop)?;
+        let summary = record_video(&args.run, checkpoint, args.video_episodes, out, &stop)?;
         for line in &summary.lines {
             println!("{line}");
         }
@@ -51,7 +88,7 @@ pub fn run_cmd(args: EvalArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if args.blank_camera {
-        let rows = vision_reliance(&args.run, args.episodes, &stop)?;
+        let rows = vision_reliance(&args.run, episodes, &stop)?;
         println!(
             "target task of {}: mean return (success rate)\n",
             args.run.display()
@@ -74,16 +111,9 @@ pub fn run_cmd(args: EvalArgs) -> anyhow::Result<()> {
         println!("\nwritten to {}", args.run.join("vision.csv").display());
         return Ok(());
     }
-    let rows = generalisation(
-        &args.run,
-        &args.checkpoint,
-        &args.tasks,
-        args.episodes,
-        &stop,
-    )?;
+    let rows = generalisation(&args.run, checkpoint, &args.tasks, episodes, &stop)?;
     println!(
-        "checkpoint {} of {}: mean return (mean fraction of Tmax, success rate)\n",
-        args.checkpoint,
+        "checkpoint {checkpoint} of {}: mean return (mean fraction of Tmax, success rate)\n",
         args.run.display()
     );
     print!("{}", table(&rows));

@@ -73,6 +73,7 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
         stop: stop_flag(),
         multi: None,
     };
+    let options_stop = options.stop.clone();
     let outcome = if let Some(dir) = &args.resume {
         for s in &args.sets {
             let key = s.split('=').next().unwrap_or_default().trim();
@@ -134,6 +135,16 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
         println!(
             "interrupted: continue with `ficl train --resume {}`",
             outcome.dir.display()
+        );
+        return Ok(());
+    }
+    let rows = ficl_experiment::heldout::after_training(&outcome.dir, &options_stop)
+        .context("held-out evaluation after training")?;
+    if !rows.is_empty() {
+        println!(
+            "\nheld-out evaluation (target task, {} episodes per row; heldout.csv):\n\n{}",
+            rows[0].episodes,
+            ficl_experiment::heldout::table(&rows)
         );
     }
     Ok(())

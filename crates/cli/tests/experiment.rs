@@ -899,3 +899,83 @@ fn slurm_dry_run_writes_an_array_covering_every_cell_and_a_task_runs_one_cell() 
     );
     assert!(err.contains("--job 6 is out of range"), "{err}");
 }
+
+/// Issue 21: a new run writes `heldout.csv` (best_return and last × camera on, blanked, worker
+/// removed, on the held-out stream); `ficl eval --heldout` re-runs one checkpoint and replaces
+/// only its rows; `ficl reference` writes `references.csv`; `ficl report` shows both tables.
+#[test]
+fn heldout_after_training_eval_heldout_and_references_reach_the_report() {
+    use ficl_experiment::heldout::read_heldout;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = train_smoke(tmp.path(), &["--set", "run.budget.iterations=1"]);
+    let rows = read_heldout(&dir.join("heldout.csv")).unwrap();
+    let keys: Vec<(&str, &str)> = rows
+        .iter()
+        .map(|r| (r.checkpoint.as_str(), r.condition.as_str()))
+        .collect();
+    assert_eq!(
+        keys,
+        vec![
+            ("best_return", "camera_on"),
+            ("best_return", "camera_blank"),
+            ("best_return", "no_worker"),
+            ("last", "camera_on"),
+            ("last", "camera_blank"),
+            ("last", "no_worker"),
+        ]
+    );
+    let seed = ficl_experiment::runner::heldout_seed(1);
+    for r in &rows {
+        assert_eq!((r.episodes, r.seed), (2, seed), "{r:?}");
+        assert!(r.success_lo <= r.success_rate && r.success_rate <= r.success_hi);
+        assert_eq!(r.successes as f64, r.success_rate * 2.0);
+    }
+    run_ok(ficl().args(["eval", "--run"]).arg(&dir).args([
+        "--heldout",
+        "--checkpoint",
+        "last",
+        "--episodes",
+        "3",
+    ]));
+    let again = read_heldout(&dir.join("heldout.csv")).unwrap();
+    assert_eq!(&again[..3], &rows[..3], "best_return's rows are kept");
+    assert_eq!(again.len(), 6);
+    assert!(again[3..]
+        .iter()
+        .all(|r| r.checkpoint == "last" && r.episodes == 3));
+    let out = run_ok(
+        ficl()
+            .args([
+                "reference",
+                "--all",
+                "--episodes",
+                "3",
+                "--tune-episodes",
+                "2",
+            ])
+            .arg("--config")
+            .arg(configs().join("hf-noncl.toml"))
+            .args([
+                "--set",
+                "drone.image.height=16",
+                "--set",
+                "drone.image.width=16",
+            ])
+            .arg("--out")
+            .arg(tmp.path()),
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(table.matches("| blind |").count(), 9, "{table}");
+    assert_eq!(table.matches("| oracle |").count(), 9, "{table}");
+    run_ok(ficl().arg("report").arg(tmp.path()));
+    let md = std::fs::read_to_string(tmp.path().join("report.md")).unwrap();
+    for want in [
+        "## Held-out evaluation",
+        "periodic best mean return (selected)",
+        "| ficl | best_return | no_worker | 1 |",
+        "## Scripted references",
+        "| oracle | far/HF | 3 |",
+    ] {
+        assert!(md.contains(want), "report.md lacks {want:?}:\n{md}");
+    }
+}

@@ -33,8 +33,8 @@ use crate::machine::Machine;
 use crate::recost::{cost_blind, recost};
 use crate::report::build_report;
 use crate::run_dir::{
-    write_atomic, RunDir, CHECKPOINTS, CONFIG_FILE, GENERALISATION_FILE, TRAJECTORIES_FILE,
-    VISION_FILE,
+    write_atomic, RunDir, CHECKPOINTS, CONFIG_FILE, GENERALISATION_FILE, HELDOUT_FILE,
+    TRAJECTORIES_FILE, VISION_FILE,
 };
 use crate::runner::{run, RunOptions, Start};
 use crate::scenario::build_run;
@@ -300,7 +300,7 @@ fn run_one(
                 .is_ok_and(|s| s.stop_reason.starts_with("budget"));
             let rd = RunDir::open(&dir)?;
             let checkpoints = CHECKPOINTS.iter().all(|c| rd.checkpoint(c).is_file());
-            if trained && (post.complete(&dir) || checkpoints) {
+            if trained && (post.complete(&dir, job.config.run.heldout_episodes) || checkpoints) {
                 eprintln!(
                     "compare {name}: {} seed {} already trained; kept",
                     job.method, job.seed
@@ -334,9 +334,11 @@ fn run_one(
 }
 
 impl PostRun {
-    /// Whether the finished run in `dir` has every post-run file this comparison asks for.
-    fn complete(&self, dir: &Path) -> bool {
+    /// Whether the finished run in `dir` has every post-run file this comparison asks for
+    /// (`heldout_episodes`: its config's `run.heldout_episodes`).
+    fn complete(&self, dir: &Path, heldout_episodes: i64) -> bool {
         (self.generalisation_episodes == 0 || dir.join(GENERALISATION_FILE).is_file())
+            && (heldout_episodes == 0 || dir.join(HELDOUT_FILE).is_file())
             && (self.vision_episodes == 0
                 || (dir.join(VISION_FILE).is_file() && dir.join(TRAJECTORIES_FILE).is_file()))
     }
@@ -366,6 +368,10 @@ fn after_training(
     if post.vision_episodes > 0 && !vision_done {
         vision_reliance(dir, post.vision_episodes, &options.stop)
             .with_context(|| format!("vision reliance of {}", dir.display()))?;
+    }
+    if job.config.run.heldout_episodes > 0 && !dir.join(HELDOUT_FILE).is_file() {
+        crate::heldout::after_training(dir, &options.stop)
+            .with_context(|| format!("held-out evaluation of {}", dir.display()))?;
     }
     if !cost_blind(&job.config) {
         return Ok(());

@@ -121,6 +121,11 @@ pub struct RunConfig {
     /// Deterministic evaluation episodes on the target task (SPEC §5 `W`). Default 10.
     #[serde(default = "default_eval_episodes")]
     pub eval_episodes: i64,
+    /// After training, evaluate the `best_return` and `last` checkpoints on this many held-out
+    /// episodes of the target task, each in three conditions (camera on, blanked, worker
+    /// removed; `heldout.csv`, issue 21); 0 skips it. Default 100.
+    #[serde(default = "default_heldout_episodes")]
+    pub heldout_episodes: i64,
     /// Parallel environments of the VecEnv (also used for evaluation). Default 8.
     #[serde(default = "default_num_envs")]
     pub num_envs: i64,
@@ -340,6 +345,9 @@ fn default_eval_every() -> i64 {
 fn default_eval_episodes() -> i64 {
     10
 }
+fn default_heldout_episodes() -> i64 {
+    100
+}
 fn default_num_envs() -> i64 {
     8
 }
@@ -395,6 +403,12 @@ impl RunConfig {
             positive_int("run.eval_every_env_steps", n)?;
         }
         positive_int("run.eval_episodes", self.eval_episodes)?;
+        if self.heldout_episodes < 0 {
+            bail!(
+                "run.heldout_episodes must be >= 0 (0 skips the held-out evaluation) (got {})",
+                self.heldout_episodes
+            );
+        }
         positive_int("run.num_envs", self.num_envs)?;
         positive_int("run.min_steps_per_iteration", self.min_steps_per_iteration)?;
         positive_int("run.rollout_steps", self.rollout_steps)?;
@@ -557,6 +571,7 @@ mod tests {
             eval_every_train_s: None,
             eval_every_env_steps: None,
             eval_episodes: 10,
+            heldout_episodes: 100,
             num_envs: 8,
             schedule: Schedule::Iteration,
             min_steps_per_iteration: 2048,

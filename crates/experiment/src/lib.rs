@@ -51,24 +51,31 @@
 //! - [`summary`]: convergence points (SPEC §5) → `summary.json`.
 //! - [`eval`]: the generalisation matrix (`ficl eval`) and vision reliance; [`trajectory`]: the
 //!   evaluation episodes' paths (`trajectories.csv`) the report draws; [`top_down`]: those
-//!   paths as maps; [`video`]: `ficl eval --video`, episodes as an animated GIF.
+//!   paths as maps; [`video`]: `ficl eval --video`, episodes as an animated GIF;
+//!   [`heldout`]: best and last checkpoints on held-out episodes in three camera conditions
+//!   (`heldout.csv`); [`references`]: the scripted blind and oracle policies on every task
+//!   (`ficl reference`, `references.csv`).
 //! - [`compare`]: methods × seeds; [`slurm`]: the same as a Slurm job array; [`recost`]: a
 //!   cost-blind run under another cost regime.
 //! - [`stats`], [`report`], [`plots`], [`machine`]: mean ± 95% CI, `report.md`, PNG figures, and
-//!   the machine stamp every figure carries.
+//!   the machine stamp every figure carries; [`report_heldout`]: the report's held-out and
+//!   references sections.
 
 pub mod checkpoint;
 pub mod clock;
 pub mod compare;
 pub mod config;
 pub mod eval;
+pub mod heldout;
 pub mod load;
 pub mod machine;
 pub mod metrics;
 pub mod plots;
 pub mod ppo_student;
 pub mod recost;
+pub mod references;
 pub mod report;
+pub mod report_heldout;
 pub mod rollout;
 pub mod run_dir;
 pub mod run_logs;

@@ -23,7 +23,9 @@ use crate::metrics::{
     eval_columns, iteration_columns, read_evals, read_iterations, read_teacher, teacher_columns,
     CsvSink,
 };
-use crate::run_dir::{write_atomic, RunDir, GENERALISATION_FILE, TRAJECTORIES_FILE, VISION_FILE};
+use crate::run_dir::{
+    write_atomic, RunDir, GENERALISATION_FILE, HELDOUT_FILE, TRAJECTORIES_FILE, VISION_FILE,
+};
 use crate::summary::Summary;
 
 /// Re-costs the finished run in `run` under the cost regime of `target` (a copy of the run's
@@ -107,6 +109,7 @@ pub fn recost(run: &Path, target: &ExperimentConfig, out: &Path) -> Result<PathB
         (GENERALISATION_FILE, new.generalisation()),
         (VISION_FILE, new.vision()),
         (TRAJECTORIES_FILE, new.trajectories()),
+        (HELDOUT_FILE, new.root().join(HELDOUT_FILE)),
     ] {
         let from = dir.root().join(file);
         if from.is_file() {

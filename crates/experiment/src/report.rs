@@ -541,6 +541,11 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     }
     equal_cost_section(&mut md, &groups)?;
     vision_section(&mut md, &groups)?;
+    let dirs: Vec<(String, Vec<&Path>)> = groups
+        .iter()
+        .map(|(m, rs)| (m.clone(), rs.iter().map(|r| r.dir.as_path()).collect()))
+        .collect();
+    md.push_str(&crate::report_heldout::sections(dir, &dirs)?);
     behaviour_section(&mut md, dir, &groups, &footer)?;
     writeln!(md, "\n## RQ2: converged quality on the target task\n")?;
     writeln!(md, "| method | seeds | best mean return | frac Tmax at best return | min mean frac Tmax | final mean return | final frac Tmax | final success rate |")?;

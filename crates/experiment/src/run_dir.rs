@@ -8,6 +8,7 @@
 //!   checkpoints/       best_return.ckpt, best_frac_tmax.ckpt, last.ckpt (atomic)
 //!   summary.json       convergence points and totals (see `summary`)
 //!   generalisation.csv written by `ficl eval`: a checkpoint on every task
+//!   heldout.csv        best_return and last on held-out episodes, three camera conditions
 //! ```
 //! The timestamp is UTC, `YYYYMMDDTHHMMSSZ`; a name already taken gets `-2`, `-3`, … appended.
 //! Only this crate and the CLI touch the filesystem (DESIGN.md).
@@ -27,6 +28,7 @@ pub const SUMMARY_FILE: &str = "summary.json";
 pub const GENERALISATION_FILE: &str = "generalisation.csv";
 pub const VISION_FILE: &str = "vision.csv";
 pub const TRAJECTORIES_FILE: &str = "trajectories.csv";
+pub const HELDOUT_FILE: &str = "heldout.csv";
 pub const CHECKPOINT_DIR: &str = "checkpoints";
 /// The three checkpoints a run keeps.
 pub const CHECKPOINTS: [&str; 3] = ["best_return", "best_frac_tmax", "last"];

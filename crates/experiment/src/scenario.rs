@@ -11,7 +11,7 @@ use anyhow::{Context, Result};
 use ficl_core::curriculum::Curriculum;
 use ficl_core::env::ObsSpec;
 use ficl_core::teacher::build_teacher;
-use ficl_drone::{DroneConfig, DroneEnv, RenderConfig, Scenario, ACTION_LEN};
+use ficl_drone::{DroneConfig, DroneEnv, RenderConfig, Scenario, Worker, ACTION_LEN};
 
 use crate::config::ExperimentConfig;
 use crate::ppo_student::PpoStudent;
@@ -22,8 +22,19 @@ pub fn env_factory(
     config: &ExperimentConfig,
     curriculum: &Curriculum,
 ) -> Result<EnvFactory<DroneEnv>> {
+    env_factory_with(config, curriculum, Worker::Drawn)
+}
+
+/// [`env_factory`] whose cameras draw the worker or not (`Worker::Removed`: the held-out
+/// evaluation's worker-removed condition, the same episodes and forests).
+pub fn env_factory_with(
+    config: &ExperimentConfig,
+    curriculum: &Curriculum,
+    worker: Worker,
+) -> Result<EnvFactory<DroneEnv>> {
     let scenario = Scenario::new(&config.drone, &config.render, curriculum)
-        .context("while building the drone scenario")?;
+        .context("while building the drone scenario")?
+        .with_worker(worker);
     Ok(Box::new(move |n| {
         scenario
             .envs(n)
