@@ -158,6 +158,16 @@ fn episode_rng(stream_seed: u64, k: usize) -> ChaCha8Rng {
     rng
 }
 
+/// What one set of episodes plays: a policy with its search on a task.
+#[derive(Clone, Copy, Debug)]
+struct Cell {
+    policy: Policy,
+    task: TaskId,
+    search: SearchConfig,
+    /// The oracle's detection threshold (0 for the blind search).
+    min_pixels: usize,
+}
+
 /// The scripted references' world: the drone and render configs and every task.
 pub struct ReferenceWorld {
     drone: DroneConfig,
@@ -217,17 +227,20 @@ impl ReferenceWorld {
         Ok(v.remove(0))
     }
 
-    /// Episodes `0..n` of `task` from stream `stream_seed`, in order, on `threads` threads.
+    /// Episodes `0..n` of `cell` from stream `stream_seed`, in order, on `pool`.
     fn play(
         &self,
-        policy: Policy,
-        task: TaskId,
-        search: SearchConfig,
-        min_pixels: usize,
+        cell: Cell,
         stream_seed: u64,
         n: usize,
         pool: &rayon::ThreadPool,
     ) -> Result<Vec<ScriptedEpisode>> {
+        let Cell {
+            policy,
+            task,
+            search,
+            min_pixels,
+        } = cell;
         pool.install(|| {
             (0..n)
                 .into_par_iter()
@@ -278,15 +291,13 @@ impl ReferenceWorld {
                             speed,
                             ..SearchConfig::default()
                         };
-                        let eps = self.play(
-                            Policy::Blind,
+                        let cell = Cell {
+                            policy: Policy::Blind,
                             task,
                             search,
-                            0,
-                            tuning_seed(seed, d),
-                            episodes,
-                            pool,
-                        )?;
+                            min_pixels: 0,
+                        };
+                        let eps = self.play(cell, tuning_seed(seed, d), episodes, pool)?;
                         let wins = eps.iter().filter(|e| e.reached).count() as u64;
                         let ret = eps.iter().map(|e| e.episode_return).sum::<f64>()
                             / eps.len().max(1) as f64;
@@ -349,15 +360,13 @@ pub fn references(
                 Policy::Blind => 0,
                 Policy::Oracle => options.min_pixels,
             };
-            let eps = world.play(
+            let cell = Cell {
                 policy,
                 task,
                 search,
                 min_pixels,
-                episode_seed(options.seed, d),
-                options.episodes,
-                &pool,
-            )?;
+            };
+            let eps = world.play(cell, episode_seed(options.seed, d), options.episodes, &pool)?;
             rows.push(row_of(
                 policy,
                 difficulty,

@@ -45,10 +45,16 @@ pub fn sections(dir: &Path, groups: &[(String, Vec<&Path>)]) -> Result<String> {
     Ok(md)
 }
 
+/// One run's held-out rows and its selected (highest periodic) evaluation return.
+struct RunHeldout {
+    rows: Vec<HeldoutRow>,
+    selected: Option<f64>,
+}
+
 /// Per method, checkpoint and condition: held-out success and return, IQM over seeds; beside
 /// `best_return`, the periodic evaluation it was selected on.
 fn heldout_section(md: &mut String, groups: &[(String, Vec<&Path>)]) -> Result<()> {
-    let mut loaded: Vec<(&str, Vec<(Vec<HeldoutRow>, Option<f64>)>)> = Vec::new();
+    let mut loaded: Vec<(&str, Vec<RunHeldout>)> = Vec::new();
     for (method, dirs) in groups {
         let mut runs = Vec::new();
         for d in dirs {
@@ -60,7 +66,10 @@ fn heldout_section(md: &mut String, groups: &[(String, Vec<&Path>)]) -> Result<(
                 .ok()
                 .and_then(|e| best_return(&e))
                 .map(|p| p.value);
-            runs.push((read_heldout(&path)?, selected));
+            runs.push(RunHeldout {
+                rows: read_heldout(&path)?,
+                selected,
+            });
         }
         if !runs.is_empty() {
             loaded.push((method, runs));
@@ -73,7 +82,7 @@ fn heldout_section(md: &mut String, groups: &[(String, Vec<&Path>)]) -> Result<(
         .iter()
         .flat_map(|(_, rs)| {
             rs.iter()
-                .flat_map(|(rows, _)| rows.iter().map(|r| r.episodes))
+                .flat_map(|run| run.rows.iter().map(|r| r.episodes))
         })
         .collect();
     let (lo, hi) = (
@@ -94,10 +103,11 @@ fn heldout_section(md: &mut String, groups: &[(String, Vec<&Path>)]) -> Result<(
             for condition in Condition::ALL {
                 let rows: Vec<(&HeldoutRow, Option<f64>)> = runs
                     .iter()
-                    .filter_map(|(rows, sel)| {
-                        rows.iter()
+                    .filter_map(|run| {
+                        run.rows
+                            .iter()
                             .find(|r| r.checkpoint == checkpoint && r.condition == condition.name())
-                            .map(|r| (r, *sel))
+                            .map(|r| (r, run.selected))
                     })
                     .collect();
                 if rows.is_empty() {
