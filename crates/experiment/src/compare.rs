@@ -34,7 +34,7 @@ use crate::recost::{cost_blind, recost};
 use crate::report::build_report;
 use crate::run_dir::{
     write_atomic, CompareManifest, RunDir, CHECKPOINTS, CONFIG_FILE, GENERALISATION_FILE,
-    TRAJECTORIES_FILE, VISION_FILE,
+    HELDOUT_FILE, TRAJECTORIES_FILE, VISION_FILE,
 };
 use crate::runner::{run, RunOptions, Start};
 use crate::scenario::build_run;
@@ -280,6 +280,33 @@ fn existing_run(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Option<
     found.pop()
 }
 
+/// Removes this (method, seed)'s run directories that never got their `config.toml` (a run
+/// killed while its directory was being made holds nothing to resume), so a restarted cell is
+/// not counted twice. A directory whose writer is alive is an error naming it.
+fn remove_unstarted(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Result<()> {
+    let prefix = format!("{method}__{name}__seed{seed}__");
+    let Ok(entries) = std::fs::read_dir(runs_dir) else {
+        return Ok(());
+    };
+    for dir in entries.filter_map(|e| e.ok().map(|e| e.path())) {
+        let ours = dir
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with(&prefix));
+        if ours && dir.is_dir() && !dir.join(CONFIG_FILE).is_file() {
+            let lock = crate::lock::RunLock::acquire(&dir, false)
+                .with_context(|| format!("{} was never started", dir.display()))?;
+            drop(lock);
+            eprintln!(
+                "compare {name}: {method} seed {seed}: {} has no config.toml (killed while it was made); removed",
+                dir.display()
+            );
+            std::fs::remove_dir_all(&dir)
+                .with_context(|| format!("while removing {}", dir.display()))?;
+        }
+    }
+    Ok(())
+}
+
 /// What follows a run's training: evaluations (0 episodes: skipped) and re-costed copies.
 #[derive(Clone)]
 pub(crate) struct PostRun {
@@ -299,12 +326,13 @@ fn run_one(
 ) -> Result<()> {
     let mut start = Start::Fresh(runs_dir.to_path_buf());
     if resume {
+        remove_unstarted(runs_dir, &job.method, name, job.seed)?;
         if let Some(dir) = existing_run(runs_dir, &job.method, name, job.seed) {
             let trained = Summary::read(&dir.join("summary.json"))
                 .is_ok_and(|s| s.stop_reason.starts_with("budget"));
             let rd = RunDir::open(&dir)?;
             let checkpoints = CHECKPOINTS.iter().all(|c| rd.checkpoint(c).is_file());
-            if trained && (post.complete(&dir) || checkpoints) {
+            if trained && (post.complete(&dir, job.config.run.heldout_episodes) || checkpoints) {
                 eprintln!(
                     "compare {name}: {} seed {} already trained; kept",
                     job.method, job.seed
@@ -338,9 +366,11 @@ fn run_one(
 }
 
 impl PostRun {
-    /// Whether the finished run in `dir` has every post-run file this comparison asks for.
-    fn complete(&self, dir: &Path) -> bool {
+    /// Whether the finished run in `dir` has every post-run file this comparison asks for
+    /// (`heldout_episodes`: its config's `run.heldout_episodes`).
+    fn complete(&self, dir: &Path, heldout_episodes: i64) -> bool {
         (self.generalisation_episodes == 0 || dir.join(GENERALISATION_FILE).is_file())
+            && (heldout_episodes == 0 || dir.join(HELDOUT_FILE).is_file())
             && (self.vision_episodes == 0
                 || (dir.join(VISION_FILE).is_file() && dir.join(TRAJECTORIES_FILE).is_file()))
     }
@@ -370,6 +400,10 @@ fn after_training(
     if post.vision_episodes > 0 && !vision_done {
         vision_reliance(dir, post.vision_episodes, &options.stop)
             .with_context(|| format!("vision reliance of {}", dir.display()))?;
+    }
+    if job.config.run.heldout_episodes > 0 && !dir.join(HELDOUT_FILE).is_file() {
+        crate::heldout::after_training(dir, &options.stop)
+            .with_context(|| format!("held-out evaluation of {}", dir.display()))?;
     }
     if !cost_blind(&job.config) {
         return Ok(());

@@ -52,12 +52,15 @@
 //! - [`summary`]: convergence points (SPEC §5) → `summary.json`.
 //! - [`eval`]: the generalisation matrix (`ficl eval`) and vision reliance; [`trajectory`]: the
 //!   evaluation episodes' paths (`trajectories.csv`) the report draws; [`top_down`]: those
-//!   paths as maps; [`video`]: `ficl eval --video`, episodes as an animated GIF.
+//!   paths as maps; [`video`]: `ficl eval --video`, episodes as an animated GIF;
+//!   [`heldout`]: best and last checkpoints on held-out episodes in three camera conditions
+//!   (`heldout.csv`); [`references`]: the scripted blind and oracle policies on every task
+//!   (`ficl reference`, `references.csv`).
 //! - [`compare`]: methods × seeds; [`slurm`]: the same as a Slurm job array; [`recost`]: a
 //!   cost-blind run under another cost regime.
 //! - [`stats`], [`report`], [`plots`], [`machine`]: intervals, threshold crossings and areas;
-//!   `report.md` (headline: cost to declared thresholds and area at equal cost); PNG figures;
-//!   the machine stamp every figure carries.
+//!   `report.md` (headline: cost to declared thresholds and area at equal cost; the held-out
+//!   and references sections); PNG figures; the machine stamp every figure carries.
 
 pub mod checkpoint;
 pub mod clock;
@@ -68,6 +71,7 @@ pub mod eval;
 pub mod faults;
 #[cfg(test)]
 mod fuzz;
+pub mod heldout;
 pub mod load;
 pub mod lock;
 pub mod machine;
@@ -75,6 +79,7 @@ pub mod metrics;
 pub mod plots;
 pub mod ppo_student;
 pub mod recost;
+pub mod references;
 pub mod report;
 pub mod rollout;
 pub mod run_dir;

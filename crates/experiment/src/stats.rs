@@ -16,7 +16,10 @@
 //!   like any other: it sorts last, so the IQM is finite while the censored seeds stay in the
 //!   cut quarter, and an interval end is `∞` when that many resamples have a censored middle.
 //! - [`mean_of_curve`]: the mean of a piecewise-linear curve over `[0, c]` (the area under it
-//!   divided by `c`), and [`wilson`]: the Wilson 95% interval of a proportion.
+//!   divided by `c`).
+//! - A proportion's Wilson score interval ([`wilson`]: unlike the normal approximation it stays
+//!   inside [0, 1] and does not collapse to a point at 0 or n successes), and a mean's standard
+//!   error ([`standard_error`]).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -247,20 +250,6 @@ pub fn mean_of_curve(points: &[(f64, f64)], c: f64) -> f64 {
     area / c
 }
 
-/// The Wilson score 95% interval (z = 1.959964) of `successes` out of `n`; `(0, 1)` for n = 0.
-pub fn wilson(successes: usize, n: usize) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    let z = 1.959_964_f64;
-    let (k, n) = (successes as f64, n as f64);
-    let p = k / n;
-    let denom = 1.0 + z * z / n;
-    let centre = (p + z * z / (2.0 * n)) / denom;
-    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
-    ((centre - half).max(0.0), (centre + half).min(1.0))
-}
-
 /// `stat(x, y)` of two independent samples with a 95% interval from `reps` bootstrap resamples,
 /// each side resampled on its own (as for the probability of improvement).
 pub fn bootstrap_two<T: Copy>(
@@ -321,6 +310,37 @@ pub fn t_975(df: usize) -> f64 {
             1.95996 + x * (t0 - 1.95996)
         }
     }
+}
+
+/// z of a two-sided 95% normal interval, Φ⁻¹(0.975).
+pub const Z_95: f64 = 1.959_963_984_540_054;
+
+/// Wilson score interval of `successes` out of `n` trials at normal quantile `z` (95%:
+/// [`Z_95`]): `(p + z²/2n ± z·√(p(1−p)/n + z²/4n²)) / (1 + z²/n)`, clamped to [0, 1].
+/// `(0, 1)` for `n = 0` (nothing is known).
+pub fn wilson(successes: u64, n: u64, z: f64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (k, n) = (successes.min(n) as f64, n as f64);
+    let p = k / n;
+    let z2 = z * z;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = z / denom * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// Standard error of the mean of `xs`: the sample standard deviation (n − 1) over √n; 0 for
+/// fewer than two values.
+pub fn standard_error(xs: &[f64]) -> f64 {
+    let n = xs.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (var / n as f64).sqrt()
 }
 
 #[cfg(test)]
@@ -410,24 +430,6 @@ mod tests {
     }
 
     #[test]
-    fn wilson_interval_by_hand() {
-        // 8 of 10: p = 0.8, z² = 3.841459; centre (0.8 + 0.192073) / 1.384146 = 0.716741,
-        // half 1.959964·√(0.016 + 0.009604) / 1.384146 = 0.226622.
-        let (lo, hi) = wilson(8, 10);
-        assert!(
-            (lo - 0.490_2).abs() < 1e-4 && (hi - 0.943_3).abs() < 1e-4,
-            "{lo} {hi}"
-        );
-        // 0 of 40: lower bound 0, upper z²/(n + z²) = 3.841459 / 43.841459 = 0.087622.
-        let (lo, hi) = wilson(0, 40);
-        assert_eq!(lo, 0.0);
-        assert!((hi - 0.087_622).abs() < 1e-6, "{hi}");
-        let (lo, hi) = wilson(40, 40);
-        assert!((lo - 0.912_378).abs() < 1e-6 && hi == 1.0, "{lo}");
-        assert_eq!(wilson(0, 0), (0.0, 1.0));
-    }
-
-    #[test]
     fn two_sample_bootstrap_keeps_separated_samples_apart() {
         let ratio = |x: &[f64], y: &[f64]| iqm(x) / iqm(y);
         let e = bootstrap_two(&[2.0, 2.0], &[1.0, 1.0], ratio, 200, 3);
@@ -483,5 +485,35 @@ mod tests {
         // One run: every resample is that run.
         let one = bootstrap_ci(&[vec![0.7]], iqm, 50, 3);
         assert_eq!((one.lo, one.hi), (0.7, 0.7));
+    }
+
+    #[test]
+    fn wilson_matches_hand_computed_intervals() {
+        // 5 of 10: p = 0.5, z² = 3.841459, denominator 1 + z²/10 = 1.3841459, centre
+        // (0.5 + 0.1920729) / 1.3841459 = 0.5, half-width 1.959964 / 1.3841459 ·
+        // √(0.025 + 0.0096036) = 1.4160 · 0.186020 = 0.263407.
+        let (lo, hi) = wilson(5, 10, Z_95);
+        assert!(
+            (lo - 0.236593).abs() < 1e-6 && (hi - 0.763407).abs() < 1e-6,
+            "{lo} {hi}"
+        );
+        // 0 of 10: centre = half-width = 0.1920729 / 1.3841459 = 0.138766 → [0, 0.277533].
+        let (lo, hi) = wilson(0, 10, Z_95);
+        assert!(lo == 0.0 && (hi - 0.277533).abs() < 1e-6, "{hi}");
+        // 40 of 40 (the blind search of issue 21): [0.912378, 1].
+        let (lo, hi) = wilson(40, 40, Z_95);
+        assert!((lo - 0.912378).abs() < 1e-6 && hi == 1.0, "{lo} {hi}");
+        // 24 of 40: [0.445959, 0.736517].
+        let (lo, hi) = wilson(24, 40, Z_95);
+        assert!((lo - 0.445959).abs() < 1e-6 && (hi - 0.736517).abs() < 1e-6);
+        assert_eq!(wilson(0, 0, Z_95), (0.0, 1.0));
+    }
+
+    #[test]
+    fn standard_error_by_hand() {
+        // 1, 2, 3, 4: mean 2.5, sample variance (2.25 + 0.25 + 0.25 + 2.25) / 3 = 5/3,
+        // se = √(5/12) = 0.645497.
+        assert!((standard_error(&[1.0, 2.0, 3.0, 4.0]) - (5.0f64 / 12.0).sqrt()).abs() < 1e-12);
+        assert_eq!(standard_error(&[3.0]), 0.0);
     }
 }

@@ -11,7 +11,9 @@
 //! - [`tables`] — final and best evaluations (best labelled *selected*), the probability of
 //!   improvement, cost to the convergence points, converged quality, a row per run, measured
 //!   sampling cost per step;
-//! - [`vision`] — vision reliance (camera on vs blanked); [`figures`] — sample-efficiency
+//! - [`vision`] — vision reliance (camera on vs blanked); [`heldout`] — best and last
+//!   checkpoints on held-out episodes in three camera conditions, and the scripted references
+//!   (when those files exist); [`figures`] — sample-efficiency
 //!   curves per cost regime and on the env-steps axis, teacher probabilities, costs per step,
 //!   the generalisation matrix, the best runs' paths from above.
 //!
@@ -21,6 +23,7 @@
 
 mod curves;
 mod figures;
+mod heldout;
 mod runs;
 mod tables;
 mod thresholds;
@@ -72,6 +75,11 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     tables::improvement_section(&mut md, &groups)?;
     tables::convergence_section(&mut md, &groups)?;
     vision::vision_section(&mut md, &groups)?;
+    let dirs: Vec<(String, Vec<&Path>)> = groups
+        .iter()
+        .map(|(m, rs)| (m.clone(), rs.iter().map(|r| r.dir.as_path()).collect()))
+        .collect();
+    md.push_str(&heldout::sections(dir, &dirs)?);
     figures::behaviour_section(&mut md, dir, &groups, &footer)?;
     tables::quality_section(&mut md, &groups)?;
     tables::runs_section(&mut md, &groups, dir)?;

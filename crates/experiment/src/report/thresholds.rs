@@ -26,7 +26,7 @@ use crate::metrics::EvalRow;
 use crate::plots::{self, Curve};
 use crate::stats::{
     bootstrap_ci, bootstrap_two, first_reaching, iqm, mean_of_curve, wilson, Estimate,
-    BOOTSTRAP_REPS, BOOTSTRAP_SEED,
+    BOOTSTRAP_REPS, BOOTSTRAP_SEED, Z_95,
 };
 
 use super::curves::{eval_series, interpolate, iqm_cell, same_on_the_steps_axis, Axis};
@@ -117,7 +117,7 @@ fn cost_cell(values: &[f64], digits: usize) -> String {
 
 fn reached_cell(crossings: &[Crossing]) -> String {
     let k = crossings.iter().filter(|c| c.reached()).count();
-    let (lo, hi) = wilson(k, crossings.len());
+    let (lo, hi) = wilson(k as u64, crossings.len() as u64, Z_95);
     format!("{k}/{} [{lo:.2}, {hi:.2}]", crossings.len())
 }
 
@@ -516,7 +516,7 @@ fn threshold_figures(
                     .iter()
                     .filter(|r| crossing(r, Metric::Return, tau, true).reached())
                     .count();
-                let (lo, hi) = wilson(k, rs.len());
+                let (lo, hi) = wilson(k as u64, rs.len() as u64, Z_95);
                 curve.x.push(tau);
                 curve.mean.push(k as f64 / rs.len() as f64);
                 curve.lo.push(lo);
