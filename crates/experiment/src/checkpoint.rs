@@ -291,6 +291,8 @@ mod format_1 {
             let f = format!("checkpoints/{c}.ckpt");
             std::fs::copy(fixture().join(&f), dir.join(&f)).unwrap();
         }
+        let (state, _) = super::read(&dir.join("checkpoints/last.ckpt")).unwrap();
+        let cut = state.iteration;
         // The same student seed: its checkpoint holds its RNG's position, not its seed.
         let resumed = run(
             setup(config(seven(), true), NudgeStudent::new(1)),
@@ -298,11 +300,25 @@ mod format_1 {
             RunOptions::default(),
         )
         .unwrap();
-        for f in ["iterations.csv", "teacher.csv", "eval.csv"] {
+        for f in ["iterations.csv", "teacher.csv"] {
             let a = std::fs::read_to_string(full.dir.join(f)).unwrap();
             let b = std::fs::read_to_string(resumed.dir.join(f)).unwrap();
             assert_eq!(a, b, "{f}");
         }
+        // The fixture's periodic evaluations up to its checkpoint were written by the binary
+        // that captured it, when every evaluation replayed one set of episodes; from the
+        // checkpoint on (fresh episodes per evaluation) the resumed rows equal today's.
+        let after = |text: String| -> Vec<String> {
+            text.lines()
+                .skip(1)
+                .filter(|l| l.split(',').next().unwrap().parse::<u64>().unwrap() > cut)
+                .map(str::to_string)
+                .collect()
+        };
+        let a = after(std::fs::read_to_string(full.dir.join("eval.csv")).unwrap());
+        let b = after(std::fs::read_to_string(resumed.dir.join("eval.csv")).unwrap());
+        assert!(!a.is_empty());
+        assert_eq!(a, b, "eval.csv after the checkpoint (iteration {cut})");
         // What it writes from now on is format 2.
         let bytes = std::fs::read(dir.join("checkpoints/last.ckpt")).unwrap();
         assert_eq!(&bytes[8..12], &super::VERSION.to_le_bytes());
