@@ -123,3 +123,35 @@ if grep -q "## Completeness" "$report"; then
     echo "slurm-smoke: some cells did not finish:" >&2; sed -n '/## Completeness/,/^## Head/p' "$report" >&2; exit 1
 fi
 echo "slurm-smoke: ok — 6 array tasks and the report job finished in $(( $(date +%s) - start )) s; report: $report"
+
+# Cancelled mid-run and resubmitted (issue 28): longer runs, the whole array cancelled as soon as
+# one cell has a checkpoint, then the same command again; every cell must finish exactly once.
+start=$(date +%s)
+out2="$work/out2"
+long=(--config configs/smoke.toml --launcher slurm --out "$out2" --slurm-cpus 1 --slurm-mem 2G
+      --slurm-time 00:10:00 --set run.budget.iterations=30)
+"$ficl" compare "${long[@]}" >"$work/submit2.txt"
+for _ in $(seq 600); do
+    ls "$out2"/smoke/runs/*/checkpoints/last.ckpt >/dev/null 2>&1 && break
+    sleep 0.2
+done
+scancel --quiet "$(sed -n 's/.*array job \([0-9]*\).*/\1/p' "$work/submit2.txt")"
+sleep 2
+cut=$(ls -d "$out2"/smoke/runs/*/ 2>/dev/null | wc -l)
+"$ficl" compare "${long[@]}" >"$work/resubmit.txt"
+for _ in $(seq 600); do
+    [ -z "$(squeue -h -o %i 2>/dev/null)" ] && break
+    sleep 1
+done
+report2="$out2/smoke/report.md"
+for m in ficl hf-tscl hf-noncl; do
+    for seed in 1 2; do
+        n=$(ls -d "$out2/smoke/runs/${m}__smoke__seed${seed}__"*/ 2>/dev/null | wc -l)
+        [ "$n" = 1 ] || { echo "slurm-smoke: after cancel and resubmit, $m seed $seed has $n run directories" >&2; exit 1; }
+    done
+    grep -q "^| $m | 2 |" "$report2" || { echo "slurm-smoke: $m does not have 2 seeds in $report2" >&2; exit 1; }
+done
+if grep -q "## Completeness" "$report2"; then
+    echo "slurm-smoke: after resubmitting, some cells did not finish:" >&2; sed -n '/## Completeness/,/^## Head/p' "$report2" >&2; exit 1
+fi
+echo "slurm-smoke: ok — the array cancelled with $cut run directories started, resubmitted: every cell finished once ($(( $(date +%s) - start )) s)"
