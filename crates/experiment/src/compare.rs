@@ -264,35 +264,36 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
     Ok(dir)
 }
 
-/// Finds this (method, seed)'s run directory in `runs_dir`, if any.
-fn existing_run(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Option<PathBuf> {
+/// Every run directory of this (method, seed) in `runs_dir`, sorted (oldest first).
+fn cell_dirs(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Vec<PathBuf> {
     let prefix = format!("{method}__{name}__seed{seed}__");
     let mut found: Vec<PathBuf> = std::fs::read_dir(runs_dir)
-        .ok()?
+        .into_iter()
+        .flatten()
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.join(CONFIG_FILE).is_file())
         .filter(|p| {
-            p.file_name()
-                .is_some_and(|n| n.to_string_lossy().starts_with(&prefix))
+            p.is_dir()
+                && p.file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with(&prefix))
         })
         .collect();
     found.sort();
-    found.pop()
+    found
+}
+
+/// Finds this (method, seed)'s run directory in `runs_dir`, if any.
+fn existing_run(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Option<PathBuf> {
+    cell_dirs(runs_dir, method, name, seed)
+        .into_iter()
+        .rfind(|p| p.join(CONFIG_FILE).is_file())
 }
 
 /// Removes this (method, seed)'s run directories that never got their `config.toml` (a run
 /// killed while its directory was being made holds nothing to resume), so a restarted cell is
 /// not counted twice. A directory whose writer is alive is an error naming it.
 fn remove_unstarted(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Result<()> {
-    let prefix = format!("{method}__{name}__seed{seed}__");
-    let Ok(entries) = std::fs::read_dir(runs_dir) else {
-        return Ok(());
-    };
-    for dir in entries.filter_map(|e| e.ok().map(|e| e.path())) {
-        let ours = dir
-            .file_name()
-            .is_some_and(|n| n.to_string_lossy().starts_with(&prefix));
-        if ours && dir.is_dir() && !dir.join(CONFIG_FILE).is_file() {
+    for dir in cell_dirs(runs_dir, method, name, seed) {
+        if !dir.join(CONFIG_FILE).is_file() {
             let lock = crate::lock::RunLock::acquire(&dir, false)
                 .with_context(|| format!("{} was never started", dir.display()))?;
             drop(lock);

@@ -509,15 +509,11 @@ impl RunConfig {
             );
         }
         positive_int("run.num_envs", self.num_envs)?;
-        let (dead, used_by) = match self.schedule {
-            Schedule::Iteration => (self.rollout_steps.map(|_| "rollout_steps"), "episode"),
-            Schedule::Episode => (
-                self.min_steps_per_iteration
-                    .map(|_| "min_steps_per_iteration"),
-                "iteration",
-            ),
+        let (set, used_by) = match self.schedule {
+            Schedule::Iteration => (self.rollout_steps.is_some(), "episode"),
+            Schedule::Episode => (self.min_steps_per_iteration.is_some(), "iteration"),
         };
-        if let Some(field) = dead {
+        if let (true, Some(field)) = (set, Schedule::unused_knob(self.schedule.as_str())) {
             bail!(
                 "run.{field} does nothing under run.schedule = \"{}\" (it is only used by the {used_by} schedule); remove it, or set run.schedule = \"{used_by}\"",
                 self.schedule.as_str()

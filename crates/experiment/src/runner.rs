@@ -777,7 +777,6 @@ mod tests {
             assert_eq!(all.len(), n, "seed {seed}: two streams share a seed");
             // Reproducible from the run seed alone.
             assert_eq!(periodic_eval_seed(seed, 5), periodic[5]);
-            assert_eq!(heldout_seed(seed), heldout_seed(seed));
         }
         assert_ne!(heldout_seed(1), heldout_seed(2));
     }

@@ -215,28 +215,35 @@ pub fn first_reaching(values: &[f64], tau: f64, smooth: bool) -> Option<usize> {
     })
 }
 
+/// Linear interpolation of `(x, y)` points (x ascending) at `x`; clamps at the ends.
+pub fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
+    match points {
+        [] => f64::NAN,
+        [(_, y)] => *y,
+        _ => {
+            if x <= points[0].0 {
+                return points[0].1;
+            }
+            for w in points.windows(2) {
+                let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+                if x <= x1 {
+                    if x1 - x0 <= 0.0 {
+                        return y1;
+                    }
+                    return y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+                }
+            }
+            points[points.len() - 1].1
+        }
+    }
+}
+
 /// The mean of the piecewise-linear curve through `points` (x ascending, held constant beyond
 /// its ends) over `[0, c]`: the trapezoid area under it up to `c`, divided by `c`.
 pub fn mean_of_curve(points: &[(f64, f64)], c: f64) -> f64 {
     if points.is_empty() || c.is_nan() || c <= 0.0 {
         return f64::NAN;
     }
-    let at = |x: f64| -> f64 {
-        if x <= points[0].0 {
-            return points[0].1;
-        }
-        for w in points.windows(2) {
-            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
-            if x <= x1 {
-                return if x1 > x0 {
-                    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
-                } else {
-                    y1
-                };
-            }
-        }
-        points[points.len() - 1].1
-    };
     let mut xs: Vec<f64> = std::iter::once(0.0)
         .chain(points.iter().map(|p| p.0).filter(|&x| x > 0.0 && x < c))
         .chain(std::iter::once(c))
@@ -245,7 +252,7 @@ pub fn mean_of_curve(points: &[(f64, f64)], c: f64) -> f64 {
     xs.dedup();
     let area: f64 = xs
         .windows(2)
-        .map(|w| (w[1] - w[0]) * (at(w[0]) + at(w[1])) / 2.0)
+        .map(|w| (w[1] - w[0]) * (interpolate(points, w[0]) + interpolate(points, w[1])) / 2.0)
         .sum();
     area / c
 }

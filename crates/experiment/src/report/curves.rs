@@ -4,32 +4,10 @@
 
 use crate::metrics::EvalRow;
 use crate::plots::Curve;
+pub use crate::stats::interpolate;
 use crate::stats::{bootstrap_ci, iqm, MeanCi, BOOTSTRAP_REPS, BOOTSTRAP_SEED};
 
 use super::runs::RunData;
-
-/// Linear interpolation of `(x, y)` points (x ascending) at `x`; clamps at the ends.
-pub fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
-    match points {
-        [] => f64::NAN,
-        [(_, y)] => *y,
-        _ => {
-            if x <= points[0].0 {
-                return points[0].1;
-            }
-            for w in points.windows(2) {
-                let ((x0, y0), (x1, y1)) = (w[0], w[1]);
-                if x <= x1 {
-                    if x1 - x0 <= 0.0 {
-                        return y1;
-                    }
-                    return y0 + (y1 - y0) * (x - x0) / (x1 - x0);
-                }
-            }
-            points[points.len() - 1].1
-        }
-    }
-}
 
 /// What a curve's x-axis measures an evaluation by.
 pub type Axis = fn(&EvalRow) -> f64;
@@ -104,20 +82,7 @@ fn seed_curve(
         .iter()
         .map(|s| s[s.len() - 1].0)
         .fold(f64::INFINITY, f64::min);
-    let steps = if end > 0.0 { 60 } else { 0 };
-    let mut grid: Vec<f64> = (0..=steps)
-        .map(|k| {
-            if steps == 0 {
-                0.0
-            } else {
-                end * k as f64 / steps as f64
-            }
-        })
-        .chain(series.iter().flatten().map(|p| p.0).filter(|&x| x <= end))
-        .collect();
-    grid.sort_by(f64::total_cmp);
-    grid.dedup();
-    for x in grid {
+    for x in shared_grid(end, series.iter().flatten().map(|p| p.0)) {
         let ys: Vec<f64> = series.iter().map(|s| interpolate(s, x)).collect();
         if let Some((mid, lo, hi)) = summary(curve.x.len(), &ys) {
             curve.x.push(x);
@@ -127,6 +92,25 @@ fn seed_curve(
         }
     }
     curve
+}
+
+/// The x values seeds are compared at up to `end`: 60 even steps from 0 (just 0 when `end` is
+/// not positive) and every one of `xs` (the evaluations' own x) within `[0, end]`, ascending.
+pub(crate) fn shared_grid(end: f64, xs: impl Iterator<Item = f64>) -> Vec<f64> {
+    let steps = if end > 0.0 { 60 } else { 0 };
+    let mut grid: Vec<f64> = (0..=steps)
+        .map(|k| {
+            if steps == 0 {
+                0.0
+            } else {
+                end * k as f64 / steps as f64
+            }
+        })
+        .chain(xs.filter(|&x| x <= end))
+        .collect();
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    grid
 }
 
 /// `IQM [lo, hi]` of `xs` (one value per seed), or `n/a`.

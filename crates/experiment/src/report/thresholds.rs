@@ -29,7 +29,9 @@ use crate::stats::{
     BOOTSTRAP_REPS, BOOTSTRAP_SEED, Z_95,
 };
 
-use super::curves::{eval_series, interpolate, iqm_cell, same_on_the_steps_axis, Axis};
+use super::curves::{
+    eval_series, interpolate, iqm_cell, same_on_the_steps_axis, shared_grid, Axis,
+};
 use super::curves::{ENV_STEPS, TRAIN_SECONDS};
 use super::runs::{in_regime, regimes_of, RunData};
 
@@ -155,7 +157,7 @@ pub(crate) fn headline_section(
         md,
         "### The same without smoothing (first single evaluation at the threshold)\n"
     )?;
-    writeln!(md, "One evaluation's mean is noisy (16 episodes: a standard error of ≈ 0.011 in return), so a raw crossing can be a lucky draw; shown for completeness.\n")?;
+    writeln!(md, "One evaluation's mean is noisy, so a raw crossing can be a lucky draw; shown for completeness.\n")?;
     for regime in regimes_of(groups.iter().flat_map(|(_, rs)| rs.iter().copied())) {
         writeln!(md, "`{regime}` costs:\n")?;
         crossing_table(md, &in_regime(groups, &regime), &ts, false)?;
@@ -289,25 +291,10 @@ fn on_grid(runs: &[&RunData], x: Axis, metric: fn(&EvalRow) -> f64, grid: &[f64]
         .collect()
 }
 
-/// 60 even steps over `[0, c]` plus every evaluation before `c`.
-fn grid_to(runs: &[&RunData], x: Axis, c: f64) -> Vec<f64> {
-    let mut grid: Vec<f64> = (0..=60)
-        .map(|k| c * k as f64 / 60.0)
-        .chain(
-            runs.iter()
-                .flat_map(|r| r.evals.iter().map(x))
-                .filter(|&v| v < c),
-        )
-        .collect();
-    grid.sort_by(f64::total_cmp);
-    grid.dedup();
-    grid
-}
-
 /// The mean over `[0, c]` of the IQM curve of `runs`' returns against `x`, with a bootstrap
 /// interval over seeds (each resample's IQM curve, then its mean).
 fn area_estimate(runs: &[&RunData], x: Axis, c: f64) -> Option<Estimate> {
-    let grid = grid_to(runs, x, c);
+    let grid = shared_grid(c, runs.iter().flat_map(|r| r.evals.iter().map(x)));
     let ys = on_grid(runs, x, |e| e.mean_return, &grid);
     if ys.is_empty() {
         return None;
