@@ -405,6 +405,44 @@ fn shortest_end(groups: &[(String, Vec<&RunData>)], x: Axis) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// IQM (with its bootstrap band) of `pick` of each seed's smoothed crossing of every return
+/// threshold in `taus`; the curve ends where the IQM becomes ∞ (censored).
+fn cost_curve(label: &str, rs: &[&RunData], taus: &[f64], pick: fn(&Crossing) -> f64) -> Curve {
+    let mut curve = Curve {
+        label: format!("{label} (n={})", rs.len()),
+        ..Curve::default()
+    };
+    for &tau in taus {
+        let v: Vec<f64> = rs
+            .iter()
+            .map(|r| pick(&crossing(r, Metric::Return, tau, true)))
+            .collect();
+        let e = bootstrap_ci(&[v], iqm, BOOTSTRAP_REPS / 4, BOOTSTRAP_SEED);
+        if !e.value.is_finite() {
+            break;
+        }
+        curve.x.push(tau);
+        curve.mean.push(e.value);
+        curve.lo.push(e.lo);
+        curve.hi.push(e.hi);
+    }
+    curve
+}
+
+/// Draws an interval open to ∞ to twice the largest finite IQM of the figure.
+fn clamp_open_intervals(curves: &mut [Curve]) {
+    let cap = curves
+        .iter()
+        .flat_map(|c| c.mean.iter().copied())
+        .fold(0.0, f64::max)
+        * 2.0;
+    for c in curves.iter_mut() {
+        for h in &mut c.hi {
+            *h = h.min(cap);
+        }
+    }
+}
+
 /// Cost to a return threshold against the threshold (per regime, seconds; and env steps), and
 /// the fraction of seeds reaching it, over a fine grid of return thresholds.
 fn threshold_figures(
@@ -422,47 +460,13 @@ fn threshold_figures(
         .max(0.01)
         * 2.0;
     let taus: Vec<f64> = (1..=24).map(|k| top * k as f64 / 24.0).collect();
-    let cost_curve = |label: &str, rs: &[&RunData], pick: fn(&Crossing) -> f64| -> Curve {
-        let mut curve = Curve {
-            label: format!("{label} (n={})", rs.len()),
-            ..Curve::default()
-        };
-        for &tau in &taus {
-            let v: Vec<f64> = rs
-                .iter()
-                .map(|r| pick(&crossing(r, Metric::Return, tau, true)))
-                .collect();
-            let e = bootstrap_ci(&[v], iqm, BOOTSTRAP_REPS / 4, BOOTSTRAP_SEED);
-            if !e.value.is_finite() {
-                break;
-            }
-            curve.x.push(tau);
-            curve.mean.push(e.value);
-            curve.lo.push(e.lo);
-            curve.hi.push(e.hi);
-        }
-        curve
-    };
-    // An interval open to ∞ is drawn to twice the largest finite IQM of the figure.
-    let clamp = |curves: &mut Vec<Curve>| {
-        let cap = curves
-            .iter()
-            .flat_map(|c| c.mean.iter().copied())
-            .fold(0.0, f64::max)
-            * 2.0;
-        for c in curves.iter_mut() {
-            for h in &mut c.hi {
-                *h = h.min(cap);
-            }
-        }
-    };
     writeln!(md, "Cost to a return threshold against the threshold (smoothed crossing, IQM with a 95% bootstrap band; a curve ends where its IQM becomes ∞, an interval open to ∞ is drawn to twice the figure's largest IQM), and the fraction of seeds that reach it (Wilson 95% band):\n")?;
     for regime in regimes_of(groups.iter().flat_map(|(_, rs)| rs.iter().copied())) {
         let mut curves: Vec<Curve> = in_regime(groups, &regime)
             .iter()
-            .map(|(m, rs)| cost_curve(m, rs, |c| c.train_s))
+            .map(|(m, rs)| cost_curve(m, rs, &taus, |c| c.train_s))
             .collect();
-        clamp(&mut curves);
+        clamp_open_intervals(&mut curves);
         let file = format!("threshold_cost_{regime}.png");
         plots::line_with_bands(
             &dir.join(&file),
@@ -480,9 +484,9 @@ fn threshold_figures(
     let merged = same_on_the_steps_axis(groups);
     let mut curves: Vec<Curve> = merged
         .iter()
-        .map(|(m, rs)| cost_curve(m, rs, |c| c.env_steps))
+        .map(|(m, rs)| cost_curve(m, rs, &taus, |c| c.env_steps))
         .collect();
-    clamp(&mut curves);
+    clamp_open_intervals(&mut curves);
     plots::line_with_bands(
         &dir.join("threshold_steps.png"),
         "Env steps until the target-task return reaches τ",
