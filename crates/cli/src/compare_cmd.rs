@@ -45,6 +45,10 @@ pub struct CompareArgs {
     /// report: what each task of a Slurm array runs.
     #[arg(long, value_name = "K")]
     job: Option<usize>,
+    /// Run the sweep's confirmation round ([sweep.confirm]): the top variants of the finished
+    /// first round on fresh seeds, in <out>/<name>-confirm.
+    #[arg(long)]
+    confirm: bool,
     /// Where the cells run.
     #[arg(long, value_enum, default_value_t = Launcher::Local)]
     launcher: Launcher,
@@ -88,6 +92,7 @@ pub fn run_cmd(args: CompareArgs) -> anyhow::Result<()> {
         resume: args.resume,
         only: args.only,
         job: args.job,
+        confirm: args.confirm,
         run: RunOptions {
             stop: stop_flag(),
             multi: None,

@@ -147,7 +147,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
     eprintln!(
         "goal = {gx},{gy},{gz}; offset = {sx},{sy},{sz}; d0 = {}; Tmax = {}",
         env.distance(),
-        env.time_limit()
+        env.physics_time_limit()
     );
 
     let stdout = std::io::stdout();

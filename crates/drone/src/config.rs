@@ -12,6 +12,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DroneConfig {
+    /// Decision interval k (action repeat): physics steps of Δt per policy decision, ≥ 1
+    /// (default 1: the thesis, one decision per Δt; ours). A decision applies its action for k
+    /// steps, its reward is the sum of theirs, and the camera renders once, after the last.
+    /// Dynamics, reward and `Tmax` (in physics steps) do not depend on it; an episode that
+    /// reaches the goal or `Tmax` mid-decision ends there.
+    pub decision_interval: u32,
     pub dynamics: DynamicsConfig,
     pub reward: RewardConfig,
     pub episode: EpisodeConfig,
@@ -94,6 +100,7 @@ pub struct ImageConfig {
 impl Default for DroneConfig {
     fn default() -> Self {
         Self {
+            decision_interval: 1,
             dynamics: DynamicsConfig::default(),
             reward: RewardConfig::default(),
             episode: EpisodeConfig::default(),
@@ -168,6 +175,11 @@ pub struct ConfigError(pub String);
 impl DroneConfig {
     /// Check every field's range. Field paths are relative to the `[drone]` table.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.decision_interval == 0 {
+            return Err(ConfigError(
+                "drone.decision_interval must be ≥ 1 physics step per decision (got 0)".into(),
+            ));
+        }
         let d = &self.dynamics;
         positive("drone.dynamics.dt", d.dt)?;
         non_negative("drone.dynamics.air_density", d.air_density)?;
@@ -266,6 +278,7 @@ mod tests {
     fn defaults_are_the_thesis_values_and_valid() {
         let c = DroneConfig::default();
         c.validate().unwrap();
+        assert_eq!(c.decision_interval, 1);
         assert_eq!(c.dynamics.dt, 1.0 / 30.0);
         assert_eq!(c.dynamics.area, 0.04);
         assert_eq!(c.dynamics.max_thrust, 30.0);
@@ -324,6 +337,13 @@ mod tests {
         let mut c = DroneConfig::default();
         c.difficulties[2].name = "near".into();
         assert!(c.validate().unwrap_err().to_string().contains("unique"));
+        let mut c = DroneConfig::default();
+        c.decision_interval = 0;
+        assert!(c
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("drone.decision_interval"));
         let mut c = DroneConfig::default();
         c.dynamics.pitch_limit = 2.0;
         assert!(c.validate().is_err());

@@ -7,6 +7,13 @@
 //! environment has a [`Camera`], the image. Without a camera the observation is vector-only and
 //! the step does no rendering work at all. A step that reaches the goal at t = Tmax counts as
 //! terminated, not truncated.
+//!
+//! One [`Env::step`] is one policy decision: `drone.decision_interval` = k physics steps with the
+//! same action, their rewards summed, the camera rendered once after them. The episode ends at
+//! the physics step that reaches the goal or `Tmax`, even mid-decision. [`Env::time_limit`] is
+//! in decisions (`ceil(Tmax / k)`), so the vectorised runner's counts, budgets and reports are
+//! all in decisions; [`DroneEnv::elapsed`] and [`DroneEnv::physics_time_limit`] are in physics
+//! steps.
 
 use ficl_core::env::{check_action, Env, EnvError, ObsSpec, Step};
 use ficl_core::{Task, TaskId};
@@ -195,9 +202,15 @@ impl DroneEnv {
         self.distance
     }
 
-    /// Steps taken in the current episode.
+    /// Physics steps taken in the current episode (k per decision, fewer in the last).
     pub fn elapsed(&self) -> u32 {
         self.t
+    }
+
+    /// `Tmax` of the current episode in physics steps (eq. 4.14); [`Env::time_limit`] is the
+    /// same limit in decisions.
+    pub fn physics_time_limit(&self) -> u32 {
+        self.time_limit
     }
 
     fn write_obs(&mut self, vector: &mut [f32], image: &mut [u8]) {
@@ -263,21 +276,31 @@ impl Env for DroneEnv {
         check_action(action, ACTION_LEN)?;
         // eq. 4.2: each component clipped to [−1, 1].
         let a: [f64; ACTION_LEN] = std::array::from_fn(|i| action[i].clamp(-1.0, 1.0) as f64);
-        self.dynamics.step(&mut self.state, &mut self.yaw_cs, &a);
-        self.t += 1;
-        let p = self.state.position;
-        let g = self.params.goal;
-        let d = norm([p[0] - g[0], p[1] - g[1], p[2] - g[2]]);
         let r = &self.config.reward;
-        // eq. 4.13–4.14.
-        let terminated = d <= r.goal_radius;
-        let mut reward = r.distance_weight * (self.distance - d);
-        if terminated {
-            reward += r.goal_bonus;
+        // −0.0 is the additive identity (0.0 + −0.0 would be +0.0), so k = 1 gives exactly the
+        // one physics step's reward.
+        let mut reward = -0.0f64;
+        let (mut terminated, mut truncated) = (false, false);
+        for _ in 0..self.config.decision_interval {
+            self.dynamics.step(&mut self.state, &mut self.yaw_cs, &a);
+            self.t += 1;
+            let p = self.state.position;
+            let g = self.params.goal;
+            let d = norm([p[0] - g[0], p[1] - g[1], p[2] - g[2]]);
+            // eq. 4.13–4.14.
+            terminated = d <= r.goal_radius;
+            let mut step_reward = r.distance_weight * (self.distance - d);
+            if terminated {
+                step_reward += r.goal_bonus;
+            }
+            reward += step_reward;
+            self.distance = d;
+            truncated = !terminated && self.t >= self.time_limit;
+            if terminated || truncated {
+                break;
+            }
         }
-        self.distance = d;
         self.reached = terminated;
-        let truncated = !terminated && self.t >= self.time_limit;
         self.in_progress = !(terminated || truncated);
         self.write_obs(vector, image);
         Ok(Step {
@@ -288,7 +311,7 @@ impl Env for DroneEnv {
     }
 
     fn time_limit(&self) -> u32 {
-        self.time_limit
+        self.time_limit.div_ceil(self.config.decision_interval)
     }
 
     fn goal_reached(&self) -> bool {
@@ -607,6 +630,172 @@ mod tests {
                 got: SNAPSHOT_LEN - 1
             })
         );
+    }
+
+    fn env_with_interval(k: u32) -> DroneEnv {
+        let mut c = DroneConfig::default();
+        c.decision_interval = k;
+        DroneEnv::new(&c, &tasks()).unwrap()
+    }
+
+    fn wobble(t: usize) -> [f32; ACTION_LEN] {
+        let t = t as f32;
+        [
+            1.0,
+            0.2 * (0.1 * t).sin(),
+            0.05 * (0.05 * t).cos(),
+            0.3,
+            0.0,
+        ]
+    }
+
+    /// The step as it was before the decision interval existed: one physics step per call.
+    fn one_physics_step(e: &mut DroneEnv, action: &[f32]) -> (f32, bool, bool) {
+        let a: [f64; ACTION_LEN] = std::array::from_fn(|i| action[i].clamp(-1.0, 1.0) as f64);
+        e.dynamics.step(&mut e.state, &mut e.yaw_cs, &a);
+        e.t += 1;
+        let (p, g) = (e.state.position, e.params.goal);
+        let d = norm([p[0] - g[0], p[1] - g[1], p[2] - g[2]]);
+        let r = &e.config.reward;
+        let terminated = d <= r.goal_radius;
+        let mut reward = r.distance_weight * (e.distance - d);
+        if terminated {
+            reward += r.goal_bonus;
+        }
+        e.distance = d;
+        let truncated = !terminated && e.t >= e.time_limit;
+        (reward as f32, terminated, truncated)
+    }
+
+    #[test]
+    fn decision_interval_1_is_the_physics_step_bit_for_bit() {
+        let (mut a, mut b) = (env_with_interval(1), env_with_interval(1));
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (mut va, mut vb) = ([0.0f32; OBS_LEN], [0.0f32; OBS_LEN]);
+        for _ in 0..3 {
+            let p = a.sample_episode(TaskId(2), &mut rng).unwrap();
+            a.reset_with(TaskId(2), p, &mut va, &mut []);
+            b.reset_with(TaskId(2), p, &mut vb, &mut []);
+            for t in 0.. {
+                let s = a.step(&wobble(t), &mut va, &mut []).unwrap();
+                let (reward, terminated, truncated) = one_physics_step(&mut b, &wobble(t));
+                b.write_obs(&mut vb, &mut []);
+                assert_eq!(s.reward.to_bits(), reward.to_bits(), "step {t}");
+                assert_eq!((s.terminated, s.truncated), (terminated, truncated));
+                assert_eq!(va.map(f32::to_bits), vb.map(f32::to_bits));
+                if s.done() {
+                    break;
+                }
+            }
+            assert_eq!(a.time_limit(), a.physics_time_limit());
+        }
+    }
+
+    /// Counts the frames it is asked to draw.
+    struct CountingCamera(std::sync::Arc<std::sync::atomic::AtomicUsize>);
+
+    impl Camera for CountingCamera {
+        fn size(&self) -> (usize, usize) {
+            (2, 2)
+        }
+        fn reset(&mut self, _: u64, _: [f32; 3], _: usize) {}
+        fn render(&mut self, _: [f32; 3], _: f32, _: f32, out: &mut [u8]) {
+            self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            out.fill(7);
+        }
+    }
+
+    #[test]
+    fn a_decision_of_k_steps_sums_their_rewards_and_renders_once() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let frames = std::sync::Arc::new(AtomicUsize::new(0));
+        let mut c = DroneConfig::default();
+        c.decision_interval = 3;
+        let camera = Box::new(CountingCamera(frames.clone()));
+        let mut coarse = DroneEnv::with_camera(&c, &tasks(), camera).unwrap();
+        let mut fine = env_with_interval(1);
+        let params = fixed([45.0, 0.0, 0.0], [2.0, -1.0, 0.5]);
+        let (mut vc, mut vf, mut img) = ([0.0f32; OBS_LEN], [0.0f32; OBS_LEN], [0u8; 12]);
+        coarse.reset_with(TaskId(0), params, &mut vc, &mut img);
+        fine.reset_with(TaskId(0), params, &mut vf, &mut []);
+        assert_eq!(
+            frames.load(Ordering::Relaxed),
+            1,
+            "reset renders the first frame"
+        );
+        // Tmax = 288 physics steps = 96 decisions of 3.
+        assert_eq!(coarse.physics_time_limit(), 288);
+        assert_eq!(coarse.time_limit(), 96);
+        let mut decisions = 0;
+        loop {
+            let action = wobble(decisions);
+            let s = coarse.step(&action, &mut vc, &mut img).unwrap();
+            decisions += 1;
+            let mut sum = 0.0f64;
+            let mut last = Step {
+                reward: 0.0,
+                terminated: false,
+                truncated: false,
+            };
+            for _ in 0..3 {
+                last = fine.step(&action, &mut vf, &mut []).unwrap();
+                sum += last.reward as f64;
+                if last.done() {
+                    break;
+                }
+            }
+            assert!(
+                (s.reward as f64 - sum).abs() < 1e-7,
+                "{} vs {sum}",
+                s.reward
+            );
+            assert_eq!(
+                (s.terminated, s.truncated),
+                (last.terminated, last.truncated)
+            );
+            assert_eq!(
+                vc, vf,
+                "decision {decisions}: the same state as 3 physics steps"
+            );
+            assert_eq!(coarse.elapsed(), fine.elapsed());
+            assert_eq!(frames.load(Ordering::Relaxed), 1 + decisions);
+            if s.done() {
+                break;
+            }
+        }
+        // Thrust mostly toward +x reaches a goal 45 m ahead well within Tmax.
+        assert!(coarse.goal_reached());
+        assert!(coarse.elapsed() <= 3 * decisions as u32);
+        assert!(coarse.elapsed() > 3 * (decisions as u32 - 1));
+    }
+
+    #[test]
+    fn the_time_limit_stays_in_physics_steps_whatever_the_interval() {
+        // Fly away from the goal: the episode is truncated at exactly Tmax = 288 physics steps,
+        // which is ceil(288 / k) decisions, the last one short when k does not divide 288.
+        for k in [1u32, 4, 5, 7, 288, 1000] {
+            let mut e = env_with_interval(k);
+            let mut v = [0.0f32; OBS_LEN];
+            e.reset_with(
+                TaskId(0),
+                fixed([45.0, 0.0, 0.0], [0.0; 3]),
+                &mut v,
+                &mut [],
+            );
+            assert_eq!(e.time_limit(), 288u32.div_ceil(k), "k = {k}");
+            let mut decisions = 0;
+            loop {
+                let s = e
+                    .step(&[-1.0, 0.2, 0.0, 0.0, 0.1], &mut v, &mut [])
+                    .unwrap();
+                decisions += 1;
+                assert!(!s.terminated);
+                if s.truncated {
+                    break;
+                }
+            }
+            assert_eq!((e.elapsed(), decisions), (288, e.time_limit()), "k = {k}");
+        }
     }
 
     #[test]

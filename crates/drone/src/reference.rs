@@ -431,7 +431,7 @@ pub fn run_episode(
             return Ok(ScriptedEpisode {
                 episode_return,
                 length: env.elapsed(),
-                time_limit: env.time_limit(),
+                time_limit: env.physics_time_limit(),
                 reached: step.terminated,
                 detected_at: match policy {
                     Scripted::Blind(_) => None,

@@ -58,6 +58,9 @@ pub struct CompareOptions {
     /// Run only this cell (an index into the seed-major cells after `only`), resuming or
     /// starting it, and write no report: one Slurm array task.
     pub job: Option<usize>,
+    /// Run the sweep's confirmation round (`[sweep.confirm]`): its top variants of the finished
+    /// first round on fresh seeds, in `<out>/<name>-confirm`.
+    pub confirm: bool,
     pub run: RunOptions,
 }
 
@@ -81,18 +84,38 @@ pub struct ComparePlan {
     pub slurm: SlurmSection,
     /// The report's declared thresholds (`[report]`), written into `compare.json`.
     pub report: ReportSection,
+    /// Whether the methods are sweep variants; with the cap on wall hours, if any.
+    pub sweep: bool,
+    pub max_machine_hours: Option<f64>,
     post: PostRun,
 }
 
 /// Resolves `path` and `options` into the comparison's cells (nothing is written).
 pub fn plan(path: &Path, options: &CompareOptions) -> Result<ComparePlan> {
-    let setup = load_compare(path, &options.sets)?;
-    let name = setup.config.compare.name.clone();
-    let seeds: Vec<u64> = match options.seeds {
+    let mut setup = load_compare(path, &options.sets)?;
+    let mut name = setup.config.compare.name.clone();
+    let mut seeds: Vec<u64> = match options.seeds {
         Some(0) => bail!("--seeds must be >= 1"),
         Some(n) => (1..=n as u64).collect(),
         None => setup.config.compare.seeds.clone(),
     };
+    if options.confirm {
+        let Some(confirm) = setup.config.sweep.confirm.clone() else {
+            bail!(
+                "--confirm: {} has no [sweep.confirm] table (top, seeds)",
+                path.display()
+            );
+        };
+        let first = options.out.join(&name);
+        let top = first_round_top(&first, &name, &setup, &seeds, confirm.top)?;
+        setup.methods.retain(|(_, c)| top.contains(&c.run.method));
+        // The report's order is the first round's ranking.
+        setup
+            .methods
+            .sort_by_key(|(_, c)| top.iter().position(|t| t == &c.run.method));
+        name = format!("{name}-confirm");
+        seeds = confirm.seeds;
+    }
     let methods: Vec<String> = setup
         .methods
         .iter()
@@ -133,8 +156,52 @@ pub fn plan(path: &Path, options: &CompareOptions) -> Result<ComparePlan> {
         jobs,
         slurm: setup.config.slurm.clone(),
         report: setup.config.report.clone(),
+        sweep: !setup.config.sweep.is_empty(),
+        max_machine_hours: setup.config.sweep.max_machine_hours,
         post,
     })
+}
+
+/// The `top` best variants of the sweep's first round in `first` (every cell finished with its
+/// held-out evaluation), best first.
+fn first_round_top(
+    first: &Path,
+    name: &str,
+    setup: &crate::load::CompareSetup,
+    seeds: &[u64],
+    top: usize,
+) -> Result<Vec<String>> {
+    let runs_dir = first.join("runs");
+    let mut runs = Vec::new();
+    let mut missing = Vec::new();
+    for (_, cfg) in &setup.methods {
+        let mut cells = Vec::new();
+        for &seed in seeds {
+            match existing_run(&runs_dir, &cfg.run.method, name, seed) {
+                Some(d) if d.join(HELDOUT_FILE).is_file() => cells.push((seed, d)),
+                _ => missing.push(format!("{} seed {seed}", cfg.run.method)),
+            }
+        }
+        runs.push((cfg.run.method.clone(), cells));
+    }
+    if !missing.is_empty() {
+        bail!(
+            "--confirm needs the first round in {} finished, held-out evaluations included; missing: {} (finish it with --resume)",
+            first.display(),
+            missing.join(", ")
+        );
+    }
+    let borrowed: Vec<(String, Vec<(u64, &Path)>)> = runs
+        .iter()
+        .map(|(m, cells)| {
+            (
+                m.clone(),
+                cells.iter().map(|(s, d)| (*s, d.as_path())).collect(),
+            )
+        })
+        .collect();
+    let ranked = crate::sweep::rank(first, &borrowed)?;
+    Ok(ranked.into_iter().take(top).map(|r| r.method).collect())
 }
 
 /// Creates the comparison folder and writes `compare.json`; refuses a folder that already
@@ -156,6 +223,7 @@ pub fn prepare_dir(path: &Path, plan: &ComparePlan, resume: bool) -> Result<()> 
         source: path.display().to_string(),
         machine: Machine::current(),
         report: plan.report.clone(),
+        sweep: plan.sweep,
     };
     write_atomic(
         &plan.dir.join("compare.json"),
@@ -197,6 +265,7 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         methods,
         jobs,
         post,
+        max_machine_hours,
         ..
     } = plan;
     let runs_dir = dir.join("runs");
@@ -218,6 +287,18 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
             }
         });
         let Some((k, job)) = next else { return };
+        if let Some(cap) = max_machine_hours {
+            let spent = crate::sweep::machine_hours(&dir).unwrap_or(0.0);
+            if spent >= cap {
+                eprintln!(
+                    "compare {name}: run {}/{total} ({} seed {}) not started: the runs have taken {spent:.2} of sweep.max_machine_hours = {cap} h",
+                    k + 1,
+                    job.method,
+                    job.seed
+                );
+                continue;
+            }
+        }
         eprintln!(
             "compare {name}: run {}/{total}: {} seed {}",
             k + 1,
@@ -226,7 +307,17 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         );
         let mut run_options = options.run.clone();
         run_options.multi = multi.clone();
-        match run_one(&runs_dir, &name, job, &run_options, resume, &post) {
+        let (method, seed, t0) = (job.method.clone(), job.seed, std::time::Instant::now());
+        let outcome = run_one(&runs_dir, &name, job, &run_options, resume, &post);
+        let wall = crate::sweep::WallRow {
+            method,
+            seed,
+            wall_s: t0.elapsed().as_secs_f64(),
+        };
+        if let Err(e) = crate::sweep::append_wall(&dir, &wall) {
+            eprintln!("compare {name}: could not record the run's wall time: {e:#}");
+        }
+        match outcome {
             Ok(()) => {}
             Err(e) => {
                 eprintln!("compare {name}: {e:#}");

@@ -467,10 +467,11 @@ impl RunConfig {
             || !self
                 .method
                 .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+                .all(|c| c.is_ascii_alphanumeric() || "-_.=,+".contains(c))
         {
+            // '.', '=', ',' and '+' for sweep variants' labels (`hf-noncl+gamma=0.995`).
             bail!(
-                "run.method must be non-empty and use only letters, digits, '-' and '_' (got {:?})",
+                "run.method must be non-empty and use only letters, digits and - _ . = , + (got {:?})",
                 self.method
             );
         }
@@ -571,6 +572,9 @@ pub struct CompareConfig {
     /// What the report measures against (`[report]`), declared before the runs are made.
     #[serde(default)]
     pub report: ReportSection,
+    /// Variants of every method (`[sweep]`, see `crate::sweep`).
+    #[serde(default)]
+    pub sweep: crate::sweep::SweepSection,
 }
 
 /// `[report]`: the thresholds of the report's headline (SPEC §9.5), cost to the first

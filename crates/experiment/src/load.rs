@@ -42,6 +42,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use serde::de::DeserializeOwned;
 
 use crate::config::{CompareConfig, ExperimentConfig, Schedule};
+use crate::sweep::Variant;
 
 /// Reads `path` and its `base` chain into one merged tree (without the `base` key).
 pub fn load_tree(path: &Path) -> Result<toml::Table> {
@@ -313,28 +314,49 @@ pub fn load_compare(path: &Path, sets: &[String]) -> Result<CompareSetup> {
         .validate()
         .and_then(|()| config.report.validate())
         .with_context(|| format!("in compare config {}", path.display()))?;
+    let variants = if config.sweep.is_empty() {
+        vec![Variant {
+            label: String::new(),
+            sets: Vec::new(),
+        }]
+    } else {
+        config
+            .sweep
+            .variants(&config.compare.seeds)
+            .with_context(|| format!("in compare config {}", path.display()))?
+    };
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut methods: Vec<(PathBuf, ExperimentConfig)> = Vec::new();
     for m in &config.compare.methods {
         let mpath = dir.join(m);
-        let mut tree = load_tree(&mpath)
+        let base_tree = load_tree(&mpath)
             .with_context(|| format!("method {m} of compare config {}", path.display()))?;
-        merge_tables(&mut tree, config.overrides.clone());
-        apply_sets(&mut tree, sets)?;
-        let cfg = experiment_from_tree(tree).with_context(|| {
-            format!(
-                "in config {} (with the overrides of {})",
-                mpath.display(),
-                path.display()
-            )
-        })?;
-        if methods.iter().any(|(_, c)| c.run.method == cfg.run.method) {
-            bail!(
-                "compare.methods: two configs share run.method = {:?}; labels must differ",
-                cfg.run.method
-            );
+        for variant in &variants {
+            let mut tree = base_tree.clone();
+            merge_tables(&mut tree, config.overrides.clone());
+            apply_sets(&mut tree, &variant.sets)?;
+            apply_sets(&mut tree, sets)?;
+            let mut cfg = experiment_from_tree(tree).with_context(|| {
+                format!(
+                    "in config {} (with the overrides of {}{})",
+                    mpath.display(),
+                    path.display(),
+                    if variant.label.is_empty() {
+                        String::new()
+                    } else {
+                        format!(", sweep variant {}", variant.label)
+                    }
+                )
+            })?;
+            cfg.run.method = variant.method_label(&cfg.run.method);
+            if methods.iter().any(|(_, c)| c.run.method == cfg.run.method) {
+                bail!(
+                    "compare.methods: two configs share run.method = {:?}; labels must differ",
+                    cfg.run.method
+                );
+            }
+            methods.push((mpath.clone(), cfg));
         }
-        methods.push((mpath, cfg));
     }
     Ok(CompareSetup { config, methods })
 }

@@ -50,6 +50,9 @@ pub struct CompareManifest {
     /// The report's thresholds (`[report]`); manifests written before it take the defaults.
     #[serde(default)]
     pub report: ReportSection,
+    /// Whether the methods are a sweep's variants (`[sweep]`): the report then ranks them.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub sweep: bool,
 }
 
 /// A run directory on disk.

@@ -117,6 +117,9 @@ pub fn launch(
     if !options.only.is_empty() {
         args.extend(["--only".into(), options.only.join(",")]);
     }
+    if options.confirm {
+        args.push("--confirm".into());
+    }
     for s in &options.sets {
         args.extend(["--set".into(), s.clone()]);
     }

@@ -13,7 +13,8 @@
 //!   sampling cost per step;
 //! - [`vision`] — vision reliance (camera on vs blanked); [`heldout`] — best and last
 //!   checkpoints on held-out episodes in three camera conditions, and the scripted references
-//!   (when those files exist); [`figures`] — sample-efficiency
+//!   (when those files exist); [`ranking`] — a sweep's variants ranked (`ranking.csv`);
+//!   [`figures`] — sample-efficiency
 //!   curves per cost regime and on the env-steps axis, teacher probabilities, costs per step,
 //!   the generalisation matrix, the best runs' paths from above.
 //!
@@ -24,6 +25,7 @@
 mod curves;
 mod figures;
 mod heldout;
+mod ranking;
 mod runs;
 mod tables;
 mod thresholds;
@@ -66,6 +68,7 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     if runs.is_empty() {
         bail!("no finished runs under {} yet\n{cells_md}", dir.display());
     }
+    let sweep = manifest.as_ref().is_some_and(|m| m.sweep);
     let declared = manifest.map(|m| m.report).unwrap_or_default();
     let groups = runs::group(&runs, order);
     let (mut md, footer) = preamble(dir, &runs, &groups)?;
@@ -80,6 +83,9 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
         .map(|(m, rs)| (m.clone(), rs.iter().map(|r| r.dir.as_path()).collect()))
         .collect();
     md.push_str(&heldout::sections(dir, &dirs)?);
+    if sweep {
+        ranking::ranking_section(&mut md, dir, &groups)?;
+    }
     figures::behaviour_section(&mut md, dir, &groups, &footer)?;
     tables::quality_section(&mut md, &groups)?;
     tables::runs_section(&mut md, &groups, dir)?;

@@ -1,0 +1,529 @@
+//! Sweeps: a compare config's `[sweep]` table turns each method into variants, each a list of
+//! `--set`-style assignments, and ranks them when their runs are done.
+//!
+//! ```toml
+//! [sweep]
+//! grid = { "drone.decision_interval" = [2, 4], "ppo.gamma" = [0.99, 0.995] }  # cross product
+//! variants = [{}, { "ppo.ent_coef" = 0.01 }]   # listed variants, after the grid's; {} = as is
+//! max_machine_hours = 3.0                       # stop starting runs past this wall time
+//! confirm = { top = 2, seeds = [11, 12, 13, 14, 15] }
+//! ```
+//!
+//! Every variant is applied to every method of `[compare]` after `[override]` and before the
+//! command line's `--set`. A variant's label joins its assignments as `key=value` with `,`
+//! (the key's last segment, unless two swept keys share it); the run's label is
+//! `<method>+<variant>` (the method's own label for `{}`). The cells are variants × seeds as
+//! in any comparison, so `--resume`, `--jobs` and `--launcher slurm` work unchanged.
+//!
+//! The ranking ([`rank`], `ranking.csv`, the report's sweep section) orders variants by the IQM
+//! over seeds of the **final** checkpoint's held-out success with the camera on (`heldout.csv`,
+//! never a periodic evaluation chosen as the best), then by its held-out return. The
+//! confirmation round (`ficl compare --confirm`) runs the `top` variants of a finished first
+//! round on `confirm.seeds` in a comparison folder of its own, `<name>-confirm`.
+//!
+//! The machine-hour cap counts `wall.csv`, one row per run segment that the comparison's driver
+//! ran (training, its evaluations and the post-run evaluations), in this folder only.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+
+use crate::heldout::{read_heldout, Condition};
+use crate::run_dir::HELDOUT_FILE;
+use crate::stats::{bootstrap_ci, iqm, Estimate, BOOTSTRAP_REPS, BOOTSTRAP_SEED};
+
+/// Wall time of each run segment a comparison's driver ran, appended as it finishes.
+pub const WALL_FILE: &str = "wall.csv";
+/// The sweep's ranking, rebuilt with the report.
+pub const RANKING_FILE: &str = "ranking.csv";
+/// The checkpoint the ranking reads: the run's last, not one selected by evaluation.
+pub const RANKED_CHECKPOINT: &str = "last";
+
+/// `[sweep]` of a compare config (see the module doc).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SweepSection {
+    /// `"key" = [values]`: one variant per combination (keys in name order, the last varying
+    /// fastest).
+    pub grid: toml::Table,
+    /// Listed variants, after the grid's: each a table of `"key" = value`; `{}` is the method
+    /// as configured.
+    pub variants: Vec<toml::Table>,
+    /// Start no run once this comparison's runs have taken this many hours of wall time.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_machine_hours: Option<f64>,
+    /// The confirmation round (`ficl compare --confirm`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub confirm: Option<ConfirmSection>,
+}
+
+/// `[sweep.confirm]`: the top variants of the first round on fresh seeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfirmSection {
+    /// How many of the first round's best variants continue (≥ 1).
+    pub top: usize,
+    /// Their seeds in the confirmation round (none shared with the first round).
+    pub seeds: Vec<u64>,
+}
+
+/// One variant: its label and its assignments (`key=value`, as `--set` takes them).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variant {
+    pub label: String,
+    pub sets: Vec<String>,
+}
+
+impl Variant {
+    /// The run label of `method` under this variant.
+    pub fn method_label(&self, method: &str) -> String {
+        if self.label.is_empty() {
+            method.to_string()
+        } else {
+            format!("{method}+{}", self.label)
+        }
+    }
+}
+
+impl SweepSection {
+    /// Whether the config has a sweep at all.
+    pub fn is_empty(&self) -> bool {
+        self.grid.is_empty() && self.variants.is_empty()
+    }
+
+    /// The variants in order: the grid's combinations, then the listed ones. Errors name the
+    /// field: a grid entry that is not a non-empty list, two variants with the same label, a
+    /// cap that is not positive, a confirmation round of no variant or reusing no fresh seed.
+    pub fn variants(&self, first_round_seeds: &[u64]) -> Result<Vec<Variant>> {
+        let mut axes: Vec<(&str, &Vec<toml::Value>)> = Vec::new();
+        for (key, values) in &self.grid {
+            match values {
+                toml::Value::Array(v) if !v.is_empty() => axes.push((key, v)),
+                _ => {
+                    bail!("sweep.grid.\"{key}\" must be a non-empty list of values (got {values})")
+                }
+            }
+        }
+        let keys: Vec<&str> = self
+            .grid
+            .keys()
+            .map(String::as_str)
+            .chain(
+                self.variants
+                    .iter()
+                    .flat_map(|v| v.keys().map(String::as_str)),
+            )
+            .collect();
+        let short = |key: &str| -> String {
+            let last = key.rsplit('.').next().unwrap_or(key);
+            let shared = keys
+                .iter()
+                .any(|k| *k != key && k.rsplit('.').next() == Some(last));
+            if shared { key } else { last }.to_string()
+        };
+        let variant = |pairs: &[(&str, &toml::Value)]| Variant {
+            label: pairs
+                .iter()
+                .map(|(k, v)| format!("{}={}", short(k), literal(v)))
+                .collect::<Vec<_>>()
+                .join(","),
+            sets: pairs.iter().map(|(k, v)| format!("{k}={v}")).collect(),
+        };
+        let mut out = Vec::new();
+        if !axes.is_empty() {
+            let mut index = vec![0usize; axes.len()];
+            'grid: loop {
+                let pairs: Vec<(&str, &toml::Value)> = axes
+                    .iter()
+                    .zip(&index)
+                    .map(|((k, v), &i)| (*k, &v[i]))
+                    .collect();
+                out.push(variant(&pairs));
+                for a in (0..axes.len()).rev() {
+                    index[a] += 1;
+                    if index[a] < axes[a].1.len() {
+                        continue 'grid;
+                    }
+                    index[a] = 0;
+                }
+                break;
+            }
+        }
+        for listed in &self.variants {
+            let pairs: Vec<(&str, &toml::Value)> =
+                listed.iter().map(|(k, v)| (k.as_str(), v)).collect();
+            out.push(variant(&pairs));
+        }
+        for (i, v) in out.iter().enumerate() {
+            if out[..i].iter().any(|w| w.label == v.label) {
+                bail!(
+                    "sweep: two variants are both {:?}; every variant must differ",
+                    v.label
+                );
+            }
+            if let Some(c) = v
+                .label
+                .chars()
+                .find(|c| !(c.is_ascii_alphanumeric() || "-_.=,+".contains(*c)))
+            {
+                bail!(
+                    "sweep: variant {:?} has {c:?} in its label (it names run directories); use numbers, booleans or plain words as values",
+                    v.label
+                );
+            }
+        }
+        if let Some(h) = self.max_machine_hours {
+            if !(h.is_finite() && h > 0.0) {
+                bail!("sweep.max_machine_hours must be > 0 hours (got {h})");
+            }
+        }
+        if let Some(c) = &self.confirm {
+            if c.top == 0 || c.top > out.len() {
+                bail!(
+                    "sweep.confirm.top must be in 1..={} (the number of variants; got {})",
+                    out.len(),
+                    c.top
+                );
+            }
+            if c.seeds.is_empty() {
+                bail!("sweep.confirm.seeds must list at least one seed");
+            }
+            if let Some(s) = c.seeds.iter().find(|s| first_round_seeds.contains(s)) {
+                bail!(
+                    "sweep.confirm.seeds must be fresh: seed {s} is also in compare.seeds {first_round_seeds:?}"
+                );
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// A value as it reads in a label: strings without their quotes.
+fn literal(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// One row of `wall.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WallRow {
+    pub method: String,
+    pub seed: u64,
+    /// Seconds of wall time of this segment: training, its evaluations, post-run evaluations.
+    pub wall_s: f64,
+}
+
+/// Appends a row to `dir/wall.csv` (writing the header first when the file is new).
+pub fn append_wall(dir: &Path, row: &WallRow) -> Result<()> {
+    use std::io::Write as _;
+    let path = dir.join(WALL_FILE);
+    let fresh = !path.is_file();
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .with_context(|| format!("while opening {}", path.display()))?;
+    let mut text = String::new();
+    if fresh {
+        text.push_str("method,seed,wall_s\n");
+    }
+    writeln!(text, "{},{},{}", row.method, row.seed, row.wall_s)?;
+    f.write_all(text.as_bytes())?;
+    f.sync_data()?;
+    Ok(())
+}
+
+/// The rows of `dir/wall.csv` (none when it does not exist; a half-written last row skipped).
+pub fn read_wall(dir: &Path) -> Result<Vec<WallRow>> {
+    let path = dir.join(WALL_FILE);
+    if !path.is_file() {
+        return Ok(Vec::new());
+    }
+    let mut r = csv::Reader::from_path(&path)?;
+    Ok(r.deserialize().filter_map(|row| row.ok()).collect())
+}
+
+/// Hours of wall time the runs of the comparison in `dir` have taken so far.
+pub fn machine_hours(dir: &Path) -> Result<f64> {
+    Ok(read_wall(dir)?.iter().map(|r| r.wall_s).sum::<f64>() / 3600.0)
+}
+
+/// One variant's place in the ranking.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ranked {
+    /// The run label (`<method>+<variant>`).
+    pub method: String,
+    /// Seeds with a held-out result, in order.
+    pub seeds: Vec<u64>,
+    /// Held-out success of the final checkpoint, camera on: IQM over seeds, 95% interval.
+    pub success: Estimate,
+    /// Held-out mean return of the same episodes: IQM over seeds, 95% interval.
+    pub episode_return: Estimate,
+    /// The same checkpoint with the camera blanked and with the worker removed (IQM success).
+    pub success_blank: f64,
+    pub success_no_worker: f64,
+    /// Mean wall hours per seed (`wall.csv`), when recorded.
+    pub wall_s_per_run: Option<f64>,
+}
+
+/// Ranks `methods` (run labels) of the comparison folder `dir` by held-out success of their
+/// final checkpoints (see the module doc); methods with no held-out result yet are left out.
+/// `runs` gives each method's run directories with their seeds.
+pub fn rank(dir: &Path, runs: &[(String, Vec<(u64, &Path)>)]) -> Result<Vec<Ranked>> {
+    let wall = read_wall(dir)?;
+    let mut ranked = Vec::new();
+    for (method, dirs) in runs {
+        let mut seeds = Vec::new();
+        let (mut on, mut ret, mut blank, mut none) = (vec![], vec![], vec![], vec![]);
+        for (seed, d) in dirs {
+            let path = d.join(HELDOUT_FILE);
+            if !path.is_file() {
+                continue;
+            }
+            let rows = read_heldout(&path)?;
+            let of = |c: Condition| {
+                rows.iter()
+                    .find(|r| r.checkpoint == RANKED_CHECKPOINT && r.condition == c.name())
+            };
+            let (Some(a), Some(b), Some(c)) = (
+                of(Condition::CameraOn),
+                of(Condition::CameraBlank),
+                of(Condition::NoWorker),
+            ) else {
+                bail!(
+                    "{} lacks the {RANKED_CHECKPOINT} checkpoint's rows",
+                    path.display()
+                );
+            };
+            seeds.push(*seed);
+            on.push(a.success_rate);
+            ret.push(a.mean_return);
+            blank.push(b.success_rate);
+            none.push(c.success_rate);
+        }
+        if seeds.is_empty() {
+            continue;
+        }
+        let walls: Vec<f64> = seeds
+            .iter()
+            .map(|s| {
+                wall.iter()
+                    .filter(|w| &w.method == method && w.seed == *s)
+                    .map(|w| w.wall_s)
+                    .sum::<f64>()
+            })
+            .filter(|w| *w > 0.0)
+            .collect();
+        let ci = |v: &[f64]| bootstrap_ci(&[v.to_vec()], iqm, BOOTSTRAP_REPS, BOOTSTRAP_SEED);
+        ranked.push(Ranked {
+            method: method.clone(),
+            success: ci(&on),
+            episode_return: ci(&ret),
+            success_blank: iqm(&blank),
+            success_no_worker: iqm(&none),
+            wall_s_per_run: (walls.len() == seeds.len())
+                .then(|| walls.iter().sum::<f64>() / walls.len() as f64),
+            seeds,
+        });
+    }
+    ranked.sort_by(|a, b| {
+        b.success
+            .value
+            .total_cmp(&a.success.value)
+            .then(b.episode_return.value.total_cmp(&a.episode_return.value))
+    });
+    Ok(ranked)
+}
+
+/// `ranking.csv`: one row per ranked variant, best first.
+pub fn ranking_csv(ranked: &[Ranked]) -> String {
+    let mut s = String::from(
+        "rank,method,seeds,success_iqm,success_lo,success_hi,return_iqm,return_lo,return_hi,success_blank_iqm,success_no_worker_iqm,wall_s_per_run\n",
+    );
+    for (i, r) in ranked.iter().enumerate() {
+        let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            i + 1,
+            r.method,
+            seeds.join(" "),
+            r.success.value,
+            r.success.lo,
+            r.success.hi,
+            r.episode_return.value,
+            r.episode_return.lo,
+            r.episode_return.hi,
+            r.success_blank,
+            r.success_no_worker,
+            r.wall_s_per_run.map_or(String::new(), |w| w.to_string()),
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sweep(text: &str) -> SweepSection {
+        toml::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn a_grid_is_the_cross_product_then_the_listed_variants() {
+        let s = sweep(
+            r#"
+            grid = { "ppo.gamma" = [0.99, 0.995], "drone.decision_interval" = [1, 4] }
+            variants = [{}, { "ppo.ent_coef" = 0.01, "run.schedule" = "episode" }]
+            "#,
+        );
+        let v = s.variants(&[1, 2]).unwrap();
+        let labels: Vec<&str> = v.iter().map(|v| v.label.as_str()).collect();
+        assert_eq!(
+            labels,
+            [
+                "decision_interval=1,gamma=0.99",
+                "decision_interval=1,gamma=0.995",
+                "decision_interval=4,gamma=0.99",
+                "decision_interval=4,gamma=0.995",
+                "",
+                "ent_coef=0.01,schedule=episode",
+            ]
+        );
+        assert_eq!(v[3].sets, ["drone.decision_interval=4", "ppo.gamma=0.995"]);
+        assert_eq!(v[5].sets, ["ppo.ent_coef=0.01", "run.schedule=\"episode\""]);
+        assert_eq!(v[4].method_label("hf-noncl"), "hf-noncl");
+        assert_eq!(
+            v[2].method_label("hf-noncl"),
+            "hf-noncl+decision_interval=4,gamma=0.99"
+        );
+    }
+
+    #[test]
+    fn keys_sharing_a_last_segment_keep_their_full_path() {
+        let s =
+            sweep(r#"grid = { "ppo.learning_rate" = [1e-4], "teacher.learning_rate" = [0.5] }"#);
+        let v = s.variants(&[]).unwrap();
+        assert_eq!(
+            v[0].label,
+            "ppo.learning_rate=0.0001,teacher.learning_rate=0.5"
+        );
+    }
+
+    #[test]
+    fn bad_sweeps_name_the_field() {
+        let err = |text: &str, seeds: &[u64]| sweep(text).variants(seeds).unwrap_err().to_string();
+        assert!(err(r#"grid = { "ppo.gamma" = 0.99 }"#, &[]).contains("sweep.grid.\"ppo.gamma\""));
+        assert!(err(r#"grid = { "ppo.gamma" = [] }"#, &[]).contains("non-empty list"));
+        assert!(err(r#"variants = [{ "a.b" = 1 }, { "a.b" = 1 }]"#, &[]).contains("both"));
+        assert!(err(r#"variants = [{ "a.b" = "x y" }]"#, &[]).contains("label"));
+        assert!(err("variants = [{}]\nmax_machine_hours = 0", &[]).contains("max_machine_hours"));
+        let confirm = |c: &str| format!("variants = [{{}}]\nconfirm = {c}");
+        assert!(err(&confirm("{ top = 2, seeds = [9] }"), &[1]).contains("1..=1"));
+        assert!(err(&confirm("{ top = 1, seeds = [1, 9] }"), &[1, 2]).contains("fresh"));
+        assert!(err(&confirm("{ top = 1, seeds = [] }"), &[1]).contains("at least one"));
+        assert!(toml::from_str::<SweepSection>("gird = {}").is_err());
+    }
+
+    fn heldout_csv(dir: &Path, on: f64, ret: f64) {
+        use crate::heldout::HeldoutRow;
+        let rows: Vec<HeldoutRow> = ["best_return", "last"]
+            .iter()
+            .flat_map(|ck| {
+                Condition::ALL.iter().map(move |c| HeldoutRow {
+                    checkpoint: ck.to_string(),
+                    condition: c.name().to_string(),
+                    episodes: 10,
+                    successes: 0,
+                    // The best_return checkpoint is better: the ranking must not read it.
+                    success_rate: if *ck == "last" { on } else { 1.0 },
+                    success_lo: 0.0,
+                    success_hi: 1.0,
+                    mean_return: ret,
+                    se_return: 0.0,
+                    mean_frac_tmax: 1.0,
+                    mean_length: 1.0,
+                    seed: 1,
+                })
+            })
+            .collect();
+        crate::heldout::write_heldout(&dir.join(HELDOUT_FILE), &rows).unwrap();
+    }
+
+    #[test]
+    fn the_ranking_reads_the_final_checkpoint_and_orders_by_success_then_return() {
+        let tmp = tempfile::tempdir().unwrap();
+        let mk = |name: &str, on: f64, ret: f64| {
+            let d = tmp.path().join(name);
+            std::fs::create_dir_all(&d).unwrap();
+            heldout_csv(&d, on, ret);
+            d
+        };
+        let a = [mk("a1", 0.5, 0.02), mk("a2", 0.7, 0.04)];
+        let b = [mk("b1", 0.6, 0.01), mk("b2", 0.6, 0.01)];
+        let c = [mk("c1", 0.6, 0.05), mk("c2", 0.6, 0.05)];
+        let none = tmp.path().join("none");
+        std::fs::create_dir_all(&none).unwrap();
+        append_wall(
+            tmp.path(),
+            &WallRow {
+                method: "b".into(),
+                seed: 1,
+                wall_s: 100.0,
+            },
+        )
+        .unwrap();
+        append_wall(
+            tmp.path(),
+            &WallRow {
+                method: "b".into(),
+                seed: 1,
+                wall_s: 20.0,
+            },
+        )
+        .unwrap();
+        append_wall(
+            tmp.path(),
+            &WallRow {
+                method: "b".into(),
+                seed: 2,
+                wall_s: 60.0,
+            },
+        )
+        .unwrap();
+        let runs = vec![
+            (
+                "a".to_string(),
+                vec![(1, a[0].as_path()), (2, a[1].as_path())],
+            ),
+            (
+                "b".to_string(),
+                vec![(1, b[0].as_path()), (2, b[1].as_path())],
+            ),
+            (
+                "c".to_string(),
+                vec![(1, c[0].as_path()), (2, c[1].as_path())],
+            ),
+            ("untrained".to_string(), vec![(1, none.as_path())]),
+        ];
+        let r = rank(tmp.path(), &runs).unwrap();
+        let order: Vec<&str> = r.iter().map(|r| r.method.as_str()).collect();
+        // IQM of two values is their mean: a = 0.6 ties b and c on success; c has the higher
+        // return, then a (0.03), then b (0.01).
+        assert_eq!(order, ["c", "a", "b"]);
+        assert!((r[1].success.value - 0.6).abs() < 1e-12);
+        assert_eq!(r[2].wall_s_per_run, Some(90.0));
+        assert_eq!(r[0].wall_s_per_run, None);
+        assert!((machine_hours(tmp.path()).unwrap() - 180.0 / 3600.0).abs() < 1e-12);
+        let csv = ranking_csv(&r);
+        assert!(
+            csv.lines().nth(1).unwrap().starts_with("1,c,1 2,0.6,"),
+            "{csv}"
+        );
+    }
+}
