@@ -3,22 +3,23 @@
 //! - `replay` feeds a run's teacher log (JSON lines of outcomes) to a teacher built from a
 //!   config and prints the teacher's Q-values and probabilities after each event, so a run's
 //!   teacher can be audited against SPEC §3 by hand.
-//! - `sim` drives a teacher against a synthetic student (`ficl_core::teacher::synthetic`) and
+//! - `sim` drives a teacher against a synthetic student (`ficl_teacher_lab::synthetic`) and
 //!   writes a CSV per iteration, to tune α, β, τ and the window without training an agent.
 //! - `bench` runs every teacher of a bench config over many seeds of a synthetic student on the
-//!   iteration or episode schedule (`ficl_core::teacher::bench`), writes `teacher-bench.csv` and
+//!   iteration or episode schedule (`ficl_teacher_lab::bench`), writes `teacher-bench.csv` and
 //!   prints the table.
 //!
-//! This module only reads files, parses and prints; all the logic lives in ficl-core.
+//! This module only reads files, parses and prints; all the logic lives in ficl-core
+//! (the teachers) and ficl-teacher-lab (the synthetic students and the bench).
 
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use ficl_core::teacher::bench::{self, BenchConfig};
-use ficl_core::teacher::synthetic::{SimConfig, Simulation};
 use ficl_core::{build_teacher, Curriculum, CurriculumConfig, Outcome, TaskId, TeacherConfig};
+use ficl_teacher_lab::bench::{self, BenchConfig};
+use ficl_teacher_lab::synthetic::{SimConfig, Simulation};
 use serde::{Deserialize, Serialize};
 
 #[derive(clap::Subcommand)]

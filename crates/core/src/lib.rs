@@ -8,7 +8,10 @@
 //! - [`teacher`]: the TSCL family (Window, Online, Naive, Sampling) and absolute learning
 //!   progress — the Q-value ones one generic teacher over a progress signal — uniform and fixed
 //!   teachers, cost-aware meta-rewards (FICL), Boltzmann / ε-greedy policies with an exploration
-//!   floor and a unit-free temperature; synthetic students, schedules and the teacher bench.
+//!   floor and a unit-free temperature. The tools that study them without an agent (synthetic
+//!   students, the teacher bench) are the ficl-teacher-lab crate.
+//! - [`schedule`]: the two ways an outer iteration is made (SPEC §8.1) and the defaults of
+//!   their knobs, shared by the runner and the teacher lab.
 //! - [`cost`]: per-task sampling-cost tracking (measured moving average or a fixed table).
 //! - [`env`]: the allocation-free `Env` contract.
 //! - [`vec_env`]: N environments stepped in parallel with auto-reset and episode statistics;
@@ -18,6 +21,7 @@ pub mod cost;
 pub mod crew;
 pub mod curriculum;
 pub mod env;
+pub mod schedule;
 pub mod task;
 pub mod teacher;
 pub mod vec_env;

@@ -15,6 +15,9 @@ use std::collections::BTreeMap;
 use anyhow::{bail, Result};
 use ficl_agent::{ComputeDevice, NetworkConfig, PpoConfig};
 use ficl_core::curriculum::{Curriculum, CurriculumConfig};
+use ficl_core::schedule::{
+    DEFAULT_MIN_STEPS_PER_ITERATION, DEFAULT_NUM_ENVS, DEFAULT_ROLLOUT_STEPS,
+};
 use ficl_core::teacher::TeacherConfig;
 use ficl_drone::{DroneConfig, RenderConfig};
 use serde::{Deserialize, Serialize};
@@ -263,37 +266,9 @@ pub enum TeacherCost {
     SamplingAndUpdate,
 }
 
-/// The values of `run.schedule`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Schedule {
-    /// One task per outer iteration, drawn by the teacher; the iteration holds whole episodes
-    /// of it (thesis §3.3, SPEC §3).
-    #[default]
-    Iteration,
-    /// Every environment draws its own task at each reset; an iteration is a fixed number of
-    /// steps, episodes run on across iterations (SPEC §8.1).
-    Episode,
-}
-
-impl Schedule {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Iteration => "iteration",
-            Self::Episode => "episode",
-        }
-    }
-
-    /// The `[run]` knob that only the *other* schedule uses, by the schedule's config name
-    /// (`"iteration"` → `rollout_steps`); `None` for a name that is no schedule.
-    pub fn unused_knob(name: &str) -> Option<&'static str> {
-        match name {
-            "iteration" => Some("rollout_steps"),
-            "episode" => Some("min_steps_per_iteration"),
-            _ => None,
-        }
-    }
-}
+/// The values of `run.schedule`: defined with the defaults of its knobs in ficl-core, which the
+/// teacher bench's model of the runner shares.
+pub use ficl_core::schedule::Schedule;
 
 /// `[run.budget]`: the limits of a run; it stops when the first one is reached.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -412,12 +387,14 @@ impl RunConfig {
 
     /// Iteration schedule: the steps after which no new episode starts (default 2048).
     pub fn min_steps_per_iteration(&self) -> u64 {
-        self.min_steps_per_iteration.unwrap_or(2048).max(1) as u64
+        self.min_steps_per_iteration
+            .map_or(DEFAULT_MIN_STEPS_PER_ITERATION, |v| v.max(1) as u64)
     }
 
     /// Episode schedule: the steps of every environment per iteration (default 128).
     pub fn rollout_steps(&self) -> u64 {
-        self.rollout_steps.unwrap_or(128).max(1) as u64
+        self.rollout_steps
+            .map_or(DEFAULT_ROLLOUT_STEPS, |v| v.max(1) as u64)
     }
 
     /// Writes the effective value of the schedule's own knob (its default when unset), so a
@@ -454,7 +431,7 @@ fn default_heldout_episodes() -> i64 {
     100
 }
 fn default_num_envs() -> i64 {
-    8
+    DEFAULT_NUM_ENVS as i64
 }
 fn default_true() -> bool {
     true

@@ -29,12 +29,11 @@
 //!
 //! Teachers see task ids, iterations, returns and costs — never the environment — and do no IO.
 //! A teacher's state is a function of the outcomes it observed (and of its sampling RNG), so a
-//! run resumes by replaying them. `synthetic` (students without an agent), `schedule` (the
-//! iteration and episode schedules on such a student) and `bench` (every teacher over many
-//! seeds) are the tools to study them.
+//! run resumes by replaying them. The tools to study them — synthetic students, the two schedules
+//! on such a student, the teacher bench, and the golden files that pin these teachers — are the
+//! `ficl-teacher-lab` crate.
 
 mod baseline;
-pub mod bench;
 mod learning_progress;
 mod naive;
 mod online;
@@ -42,12 +41,7 @@ mod policy;
 mod q_value;
 mod reward;
 mod sampling;
-pub mod schedule;
-pub mod synthetic;
 mod window;
-
-#[cfg(test)]
-mod golden_tests;
 
 pub use baseline::{FixedTeacher, UniformTeacher};
 pub use learning_progress::{LearningProgress, LearningProgressTeacher};

@@ -30,38 +30,23 @@ use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::synthetic::{gaussian, SyntheticStudent};
-use super::{Outcome, Teacher};
-use crate::curriculum::{ConfigError, Curriculum};
-use crate::task::TaskId;
-
-/// The values of a bench entry's `schedule`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ScheduleKind {
-    /// One task per iteration, whole episodes (the thesis schedule).
-    Iteration,
-    /// A task per environment reset, fixed-length iterations (SPEC §8.1).
-    #[default]
-    Episode,
-}
-
-impl ScheduleKind {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Iteration => "iteration",
-            Self::Episode => "episode",
-        }
-    }
-}
+use crate::synthetic::{gaussian, SyntheticStudent};
+use ficl_core::curriculum::{ConfigError, Curriculum};
+pub use ficl_core::schedule::Schedule;
+use ficl_core::schedule::{
+    DEFAULT_MIN_STEPS_PER_ITERATION, DEFAULT_NUM_ENVS, DEFAULT_ROLLOUT_STEPS,
+};
+use ficl_core::task::TaskId;
+use ficl_core::teacher::{Outcome, Teacher};
 
 /// The `[schedule]` table of a bench config: the vectorised environment's shape, with the
-/// names and defaults of the run config's `[run]` fields of the same meaning.
+/// names and defaults (`ficl_core::schedule`) of the run config's `[run]` fields of the same
+/// meaning.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ScheduleConfig {
     /// Schedule of the entries that do not name one (default `episode`).
-    pub kind: ScheduleKind,
+    pub kind: Schedule,
     /// Environments stepped together, ≥ 1 (default 8, as `run.num_envs`).
     pub num_envs: usize,
     /// Episode schedule: steps every environment takes per iteration, ≥ 1 (default 128, as
@@ -75,10 +60,10 @@ pub struct ScheduleConfig {
 impl Default for ScheduleConfig {
     fn default() -> Self {
         Self {
-            kind: ScheduleKind::Episode,
-            num_envs: 8,
-            rollout_steps: 128,
-            min_steps_per_iteration: 2048,
+            kind: Schedule::Episode,
+            num_envs: DEFAULT_NUM_ENVS,
+            rollout_steps: DEFAULT_ROLLOUT_STEPS,
+            min_steps_per_iteration: DEFAULT_MIN_STEPS_PER_ITERATION,
         }
     }
 }
@@ -196,7 +181,7 @@ pub struct RunSpec<'a> {
     pub student: &'a SyntheticStudent,
     pub episodes: &'a EpisodeConfig,
     pub schedule: &'a ScheduleConfig,
-    pub kind: ScheduleKind,
+    pub kind: Schedule,
     /// The run ends after the iteration whose cumulative cost reaches this.
     pub budget: f64,
     /// … or after this many iterations.
@@ -251,7 +236,7 @@ pub fn run(spec: &RunSpec, teacher: &mut dyn Teacher, tasks: &[TaskId], seed: u6
     let initial_returns = run.returns();
     let n = tasks.len();
     let mut slots: Vec<Slot> = Vec::new();
-    if spec.kind == ScheduleKind::Episode {
+    if spec.kind == Schedule::Episode {
         slots = (0..spec.schedule.num_envs)
             .map(|_| {
                 let task = teacher.sample(&mut teacher_rng);
@@ -266,7 +251,7 @@ pub fn run(spec: &RunSpec, teacher: &mut dyn Teacher, tasks: &[TaskId], seed: u6
     let mut cost = 0.0;
     for i in 0..spec.max_iterations {
         let mut it = Iteration::new(n);
-        if spec.kind == ScheduleKind::Iteration {
+        if spec.kind == Schedule::Iteration {
             let task = teacher.sample(&mut teacher_rng);
             it.decisions[task.0] += 1;
             let steps = run.episode_steps(task);
@@ -408,9 +393,9 @@ impl Run<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::curriculum::CurriculumConfig;
-    use crate::teacher::synthetic::StudentConfig;
-    use crate::teacher::{build_teacher, TeacherConfig};
+    use crate::synthetic::StudentConfig;
+    use ficl_core::curriculum::CurriculumConfig;
+    use ficl_core::teacher::{build_teacher, TeacherConfig};
 
     /// Records every outcome and samples a fixed cycle of tasks.
     struct Recorder {
@@ -484,7 +469,7 @@ mod tests {
             }
         }
 
-        fn spec(&self, kind: ScheduleKind, budget: f64, max_iterations: u64) -> RunSpec<'_> {
+        fn spec(&self, kind: Schedule, budget: f64, max_iterations: u64) -> RunSpec<'_> {
             RunSpec {
                 teacher_sees_update: false,
                 world: &self.world,
@@ -501,7 +486,7 @@ mod tests {
     #[test]
     fn the_teacher_is_told_the_update_share_only_when_asked() {
         let schedule = ScheduleConfig {
-            kind: ScheduleKind::Episode,
+            kind: Schedule::Episode,
             num_envs: 2,
             rollout_steps: 250,
             min_steps_per_iteration: 1,
@@ -512,7 +497,7 @@ mod tests {
         let told = |sees: bool| {
             let spec = RunSpec {
                 teacher_sees_update: sees,
-                ..f.spec(ScheduleKind::Episode, f64::INFINITY, 3)
+                ..f.spec(Schedule::Episode, f64::INFINITY, 3)
             };
             let mut t = Recorder::new(3);
             let trace = run(&spec, &mut t, &tasks, 0);
@@ -534,13 +519,13 @@ mod tests {
         // 2 envs × 250 steps; the recorder deals tasks 0, 1, 2, 0, 1, 2, … (near/LF1, mid/LF1,
         // far/LF1: episodes of 100, 300, 1000 steps).
         let schedule = ScheduleConfig {
-            kind: ScheduleKind::Episode,
+            kind: Schedule::Episode,
             num_envs: 2,
             rollout_steps: 250,
             min_steps_per_iteration: 1,
         };
         let f = Fixture::new(0.0, schedule);
-        let spec = f.spec(ScheduleKind::Episode, f64::INFINITY, 2);
+        let spec = f.spec(Schedule::Episode, f64::INFINITY, 2);
         let tasks: Vec<TaskId> = (0..3).map(TaskId).collect();
         let mut t = Recorder::new(3);
         let trace = run(&spec, &mut t, &tasks, 0);
@@ -580,7 +565,7 @@ mod tests {
         let budget = 16.0 * (100.0 + 300.0 * 2.0) * 50.0;
         let tasks = [TaskId(0), TaskId(4)];
         let trace = run(
-            &f.spec(ScheduleKind::Iteration, budget, 10_000),
+            &f.spec(Schedule::Iteration, budget, 10_000),
             &mut Recorder::new(2),
             &tasks,
             3,
@@ -593,7 +578,7 @@ mod tests {
             .map(|seed| {
                 let mut t = Recorder::new(2);
                 run(
-                    &f.spec(ScheduleKind::Iteration, budget, 1),
+                    &f.spec(Schedule::Iteration, budget, 1),
                     &mut t,
                     &tasks,
                     seed,
@@ -615,7 +600,7 @@ mod tests {
             ..ScheduleConfig::default()
         };
         let f = Fixture::new(0.0, schedule);
-        let spec = f.spec(ScheduleKind::Iteration, f64::INFINITY, 2);
+        let spec = f.spec(Schedule::Iteration, f64::INFINITY, 2);
         let trace = run(&spec, &mut Recorder::new(2), &[TaskId(0), TaskId(2)], 0);
         let costs: Vec<f64> = trace.iterations.iter().map(|r| r.cost).collect();
         assert_eq!(costs, vec![1200.0, 5200.0], "LF1 costs 1 per step");
@@ -626,7 +611,7 @@ mod tests {
     #[test]
     fn same_seed_same_trace_and_several_tasks_per_iteration() {
         let f = Fixture::new(0.1, ScheduleConfig::default());
-        let spec = f.spec(ScheduleKind::Episode, 2e5, 10_000);
+        let spec = f.spec(Schedule::Episode, 2e5, 10_000);
         let tasks: Vec<TaskId> = (0..9).map(TaskId).collect();
         let cfg = TeacherConfig {
             floor: 0.1,

@@ -1,22 +1,23 @@
-//! Golden tests: the teachers' Q-values and probabilities on the shipped example configs, compared
+//! Golden tests of ficl-core's teachers, driven here because the synthetic student lives here:
+//! the teachers' Q-values and probabilities on the shipped example configs, compared
 //! digit for digit with files captured from the code *before* the Q-value teachers were merged
 //! into one generic teacher (and before the exploration and progress options existed), so that
 //! the thesis teacher and its TSCL siblings provably did not move.
 //!
 //! Numbers are written with `{:e}` (shortest round-trip form), so equality of the text is
-//! equality of the `f64`s. `FICL_BLESS=1 cargo test -p ficl-core golden` rewrites the files;
-//! never bless to make a failure go away without saying why in the commit.
+//! equality of the `f64`s. `FICL_BLESS=1 cargo test --release --workspace --test golden`
+//! rewrites the files; never bless to make a failure go away without saying why in the commit.
 
 use std::fmt::Write;
 
-use super::synthetic::{SimConfig, Simulation};
-use super::{build_teacher, Outcome, TeacherConfig, TeacherKind};
-use crate::curriculum::{Curriculum, CurriculumConfig};
-use crate::task::TaskId;
+use ficl_core::curriculum::{Curriculum, CurriculumConfig};
+use ficl_core::task::TaskId;
+use ficl_core::teacher::{build_teacher, Outcome, PolicyKind, TeacherConfig, TeacherKind};
+use ficl_teacher_lab::synthetic::{SimConfig, Simulation};
 
-const SIM: &str = include_str!("../../../../configs/teacher/sim-ficl.toml");
-const REPLAY: &str = include_str!("../../../../configs/teacher/replay-ficl.toml");
-const EVENTS: &str = include_str!("../../../../configs/teacher/events-example.jsonl");
+const SIM: &str = include_str!("../../../configs/teacher/sim-ficl.toml");
+const REPLAY: &str = include_str!("../../../configs/teacher/replay-ficl.toml");
+const EVENTS: &str = include_str!("../../../configs/teacher/events-example.jsonl");
 
 /// Every `EVERY`th simulated iteration is written (and the last): the trajectory depends on all
 /// of them, so a change anywhere shows, and the files stay small.
@@ -24,7 +25,7 @@ const EVERY: u64 = 25;
 
 fn golden_path(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("src/teacher/golden")
+        .join("tests/golden")
         .join(name)
 }
 
@@ -102,7 +103,7 @@ fn sim_window_tscl_signed_epsilon_greedy() {
         &sim_csv(|t| {
             t.cost_aware = false;
             t.signed = true;
-            t.policy = super::PolicyKind::EpsilonGreedy;
+            t.policy = PolicyKind::EpsilonGreedy;
             t.epsilon = 0.2;
         }),
     );

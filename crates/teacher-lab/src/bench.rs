@@ -29,11 +29,11 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::schedule::{self, EpisodeConfig, RunSpec, ScheduleConfig, ScheduleKind, Trace};
-use super::synthetic::{StudentConfig, SyntheticStudent};
-use super::{build_teacher, TeacherConfig};
-use crate::curriculum::{ConfigError, Curriculum, CurriculumConfig, TargetConfig};
-use crate::task::TaskId;
+use crate::schedule::{self, EpisodeConfig, RunSpec, Schedule, ScheduleConfig, Trace};
+use crate::synthetic::{StudentConfig, SyntheticStudent};
+use ficl_core::curriculum::{ConfigError, Curriculum, CurriculumConfig, TargetConfig};
+use ficl_core::task::TaskId;
+use ficl_core::teacher::{build_teacher, TeacherConfig};
 
 /// The `[metrics]` table: the thresholds of the definitions above.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -85,7 +85,7 @@ pub struct BenchEntry {
     pub fidelities: Option<Vec<String>>,
     /// The schedule it runs on (default: `schedule.kind`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub schedule: Option<ScheduleKind>,
+    pub schedule: Option<Schedule>,
     /// What cost per step the teacher is told: `sampling` (default, the thesis' s(a)) or
     /// `sampling_and_update` (plus the regime's update cost per sample), as `run.teacher_cost`.
     #[serde(default)]
@@ -149,7 +149,7 @@ pub struct BenchRow {
     /// The regime's name ("" without `[[regime]]`s).
     pub regime: String,
     pub budget: f64,
-    pub schedule: ScheduleKind,
+    pub schedule: Schedule,
     pub tasks: usize,
     pub seeds: u64,
     pub collapse_rate: f64,
@@ -177,7 +177,7 @@ struct Resolved<'a> {
     entry: &'a BenchEntry,
     curriculum: Curriculum,
     tasks: Vec<TaskId>,
-    kind: ScheduleKind,
+    kind: Schedule,
 }
 
 /// A regime resolved: its student (with the regime's costs) and episodes (its update cost).
@@ -573,7 +573,7 @@ pub fn table(rows: &[BenchRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::teacher::schedule::IterationRecord;
+    use crate::schedule::IterationRecord;
 
     fn record(cost: f64, decisions: Vec<u32>, returns: Vec<f64>, target: f64) -> IterationRecord {
         IterationRecord {
@@ -648,7 +648,7 @@ mod tests {
         assert_eq!((s.cost_to_target, s.reached), (60.0, true));
     }
 
-    const SHIPPED: &str = include_str!("../../../../configs/teacher/bench.toml");
+    const SHIPPED: &str = include_str!("../../../configs/teacher/bench.toml");
 
     fn shipped() -> BenchConfig {
         toml::from_str(SHIPPED).unwrap()

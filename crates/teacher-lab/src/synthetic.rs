@@ -25,9 +25,9 @@ use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{build_teacher, Outcome, Teacher, TeacherConfig};
-use crate::curriculum::{ConfigError, Curriculum, CurriculumConfig};
-use crate::task::{Task, TaskId};
+use ficl_core::curriculum::{ConfigError, Curriculum, CurriculumConfig};
+use ficl_core::task::{Task, TaskId};
+use ficl_core::teacher::{build_teacher, Outcome, Teacher, TeacherConfig};
 
 /// The `[student]` table of a sim config.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -522,7 +522,7 @@ mod tests {
     #[test]
     fn ficl_flow_cheap_first_then_hf_then_uniform() {
         let config: SimConfig =
-            toml::from_str(include_str!("../../../../configs/teacher/sim-ficl.toml")).unwrap();
+            toml::from_str(include_str!("../../../configs/teacher/sim-ficl.toml")).unwrap();
         assert_eq!(config.student.costs, vec![1.0, 2.0, 5.0]);
         let rows = simulate(&config).unwrap();
         let hf_share = |from: usize, to: usize| {
@@ -564,7 +564,7 @@ mod tests {
     #[test]
     fn same_seed_same_rows() {
         let config: SimConfig =
-            toml::from_str(include_str!("../../../../configs/teacher/sim-ficl.toml")).unwrap();
+            toml::from_str(include_str!("../../../configs/teacher/sim-ficl.toml")).unwrap();
         let config = SimConfig {
             iterations: 200,
             ..config
