@@ -43,7 +43,8 @@
 //! - [`gae`]: advantages with termination ≠ truncation.
 //! - [`ppo`]: the clipped-surrogate update and its metrics, in CleanRL's order; it flattens the
 //!   rollout into `batch` (the `b_*` arrays and `mb_*` minibatches), runs each minibatch as
-//!   `shard`s on the rayon pool and clips and sums gradients with `grads`.
+//!   `shard`s on the rayon pool — each shard's forward and backward of `loss` (the clipped
+//!   losses as a pure function of tensors) — and clips and sums gradients with `grads`.
 //! - [`checkpoint`]: to/from bytes.
 //! - [`bench`]: timings for `ficl bench agent`.
 
@@ -59,6 +60,7 @@ pub mod error;
 pub mod gae;
 mod grads;
 pub mod init;
+mod loss;
 pub mod network;
 pub mod normalize;
 pub mod ppo;

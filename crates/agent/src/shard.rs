@@ -18,8 +18,8 @@ use crate::agent::model_inputs;
 use crate::batch::Minibatch;
 use crate::config::PpoConfig;
 use crate::grads::add_gradients;
+use crate::loss::{ppo_loss, LossInputs, LossStats};
 use crate::network::ActorCritic;
-use crate::ppo::{ppo_loss, LossInputs, LossStats};
 use ficl_core::env::ObsSpec;
 
 /// Gradients of the PPO loss of `mb` (its mean over samples) with respect to `model`'s

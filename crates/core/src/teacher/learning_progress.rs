@@ -18,7 +18,8 @@
 //! first noisy returns as heavily as a long history. Both EMAs are plain two-state recursions, so
 //! a teacher is a function of its outcomes (runs resume by replaying them).
 
-use super::q_value::{Progress, ProgressSignal, QValueTeacher};
+use super::q_value::{ProgressSignal, QValueTeacher};
+use super::reward::Progress;
 use crate::task::TaskId;
 
 /// The learning-progress teacher: the generic Q-value teacher over [`LearningProgress`].

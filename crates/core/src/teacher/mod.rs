@@ -48,8 +48,8 @@ pub use learning_progress::{LearningProgress, LearningProgressTeacher};
 pub use naive::{NaiveBatch, NaiveTeacher};
 pub use online::{OnlineTeacher, ReturnChange};
 pub use policy::{sample_index, softmax, with_floor, Policy, TemperatureScale};
-pub use q_value::{Progress, ProgressSignal, QOptions, QValueTeacher};
-pub use reward::{least_squares_fit, least_squares_slope, MetaReward};
+pub use q_value::{ProgressSignal, QOptions, QValueTeacher};
+pub use reward::{least_squares_fit, least_squares_slope, MetaReward, Progress};
 pub use sampling::SamplingTeacher;
 pub use window::{WindowSlope, WindowTeacher};
 

@@ -11,8 +11,8 @@
 //! `sample`: one-hot on the batch's task while a batch is open, the policy over Q otherwise.
 
 use super::policy::Policy;
-use super::q_value::{Progress, ProgressSignal, QValueTeacher};
-use super::reward::{least_squares_fit, MetaReward};
+use super::q_value::{ProgressSignal, QValueTeacher};
+use super::reward::{least_squares_fit, MetaReward, Progress};
 use crate::cost::CostTracker;
 use crate::task::TaskId;
 
@@ -44,7 +44,7 @@ impl ProgressSignal for NaiveBatch {
         let batch = match &mut self.batch {
             Some((open, points)) if *open == task => points,
             _ => {
-                self.batch = Some((task, Vec::with_capacity(self.batch_len)));
+                self.batch = Some((task, Vec::new()));
                 &mut self.batch.as_mut().expect("just set").1
             }
         };
@@ -62,7 +62,7 @@ impl ProgressSignal for NaiveBatch {
     }
 
     fn drawn(&mut self, task: TaskId) {
-        self.batch = Some((task, Vec::with_capacity(self.batch_len)));
+        self.batch = Some((task, Vec::new()));
     }
 }
 

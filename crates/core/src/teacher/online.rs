@@ -7,8 +7,8 @@
 //! scale). A single difference has no standard error, so the noise-aware option does not apply.
 
 use super::policy::Policy;
-use super::q_value::{Progress, ProgressSignal, QValueTeacher};
-use super::reward::MetaReward;
+use super::q_value::{ProgressSignal, QValueTeacher};
+use super::reward::{MetaReward, Progress};
 use crate::cost::CostTracker;
 use crate::task::TaskId;
 

@@ -1,10 +1,43 @@
-//! The arithmetic the Q-value teachers share: the least-squares slope with its standard error,
-//! and the (cost-aware) meta-reward.
+//! The arithmetic the Q-value teachers share: a progress measurement ([`Progress`], with its
+//! noise-aware discount), the least-squares slope with its standard error, and the (cost-aware)
+//! meta-reward.
 //!
 //! `r = β·|progress|` (TSCL, eq. 2.16) or `β·|progress| / s(a)` (FICL, eq. 3.2), signed without
 //! the absolute value. The Q update `Q ← α·r + (1 − α)·Q` (eq. 2.15 / 3.1) is in `q_value.rs`.
 
-use super::q_value::Progress;
+/// A learning-progress measurement of one task.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// The progress `c` (a slope, a change of return, a difference of moving averages).
+    pub value: f64,
+    /// Standard error of `value`, where the signal can estimate one (least-squares slopes of 3
+    /// points or more).
+    pub standard_error: Option<f64>,
+}
+
+impl Progress {
+    /// A progress without a standard error.
+    pub fn exact(value: f64) -> Self {
+        Self {
+            value,
+            standard_error: None,
+        }
+    }
+
+    /// The noise-aware progress `sign(c)·max(0, |c| − z·se)` (SPEC §8.2): a slope within `z`
+    /// standard errors of 0 counts as no progress, so a flat noisy curve scores ≈ 0 instead of
+    /// its expected `|c| > 0`. `z = 0` returns `c` itself; with `z > 0` and no standard error
+    /// (too few points to tell progress from noise) it is 0.
+    pub fn discounted(self, z: f64) -> f64 {
+        if z == 0.0 {
+            return self.value;
+        }
+        match self.standard_error {
+            Some(se) => self.value.signum() * (self.value.abs() - z * se).max(0.0),
+            None => 0.0,
+        }
+    }
+}
 
 /// Slope of the least-squares line through `(x, y)` points; 0 for fewer than 2 points or when
 /// every x is equal.
@@ -91,6 +124,19 @@ impl MetaReward {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn discounted_progress_by_hand() {
+        let p = Progress {
+            value: -0.5,
+            standard_error: Some(0.1),
+        };
+        assert_eq!(p.discounted(0.0), -0.5);
+        assert!((p.discounted(2.0) - -0.3).abs() < 1e-15);
+        assert_eq!(p.discounted(6.0), 0.0);
+        assert_eq!(Progress::exact(0.5).discounted(1.0), 0.0);
+        assert_eq!(Progress::exact(0.5).discounted(0.0), 0.5);
+    }
 
     #[test]
     fn slope_by_hand() {

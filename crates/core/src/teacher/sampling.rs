@@ -39,7 +39,8 @@ impl SamplingTeacher {
             costs,
             window,
             last: vec![None; n_tasks],
-            rewards: vec![VecDeque::with_capacity(window); n_tasks],
+            // Not preallocated: `window` is any count a config gives.
+            rewards: vec![VecDeque::new(); n_tasks],
         }
     }
 

@@ -10,8 +10,8 @@
 use std::collections::VecDeque;
 
 use super::policy::Policy;
-use super::q_value::{Progress, ProgressSignal, QValueTeacher};
-use super::reward::{least_squares_fit, least_squares_slope, MetaReward};
+use super::q_value::{ProgressSignal, QValueTeacher};
+use super::reward::{least_squares_fit, least_squares_slope, MetaReward, Progress};
 use crate::cost::CostTracker;
 use crate::task::TaskId;
 
@@ -30,7 +30,8 @@ impl WindowSlope {
     pub fn new(n_tasks: usize, window: usize) -> Self {
         Self {
             window,
-            buffers: vec![VecDeque::with_capacity(window); n_tasks],
+            // Not preallocated: `window` is any count a config gives (2^63 aborted here once).
+            buffers: vec![VecDeque::new(); n_tasks],
         }
     }
 }
