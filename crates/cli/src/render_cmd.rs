@@ -127,7 +127,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
 
     if let Some(fidelity) = &args.fidelity {
         let mut camera = ForestCamera::new(&render, n, n, &[fidelity.as_str()])?;
-        camera.reset(params.scene_seed, goal, 0);
+        camera.reset(params.scene_seed, goal, 0)?;
         let [x, y, z, pitch, yaw] = args.pose.unwrap_or([0.0; 5]);
         let mut image = vec![0u8; n * n * 3];
         camera.render([x, y, z], pitch, yaw, &mut image);
@@ -156,7 +156,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         ([goal[0] - 15.0, goal[1], goal[2]], 0.0),
     ];
     for col in 0..names.len() {
-        camera.reset(params.scene_seed, goal, col);
+        camera.reset(params.scene_seed, goal, col)?;
         for (row, (position, yaw)) in poses.iter().enumerate() {
             camera.render(*position, 0.0, *yaw, &mut tile);
             let (x0, y0) = (col * (n + gap), row * (n + gap));

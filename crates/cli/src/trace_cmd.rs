@@ -141,7 +141,7 @@ pub fn run(args: TraceArgs) -> Result<()> {
         params.offset = offset;
     }
     let mut obs = [0.0f32; OBS_LEN];
-    env.reset_with(task, params, &mut obs, &mut []);
+    env.reset_with(task, params, &mut obs, &mut [])?;
     let [gx, gy, gz] = params.goal;
     let [sx, sy, sz] = params.offset;
     eprintln!(

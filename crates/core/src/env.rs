@@ -58,6 +58,9 @@ pub enum EnvError {
     /// `reset` was asked for a task this environment was not built with.
     #[error("task {0} is not in this environment's task table")]
     UnknownTask(TaskId),
+    /// `reset` was asked for a fidelity index its camera was not built with.
+    #[error("fidelity index {fidelity} is out of range (the camera has {levels} levels)")]
+    UnknownFidelity { fidelity: usize, levels: usize },
     /// `step` was called before the first `reset` or after the episode ended.
     #[error("step called without an episode in progress (call reset first)")]
     NotReset,

@@ -5,12 +5,17 @@
 //! [`Camera::render`] after every reset and step. The renderer crate implements this trait; until
 //! it plugs in, [`BlackCamera`] produces all-zero images of the right shape. Nothing here renders.
 
+use ficl_core::env::EnvError;
+
 /// Produces the drone's camera image. The drone env owns one per environment.
 pub trait Camera: Send {
     /// Image (height, width); the image is RGB u8, row-major, h*w*3 bytes.
     fn size(&self) -> (usize, usize);
-    /// A new episode: build/refresh the world for this episode seed, goal position and fidelity index.
-    fn reset(&mut self, episode_seed: u64, goal: [f32; 3], fidelity: usize);
+    /// A new episode: build/refresh the world for this episode seed, goal position and fidelity
+    /// index. A fidelity index the camera was not built with is
+    /// [`EnvError::UnknownFidelity`], and the camera is left as it was.
+    fn reset(&mut self, episode_seed: u64, goal: [f32; 3], fidelity: usize)
+        -> Result<(), EnvError>;
     /// Draw the view from the drone pose (world axes: x toward the goal area, y lateral, z up; pitch > 0 looks up; yaw about +z from +x) into `out`.
     fn render(&mut self, position: [f32; 3], pitch: f32, yaw: f32, out: &mut [u8]);
 }
@@ -37,7 +42,15 @@ impl Camera for BlackCamera {
         (self.height, self.width)
     }
 
-    fn reset(&mut self, _episode_seed: u64, _goal: [f32; 3], _fidelity: usize) {}
+    /// Any fidelity index: every level is equally black.
+    fn reset(
+        &mut self,
+        _episode_seed: u64,
+        _goal: [f32; 3],
+        _fidelity: usize,
+    ) -> Result<(), EnvError> {
+        Ok(())
+    }
 
     fn render(&mut self, _position: [f32; 3], _pitch: f32, _yaw: f32, out: &mut [u8]) {
         debug_assert_eq!(out.len(), self.height * self.width * 3);
@@ -54,7 +67,7 @@ mod tests {
         let mut cam = BlackCamera::new(2, 3);
         assert_eq!(cam.size(), (2, 3));
         let mut out = vec![7u8; 18];
-        cam.reset(1, [45.0, 0.0, 0.0], 0);
+        cam.reset(1, [45.0, 0.0, 0.0], 0).unwrap();
         cam.render([0.0; 3], 0.0, 0.0, &mut out);
         assert!(out.iter().all(|&b| b == 0));
     }

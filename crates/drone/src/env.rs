@@ -147,14 +147,22 @@ impl DroneEnv {
     }
 
     /// Start an episode with the given parameters (possibly edited after `sample_episode`).
-    /// `task` is only recorded; the levels come from `params`. The difficulty index must be valid.
+    /// `task` is only recorded; the levels come from `params`. The difficulty index must be valid;
+    /// a fidelity index the camera lacks is [`EnvError::UnknownFidelity`], with nothing changed.
     pub fn reset_with(
         &mut self,
         task: TaskId,
         params: EpisodeParams,
         vector: &mut [f32],
         image: &mut [u8],
-    ) {
+    ) -> Result<(), EnvError> {
+        if let Some(camera) = self.camera.as_mut() {
+            camera.reset(
+                params.scene_seed,
+                params.goal.map(|g| g as f32),
+                params.fidelity,
+            )?;
+        }
         self.task = task;
         self.params = params;
         self.state = DroneState::START;
@@ -165,14 +173,8 @@ impl DroneEnv {
         self.time_limit = time_limit(self.config.episode.time_limit_factor, self.distance);
         self.reached = false;
         self.in_progress = true;
-        if let Some(camera) = self.camera.as_mut() {
-            camera.reset(
-                params.scene_seed,
-                params.goal.map(|g| g as f32),
-                params.fidelity,
-            );
-        }
         self.write_obs(vector, image);
+        Ok(())
     }
 
     /// The drone's state after the last step.
@@ -246,8 +248,7 @@ impl Env for DroneEnv {
         image: &mut [u8],
     ) -> Result<(), EnvError> {
         let params = self.sample_episode(task, rng)?;
-        self.reset_with(task, params, vector, image);
-        Ok(())
+        self.reset_with(task, params, vector, image)
     }
 
     #[inline]
@@ -346,7 +347,7 @@ impl Env for DroneEnv {
             return Err(EnvError::UnknownTask(task));
         }
         // Rebuild the episode (and its scene, from the seed), then move to the saved point.
-        self.reset_with(task, params, vector, image);
+        self.reset_with(task, params, vector, image)?;
         self.state = DroneState {
             position: [float(9), float(10), float(11)],
             velocity: [float(12), float(13), float(14)],
@@ -430,7 +431,8 @@ mod tests {
             fixed([45.0, 0.0, 0.0], [1.0, 2.0, 3.0]),
             &mut v,
             &mut [],
-        );
+        )
+        .unwrap();
         assert_eq!(e.time_limit(), 288);
         // Out-of-range thrust is clipped to 1: v = 1, x = 1/30, d = 45 − 1/30.
         let s = e.step(&[2.0, 0.0, 0.0, 0.0, 0.0], &mut v, &mut []).unwrap();
@@ -470,7 +472,8 @@ mod tests {
     /// Fly straight at the goal with full thrust along the goal direction (yaw 0).
     fn fly_to_goal(e: &mut DroneEnv, goal: [f64; 3]) -> (f64, Step, u32) {
         let mut v = [0.0f32; OBS_LEN];
-        e.reset_with(TaskId(0), fixed(goal, [0.0; 3]), &mut v, &mut []);
+        e.reset_with(TaskId(0), fixed(goal, [0.0; 3]), &mut v, &mut [])
+            .unwrap();
         let n = norm(goal);
         let a = [
             (goal[0] / n) as f32,
@@ -513,7 +516,8 @@ mod tests {
             fixed([45.0, 0.0, 0.0], [0.0; 3]),
             &mut v,
             &mut [],
-        );
+        )
+        .unwrap();
         let d0 = e.distance();
         let mut total = 0.0f64;
         for t in 1..=288 {
@@ -540,7 +544,8 @@ mod tests {
             fixed([45.0, 0.0, 0.0], [0.0; 3]),
             &mut v,
             &mut [],
-        );
+        )
+        .unwrap();
         e.step(&[1.0, 0.0, 0.0, 0.0, 0.0], &mut v, &mut []).unwrap();
         let before = (*e.state(), e.elapsed(), v);
         for (c, bad) in [(0, f32::NAN), (3, f32::INFINITY), (4, f32::NEG_INFINITY)] {

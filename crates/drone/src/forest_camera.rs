@@ -7,6 +7,7 @@
 //! "LF2", "HF"]`, or `["HF"]` for an HF-only curriculum). The image size comes from the caller
 //! (the drone config's `[drone.image]`), so there is one source of truth for it.
 
+use ficl_core::env::EnvError;
 use ficl_render::{FidelityProfile, Pinhole, Renderer, Scene};
 use serde::{Deserialize, Serialize};
 
@@ -231,13 +232,20 @@ impl Camera for ForestCamera {
     }
 
     /// Rebuilds the forest for `episode_seed` around `goal`. A fidelity index beyond the names
-    /// given at construction uses the last (richest) one.
-    fn reset(&mut self, episode_seed: u64, goal: [f32; 3], fidelity: usize) {
-        debug_assert!(
-            fidelity < self.profiles.len(),
-            "fidelity index {fidelity} out of range"
-        );
-        self.fidelity = fidelity.min(self.profiles.len() - 1);
+    /// given at construction is an error.
+    fn reset(
+        &mut self,
+        episode_seed: u64,
+        goal: [f32; 3],
+        fidelity: usize,
+    ) -> Result<(), EnvError> {
+        if fidelity >= self.profiles.len() {
+            return Err(EnvError::UnknownFidelity {
+                fidelity,
+                levels: self.profiles.len(),
+            });
+        }
+        self.fidelity = fidelity;
         build_forest_with(
             &mut self.scene,
             &self.forest,
@@ -245,6 +253,7 @@ impl Camera for ForestCamera {
             goal,
             self.worker,
         );
+        Ok(())
     }
 
     fn render(&mut self, position: [f32; 3], pitch: f32, yaw: f32, out: &mut [u8]) {
@@ -290,7 +299,7 @@ mod tests {
         let mut got = Vec::new();
         for (name, _) in want {
             let mut cam = ForestCamera::new(&RenderConfig::default(), N, N, &[name]).unwrap();
-            cam.reset(3, [40.0, 0.0, 0.0], 0);
+            cam.reset(3, [40.0, 0.0, 0.0], 0).unwrap();
             let a = view(&mut cam, [25.0, 0.0, 2.0], -0.1, 0.0);
             let b = view(&mut cam, [10.0, 4.0, 6.0], -0.3, 0.2);
             got.push((name, fingerprint(&a) ^ fingerprint(&b).rotate_left(1)));
@@ -342,7 +351,7 @@ mod tests {
         let mut cam = camera(N);
         for seed in [1, 2, 3] {
             for fidelity in 0..3 {
-                cam.reset(seed, GOAL, fidelity);
+                cam.reset(seed, GOAL, fidelity).unwrap();
                 let front = [GOAL[0] - 15.0, GOAL[1], 0.0];
                 let facing = vest_columns(&view(&mut cam, front, 0.0, 0.0), N);
                 assert!(
@@ -364,7 +373,7 @@ mod tests {
         // From behind the forest looking away from it: the open plain, a clean horizon.
         let behind = [-100.0, 0.0, 0.0];
         for fidelity in 0..3 {
-            cam.reset(5, GOAL, fidelity);
+            cam.reset(5, GOAL, fidelity).unwrap();
             let rows: Vec<usize> = [-0.3, 0.0, 0.3]
                 .iter()
                 .map(|&p| horizon_row(&view(&mut cam, behind, p, std::f32::consts::PI), N))
@@ -384,9 +393,28 @@ mod tests {
     }
 
     #[test]
+    fn a_fidelity_index_beyond_the_levels_is_an_error_and_changes_nothing() {
+        let mut cam = camera(N);
+        cam.reset(1, GOAL, 0).unwrap();
+        let before = view(&mut cam, [GOAL[0] - 15.0, GOAL[1], 0.0], 0.0, 0.0);
+        assert_eq!(
+            cam.reset(2, GOAL, 3),
+            Err(EnvError::UnknownFidelity {
+                fidelity: 3,
+                levels: 3
+            })
+        );
+        let after = view(&mut cam, [GOAL[0] - 15.0, GOAL[1], 0.0], 0.0, 0.0);
+        assert_eq!(
+            before, after,
+            "the scene and the level are the episode's before"
+        );
+    }
+
+    #[test]
     fn yawing_moves_the_worker_sideways() {
         let mut cam = camera(N);
-        cam.reset(1, GOAL, 2);
+        cam.reset(1, GOAL, 2).unwrap();
         let front = [GOAL[0] - 15.0, GOAL[1], 0.0];
         let mean = |c: Vec<usize>| c.iter().sum::<usize>() as f32 / c.len().max(1) as f32;
         let centre = mean(vest_columns(&view(&mut cam, front, 0.0, 0.0), N));
@@ -403,12 +431,12 @@ mod tests {
     #[test]
     fn same_seed_same_image_and_different_seed_different_trees() {
         let (mut a, mut b) = (camera(N), camera(N));
-        a.reset(11, GOAL, 2);
-        b.reset(11, GOAL, 2);
+        a.reset(11, GOAL, 2).unwrap();
+        b.reset(11, GOAL, 2).unwrap();
         let pose = ([0.0, 0.0, 0.0], 0.05, 0.1);
         let ia = view(&mut a, pose.0, pose.1, pose.2);
         assert_eq!(ia, view(&mut b, pose.0, pose.1, pose.2));
-        b.reset(12, GOAL, 2);
+        b.reset(12, GOAL, 2).unwrap();
         let ic = view(&mut b, pose.0, pose.1, pose.2);
         let differing = ia
             .chunks(3)
@@ -417,7 +445,7 @@ mod tests {
             .count();
         assert!(differing > N * N / 10, "only {differing} pixels differ");
         // Re-rendering after another episode reproduces the first (no state leaks between resets).
-        b.reset(11, GOAL, 2);
+        b.reset(11, GOAL, 2).unwrap();
         assert_eq!(ia, view(&mut b, pose.0, pose.1, pose.2));
     }
 
@@ -426,7 +454,7 @@ mod tests {
         let mut cam = camera(N);
         let mut images = Vec::new();
         for fidelity in 0..3 {
-            cam.reset(3, GOAL, fidelity);
+            cam.reset(3, GOAL, fidelity).unwrap();
             assert_eq!(cam.size(), (N, N));
             images.push(view(&mut cam, [0.0, 0.0, 0.0], 0.0, 0.0));
         }
@@ -450,7 +478,7 @@ mod tests {
     fn profiles_follow_the_curriculum_fidelity_names() {
         let cfg = RenderConfig::default();
         let mut cam = ForestCamera::new(&cfg, 8, 8, &["HF"]).unwrap();
-        cam.reset(1, GOAL, 0);
+        cam.reset(1, GOAL, 0).unwrap();
         assert_eq!(Some(*cam.profile()), cfg.profile("HF"));
         assert!(ForestCamera::new(&cfg, 8, 8, &["LF3"])
             .unwrap_err()
@@ -508,7 +536,7 @@ mod tests {
             toml::from_str("[levels.MF]\nshadows = false\nresolution_scale = 0.8").unwrap();
         assert_eq!(cfg.level_names(), ["LF1", "LF2", "HF", "MF"]);
         let mut cam = ForestCamera::new(&cfg, 16, 16, &["LF1", "MF"]).unwrap();
-        cam.reset(1, GOAL, 1);
+        cam.reset(1, GOAL, 1).unwrap();
         assert!(!cam.profile().shadows);
         let e = ForestCamera::new(&cfg, 16, 16, &["XF"])
             .unwrap_err()
@@ -519,7 +547,7 @@ mod tests {
     #[test]
     fn the_worker_is_as_tall_as_documented() {
         let mut cam = camera(8);
-        cam.reset(1, GOAL, 0);
+        cam.reset(1, GOAL, 0).unwrap();
         let top = cam.scene().primitives()[..5]
             .iter()
             .map(|p| p.bounds().1.z)
@@ -583,7 +611,7 @@ mod tests {
             inside in proptest::option::of(0usize..400),
         ) {
             let mut cam = camera(16);
-            cam.reset(seed, [45.0, 10.0, 0.0], fidelity);
+            cam.reset(seed, [45.0, 10.0, 0.0], fidelity).unwrap();
             // Optionally put the camera inside a primitive (a trunk, a crown, the worker).
             let position = match inside {
                 Some(k) => {

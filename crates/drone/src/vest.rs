@@ -69,8 +69,8 @@ mod tests {
         for seed in 0..6u64 {
             let goal = [40.0 + seed as f32 * 7.0, -10.0 + 4.0 * seed as f32, 0.0];
             for fidelity in 0..names.len() {
-                seen.reset(seed, goal, fidelity);
-                empty.reset(seed, goal, fidelity);
+                seen.reset(seed, goal, fidelity).unwrap();
+                empty.reset(seed, goal, fidelity).unwrap();
                 // 12 m in front of the worker, looking at it.
                 seen.render([goal[0] - 12.0, goal[1], 0.0], 0.0, 0.0, &mut image);
                 assert!(

@@ -109,10 +109,10 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
         let resets = 20;
         let t = Instant::now();
         for r in 0..resets {
-            camera.reset(params.scene_seed.wrapping_add(r), goal, fidelity);
+            camera.reset(params.scene_seed.wrapping_add(r), goal, fidelity)?;
         }
         let reset_ms = t.elapsed().as_secs_f64() * 1e3 / resets as f64;
-        camera.reset(params.scene_seed, goal, fidelity);
+        camera.reset(params.scene_seed, goal, fidelity)?;
         // Warm-up: first-frame allocations.
         for k in 0..args.frames.min(50) {
             let (p, pitch, yaw) = pose(k, args.episode, goal);
@@ -123,7 +123,7 @@ pub fn run(args: BenchRenderArgs) -> anyhow::Result<()> {
         let t = Instant::now();
         for k in 0..args.frames {
             if k % args.episode == 0 {
-                camera.reset(params.scene_seed, goal, fidelity);
+                camera.reset(params.scene_seed, goal, fidelity)?;
             }
             let (p, pitch, yaw) = pose(k % args.episode, args.episode, goal);
             camera.render(p, pitch, yaw, &mut image);
