@@ -87,6 +87,7 @@ CLEANRL_TAGS = [
     "losses/value_loss",
     "losses/policy_loss",
     "losses/entropy",
+    "losses/old_approx_kl",
     "losses/approx_kl",
     "losses/clipfrac",
     "losses/explained_variance",
@@ -107,6 +108,7 @@ def test_ficl_train_logs_cleanrl_names_on_the_env_step_axis(tmp_path):
     acc.Reload()
     tags = set(acc.Tags()["scalars"])
     expected = set(CLEANRL_TAGS) | {"eval/mean_return", "eval/mean_frac_tmax"}
+    expected |= {"losses/grad_norm", "charts/epochs", "charts/reward_std"}
     expected |= {f"teacher/{k}_{d}_{f}" for k in "pq" for d in ("near", "mid", "far") for f in ("LF1", "LF2", "HF")}
     assert expected <= tags, expected - tags
     with open(run_dir / "iterations.csv") as f:

@@ -301,8 +301,12 @@ mod format_1 {
         )
         .unwrap();
         for f in ["iterations.csv", "teacher.csv"] {
-            let a = std::fs::read_to_string(full.dir.join(f)).unwrap();
+            let mut a = std::fs::read_to_string(full.dir.join(f)).unwrap();
             let b = std::fs::read_to_string(resumed.dir.join(f)).unwrap();
+            if f == "iterations.csv" {
+                // The fixture predates the last PPO-metric columns and resumes in its own layout.
+                a = crate::metrics::without_later_columns(&a);
+            }
             assert_eq!(a, b, "{f}");
         }
         // The fixture's periodic evaluations up to its checkpoint were written by the binary

@@ -2,7 +2,8 @@
 //! writing, reading.
 //!
 //! Column names follow CleanRL's where one exists (`policy_loss`, `value_loss`, `entropy`,
-//! `approx_kl`, `clipfrac`, `explained_variance`, `learning_rate`, `steps_per_s` ≈ SPS).
+//! `approx_kl`, `clipfrac`, `explained_variance`, `learning_rate`, `old_approx_kl`,
+//! `steps_per_s` ≈ SPS).
 //! Times are seconds. `cum_train_s = cum_sample_s + cum_update_s`: the training cost of SPEC §5;
 //! evaluation time is never part of it.
 //!
@@ -18,7 +19,8 @@
 //! | sample_s, update_s | this iteration's rollout and PPO-update seconds |
 //! | cum_sample_s, cum_update_s, cum_train_s, cum_steps | running totals after this iteration |
 //! | steps_per_s | `steps / (sample_s + update_s)` |
-//! | policy_loss … learning_rate | the PPO update's metrics |
+//! | policy_loss … learning_rate | the PPO update's metrics (CleanRL's) |
+//! | old_approx_kl, grad_norm, epochs, reward_std | the rest of them: CleanRL's `mean(−log r)`, the mean global gradient norm before clipping, epochs run (fewer after a target-KL stop), the reward scaler's divisor; `NaN` when read from a file written before they were columns |
 //! | q_0 … q_{n−1}, p_0 … p_{n−1} | teacher Q-values and sampling probabilities per task id *after* observing this iteration |
 //!
 //! `teacher.csv`, one row per observation of the teacher — one per iteration with the
@@ -88,10 +90,20 @@ pub struct UpdateMetrics {
     pub explained_variance: f64,
     #[serde(serialize_with = "display_float")]
     pub learning_rate: f64,
+    // After CleanRL's set, so that files from before these columns keep their column order.
+    #[serde(serialize_with = "display_float")]
+    pub old_approx_kl: f64,
+    #[serde(serialize_with = "display_float")]
+    pub grad_norm: f64,
+    #[serde(serialize_with = "display_float")]
+    pub epochs: f64,
+    #[serde(serialize_with = "display_float")]
+    pub reward_std: f64,
 }
 
 impl From<&ficl_agent::PpoMetrics> for UpdateMetrics {
-    /// The logged subset of the agent's metrics (the rest, e.g. `grad_norm`, is not a column).
+    /// Every metric the agent computes that is not already a column (`samples` is `steps`;
+    /// `minibatches` follows from `epochs` and the config).
     fn from(m: &ficl_agent::PpoMetrics) -> Self {
         UpdateMetrics {
             policy_loss: m.policy_loss as f64,
@@ -101,6 +113,10 @@ impl From<&ficl_agent::PpoMetrics> for UpdateMetrics {
             clipfrac: m.clipfrac as f64,
             explained_variance: m.explained_variance as f64,
             learning_rate: m.learning_rate,
+            old_approx_kl: m.old_approx_kl as f64,
+            grad_norm: m.grad_norm as f64,
+            epochs: m.epochs as f64,
+            reward_std: m.reward_std as f64,
         }
     }
 }
@@ -168,7 +184,7 @@ pub struct EvalRow {
     pub eval_s: f64,
 }
 
-const ITER_FIXED: [&str; 24] = [
+const ITER_FIXED: [&str; 28] = [
     "iteration",
     "task",
     "difficulty",
@@ -193,6 +209,10 @@ const ITER_FIXED: [&str; 24] = [
     "clipfrac",
     "explained_variance",
     "learning_rate",
+    "old_approx_kl",
+    "grad_norm",
+    "epochs",
+    "reward_std",
 ];
 
 /// The documented columns of `eval.csv`, in order.
@@ -253,6 +273,10 @@ impl IterationRow {
                 clipfrac: rec.f64("clipfrac")?,
                 explained_variance: rec.f64("explained_variance")?,
                 learning_rate: rec.f64("learning_rate")?,
+                old_approx_kl: rec.f64_or_nan("old_approx_kl")?,
+                grad_norm: rec.f64_or_nan("grad_norm")?,
+                epochs: rec.f64_or_nan("epochs")?,
+                reward_std: rec.f64_or_nan("reward_std")?,
             },
             q,
             p,
@@ -344,6 +368,14 @@ impl Record<'_> {
         s.parse()
             .with_context(|| format!("line {}: column {col} is not a number ({s:?})", self.line))
     }
+    /// A column that files written before it existed lack: `NaN` there.
+    fn f64_or_nan(&self, col: &str) -> Result<f64> {
+        if self.header.iter().any(|h| h == col) {
+            self.f64(col)
+        } else {
+            Ok(f64::NAN)
+        }
+    }
     /// The per-task tail `q_0 … q_{n−1}, p_0 … p_{n−1}`.
     fn q_and_p(&self) -> Result<(Vec<f64>, Vec<f64>)> {
         let n = self.header.iter().filter(|h| h.starts_with("q_")).count();
@@ -390,7 +422,12 @@ fn read_rows<T>(
 
 /// Reads `iterations.csv`.
 pub fn read_iterations(path: &Path) -> Result<Vec<IterationRow>> {
-    Ok(read_rows(path, IterationRow::parse)?.1)
+    Ok(read_iterations_and_header(path)?.1)
+}
+
+/// Reads `iterations.csv` and its header (its layout: [`CsvSink::create_in_layout`]).
+pub fn read_iterations_and_header(path: &Path) -> Result<(Vec<String>, Vec<IterationRow>)> {
+    read_rows(path, IterationRow::parse)
 }
 
 /// Reads `teacher.csv`.
@@ -435,6 +472,32 @@ pub struct CsvSink {
     encoder: csv::Writer<SharedBuf>,
     encoded: SharedBuf,
     file: AppendFile,
+    /// For a file in an older layout ([`file_layout`]): the indices of today's fields that it
+    /// has, in its order; `None` when it has today's columns.
+    keep: Option<Vec<usize>>,
+}
+
+/// Columns that `iterations.csv` files written before them lack. Such a file is read with
+/// `NaN` in them, and resumed and re-costed in its own columns, so that a run directory never
+/// mixes two layouts and a re-costed copy of a committed run has that run's columns.
+const ITER_LATER: [&str; 4] = ["old_approx_kl", "grad_norm", "epochs", "reward_std"];
+
+/// The columns rows are written in to a file whose header line is `first`, given today's
+/// `columns`: `None` when they match exactly, the indices of the older layout's columns (today's
+/// without [`ITER_LATER`]) when they match that; an error otherwise.
+fn file_layout(first: &str, columns: &[String]) -> Result<Option<Vec<usize>>> {
+    let first = first.trim_end_matches('\n');
+    if first == columns.join(",") {
+        return Ok(None);
+    }
+    let older: Vec<usize> = (0..columns.len())
+        .filter(|&i| !ITER_LATER.contains(&columns[i].as_str()))
+        .collect();
+    let older_header: Vec<&str> = older.iter().map(|&i| columns[i].as_str()).collect();
+    if older.len() < columns.len() && first == older_header.join(",") {
+        return Ok(Some(older));
+    }
+    bail!("has an unexpected header")
 }
 
 /// The bytes the encoder wrote, shared with it (the csv writer owns its output and lends it
@@ -476,13 +539,22 @@ fn take_encoded(encoder: &mut csv::Writer<SharedBuf>, out: &SharedBuf) -> Result
 impl CsvSink {
     /// Creates the file with its header (replacing any old one), durably.
     pub fn create(path: &Path, header: &[String]) -> Result<Self> {
+        Self::create_in_layout(path, header, header)
+    }
+
+    /// [`CsvSink::create`] in the layout of an existing file whose header is `layout`: today's
+    /// `columns`, or an older layout of them ([`file_layout`]); what a re-costed copy is written in.
+    pub fn create_in_layout(path: &Path, columns: &[String], layout: &[String]) -> Result<Self> {
+        let keep = file_layout(&layout.join(","), columns)
+            .with_context(|| format!("while creating {}", path.display()))?;
         let (mut encoder, encoded) = row_encoder();
-        encoder.write_record(header)?;
+        encoder.write_record(layout)?;
         let first = take_encoded(&mut encoder, &encoded)?;
         Ok(CsvSink {
             file: AppendFile::create(path, &first)?,
             encoder,
             encoded,
+            keep,
         })
     }
 
@@ -494,23 +566,35 @@ impl CsvSink {
         let text = std::fs::read(path)
             .with_context(|| format!("while reading {} to resume", path.display()))?;
         let text = String::from_utf8_lossy(&text);
-        let kept = rows_through(&text, header, keep_through)
+        let first = text.split_inclusive('\n').next().unwrap_or_default();
+        let keep = file_layout(first, header)
+            .map_err(|e| anyhow!("{} {e}; cannot resume into it", path.display()))?;
+        let n_fields = keep.as_ref().map_or(header.len(), Vec::len);
+        let kept = rows_through(&text, n_fields, keep_through)
             .map_err(|e| anyhow!("{} {e}; cannot resume into it", path.display()))?;
         write_atomic(path, kept.as_bytes())?;
         let (mut encoder, encoded) = row_encoder();
         // The field count the encoder checks rows against comes from the first record it
         // encodes: the header (already in the file).
-        encoder.write_record(header)?;
+        encoder.write_record(first.trim_end_matches('\n').split(','))?;
         take_encoded(&mut encoder, &encoded)?;
         Ok(CsvSink {
             file: AppendFile::open(path)?,
             encoder,
             encoded,
+            keep,
         })
     }
 
     fn write(&mut self, row: &impl Serialize) -> Result<()> {
-        self.encoder.serialize(row)?;
+        match &self.keep {
+            None => self.encoder.serialize(row)?,
+            Some(keep) => {
+                let fields = encode_fields(row)?;
+                self.encoder
+                    .write_record(keep.iter().map(|&i| fields.get(i).unwrap_or_default()))?
+            }
+        }
         let bytes = take_encoded(&mut self.encoder, &self.encoded)?;
         self.file.append(&bytes)
     }
@@ -533,18 +617,47 @@ impl CsvSink {
     }
 }
 
-/// The header and the rows of `text` whose iteration is at most `keep_through`, without a torn
-/// last row.
-fn rows_through(text: &str, header: &[String], keep_through: u64) -> Result<String> {
+/// `iterations.csv` text in the older layout (without [`ITER_LATER`]): what a run directory
+/// from before those columns holds, resumed or re-costed, to compare with a fresh run's.
+#[cfg(test)]
+pub(crate) fn without_later_columns(text: &str) -> String {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(text.as_bytes());
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    let keep: Vec<usize> = (0..rows.first().map_or(0, csv::StringRecord::len))
+        .filter(|&i| !ITER_LATER.contains(&&rows[0][i]))
+        .collect();
+    let mut out = csv::Writer::from_writer(Vec::new());
+    for r in &rows {
+        out.write_record(keep.iter().map(|&i| &r[i])).unwrap();
+    }
+    String::from_utf8(out.into_inner().unwrap()).unwrap()
+}
+
+/// A row's fields as its `Serialize` derive writes them (the file's float format).
+fn encode_fields(row: &impl Serialize) -> Result<csv::StringRecord> {
+    let (mut encoder, encoded) = row_encoder();
+    encoder.serialize(row)?;
+    let bytes = take_encoded(&mut encoder, &encoded)?;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(bytes.as_slice());
+    Ok(reader
+        .records()
+        .next()
+        .context("a row encodes to nothing")??)
+}
+
+/// The header and the rows of `text` (a file of `n_fields` columns, its header checked) whose
+/// iteration is at most `keep_through`, without a torn last row.
+fn rows_through(text: &str, n_fields: usize, keep_through: u64) -> Result<String> {
     let mut lines = text.split_inclusive('\n');
     let first = lines.next().unwrap_or_default();
-    if first.trim_end_matches('\n') != header.join(",") {
-        bail!("has an unexpected header");
-    }
     let mut kept = String::from(first);
     let rows: Vec<&str> = lines.collect();
     for (k, line) in rows.iter().enumerate() {
-        match row_iteration(line, header.len()) {
+        match row_iteration(line, n_fields) {
             Some(i) if i <= keep_through => kept.push_str(line),
             Some(_) => {}
             // The append a kill or a power loss interrupted (or one past the checkpoint).
@@ -819,6 +932,52 @@ pub(crate) mod tests {
             .err()
             .unwrap();
         assert!(err.to_string().contains("unexpected header"));
+    }
+
+    #[test]
+    fn a_file_without_the_later_columns_is_read_resumed_and_copied_in_its_own_layout() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("iterations.csv");
+        let today = iteration_columns(2);
+        let older: Vec<String> = today
+            .iter()
+            .filter(|c| !ITER_LATER.contains(&c.as_str()))
+            .cloned()
+            .collect();
+        assert_eq!(older.len() + ITER_LATER.len(), today.len());
+        let row = |i| IterationRow {
+            update: UpdateMetrics {
+                grad_norm: 0.5,
+                ..iter_row(i, 1, 2).update
+            },
+            ..iter_row(i, 1, 2)
+        };
+        let mut sink = CsvSink::create_in_layout(&p, &today, &older).unwrap();
+        sink.write_iteration(&row(1)).unwrap();
+        drop(sink);
+        let mut sink = CsvSink::resume(&p, &today, 1).unwrap();
+        sink.write_iteration(&row(2)).unwrap();
+        drop(sink);
+        let text = std::fs::read_to_string(&p).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], older.join(","));
+        assert!(lines[1..]
+            .iter()
+            .all(|l| l.split(',').count() == older.len()));
+        let (header, rows) = read_iterations_and_header(&p).unwrap();
+        assert_eq!(header, older);
+        assert_eq!(rows.len(), 2);
+        assert!(rows[1].update.grad_norm.is_nan() && rows[1].update.epochs.is_nan());
+        assert_eq!(rows[1].update.policy_loss, -0.01);
+        assert_eq!(rows[1].q, vec![0.25; 2]);
+        // Today's layout keeps them.
+        let q = dir.path().join("today.csv");
+        let mut sink = CsvSink::create(&q, &today).unwrap();
+        sink.write_iteration(&row(1)).unwrap();
+        drop(sink);
+        assert_eq!(read_iterations(&q).unwrap()[0].update.grad_norm, 0.5);
+        let shuffled = [&older[1..], &older[..1]].concat();
+        assert!(CsvSink::create_in_layout(&q, &today, &shuffled).is_err());
     }
 
     #[test]

@@ -20,8 +20,8 @@ use ficl_core::TaskId;
 use crate::clock::Clock;
 use crate::config::{ExperimentConfig, Schedule, TeacherCost};
 use crate::metrics::{
-    eval_columns, iteration_columns, read_evals, read_iterations, read_teacher, teacher_columns,
-    CsvSink,
+    eval_columns, iteration_columns, read_evals, read_iterations_and_header, read_teacher,
+    teacher_columns, CsvSink,
 };
 use crate::run_dir::{
     write_atomic, RunDir, GENERALISATION_FILE, HELDOUT_FILE, TRAJECTORIES_FILE, VISION_FILE,
@@ -44,7 +44,8 @@ pub fn recost(run: &Path, target: &ExperimentConfig, out: &Path) -> Result<PathB
     };
     let clock = Clock::modelled(&table, &curriculum)?;
 
-    let mut iterations = read_iterations(&dir.iterations())?;
+    // A run written before some columns existed is re-costed in its own columns.
+    let (layout, mut iterations) = read_iterations_and_header(&dir.iterations())?;
     let (mut cum_sample_s, mut cum_update_s) = (0.0, 0.0);
     for r in &mut iterations {
         r.sample_s = match r.task {
@@ -92,7 +93,7 @@ pub fn recost(run: &Path, target: &ExperimentConfig, out: &Path) -> Result<PathB
     let text = toml::to_string(target).context("while serialising the re-costed config")?;
     write_atomic(&new.config(), text.as_bytes())?;
     let n = curriculum.len();
-    let mut sink = CsvSink::create(&new.iterations(), &iteration_columns(n))?;
+    let mut sink = CsvSink::create_in_layout(&new.iterations(), &iteration_columns(n), &layout)?;
     for r in &iterations {
         sink.write_iteration(r)?;
     }

@@ -12,8 +12,9 @@
 //!
 //! The same rows also go to TensorBoard event files in the run directory, on the env-step
 //! axis, with CleanRL's names: `charts/episodic_return`, `charts/episodic_length`,
-//! `charts/SPS`, `charts/learning_rate`, `losses/{value_loss, policy_loss, entropy, approx_kl,
-//! clipfrac, explained_variance}`, plus `eval/{mean_return, mean_frac_tmax, success_rate}` and
+//! `charts/SPS`, `charts/learning_rate`, `losses/{value_loss, policy_loss, entropy,
+//! old_approx_kl, approx_kl, clipfrac, explained_variance}`; the agent's other metrics as
+//! `losses/grad_norm`, `charts/epochs` and `charts/reward_std`; plus `eval/{mean_return, mean_frac_tmax, success_rate}` and
 //! `teacher/p_<task>`, `teacher/q_<task>` (task as `difficulty_fidelity`). A resumed run opens a
 //! new event file; TensorBoard reads them all.
 
@@ -167,9 +168,13 @@ impl RunLogs {
             ("losses/value_loss", u.value_loss),
             ("losses/policy_loss", u.policy_loss),
             ("losses/entropy", u.entropy),
+            ("losses/old_approx_kl", u.old_approx_kl),
             ("losses/approx_kl", u.approx_kl),
             ("losses/clipfrac", u.clipfrac),
             ("losses/explained_variance", u.explained_variance),
+            ("losses/grad_norm", u.grad_norm),
+            ("charts/epochs", u.epochs),
+            ("charts/reward_std", u.reward_std),
         ];
         if row.episodes > 0 {
             scalars.push(("charts/episodic_return", row.mean_return));
