@@ -10,8 +10,8 @@
 //!   environment starts it. Episodes run on across rollouts; each rollout ends with a cut that
 //!   bootstraps from the current observation.
 //!
-//! Both hand every step to the student and return a [`Rollout`]: the finished episodes and, per
-//! task, the steps and environment seconds spent on it, from which [`Rollout::task_costs`] gives
+//! Both hand every step to the student and return a [`Collected`]: the finished episodes and, per
+//! task, the steps and environment seconds spent on it, from which [`Collected::task_costs`] gives
 //! each task its own sampling cost. [`evaluate`] runs deterministic episodes of one task on fresh
 //! environments. Each returns `None` when the stop flag is raised.
 
@@ -30,7 +30,7 @@ use crate::student::{StepRecord, Student};
 
 /// What one collect phase gathered.
 #[derive(Clone, Debug, Default)]
-pub struct Rollout {
+pub struct Collected {
     /// Environment steps collected (= samples stored by the student).
     pub steps: u64,
     /// Episodes that finished, in the order they ended (step, then environment index).
@@ -45,12 +45,12 @@ pub struct Rollout {
     pub env_wall_s: f64,
 }
 
-impl Rollout {
-    fn new(n_tasks: usize) -> Rollout {
-        Rollout {
+impl Collected {
+    fn new(n_tasks: usize) -> Collected {
+        Collected {
             task_steps: vec![0; n_tasks],
             task_env_s: vec![0.0; n_tasks],
-            ..Rollout::default()
+            ..Collected::default()
         }
     }
 
@@ -100,25 +100,25 @@ pub fn collect_whole_episodes<E: Env>(
     env_seed: u64,
     n_tasks: usize,
     stop: &AtomicBool,
-) -> Result<Option<Rollout>> {
+) -> Result<Option<Collected>> {
     let t0 = Instant::now();
-    let mut batch = Batch::new(vec);
-    let mut rollout = Rollout::new(n_tasks);
+    let mut inputs = PolicyInputs::new(vec);
+    let mut rollout = Collected::new(n_tasks);
     vec.set_auto_reset(AutoReset::On);
     vec.reseed(env_seed);
     vec.reset_all(task)?;
-    while batch.gather(vec) {
+    while inputs.gather(vec) {
         if stop.load(Ordering::Relaxed) {
             return Ok(None);
         }
-        let k = batch.idx.len() as u64;
+        let k = inputs.idx.len() as u64;
         if rollout.steps + k >= min_steps {
             vec.set_auto_reset(AutoReset::Off);
         }
-        let act = student.act(&batch.vectors, &batch.images, batch.idx.len(), false)?;
-        batch.scatter(&act.actions, vec.action_len());
-        vec.step(&batch.actions)?;
-        batch.record(vec, &act, student)?;
+        let act = student.act(&inputs.vectors, &inputs.images, inputs.idx.len(), false)?;
+        inputs.scatter(&act.actions, vec.action_len());
+        vec.step(&inputs.actions)?;
+        inputs.record(vec, &act, student)?;
         rollout.steps += k;
     }
     cut_all(vec, student)?;
@@ -143,10 +143,10 @@ pub fn collect_steps<E: Env>(
     steps: u64,
     env_seed: u64,
     stop: &AtomicBool,
-) -> Result<Option<Rollout>> {
+) -> Result<Option<Collected>> {
     let t0 = Instant::now();
-    let mut batch = Batch::new(vec);
-    let mut rollout = Rollout::new(teacher.n_tasks());
+    let mut inputs = PolicyInputs::new(vec);
+    let mut rollout = Collected::new(teacher.n_tasks());
     vec.set_auto_reset(AutoReset::Off);
     vec.set_timing(true);
     vec.reseed(env_seed);
@@ -160,18 +160,18 @@ pub fn collect_steps<E: Env>(
         if stop.load(Ordering::Relaxed) {
             return Ok(None);
         }
-        batch.gather(vec);
-        let act = student.act(&batch.vectors, &batch.images, batch.idx.len(), false)?;
-        batch.scatter(&act.actions, vec.action_len());
+        inputs.gather(vec);
+        let act = student.act(&inputs.vectors, &inputs.images, inputs.idx.len(), false)?;
+        inputs.scatter(&act.actions, vec.action_len());
         let t = Instant::now();
-        vec.step(&batch.actions)?;
+        vec.step(&inputs.actions)?;
         rollout.env_wall_s += t.elapsed().as_secs_f64();
         for e in 0..vec.len() {
             let task = vec.env_task(e).0;
             rollout.task_steps[task] += 1;
             rollout.task_env_s[task] += vec.env_seconds()[e];
         }
-        batch.record(vec, &act, student)?;
+        inputs.record(vec, &act, student)?;
         rollout.steps += vec.len() as u64;
         // Phase two: the finished environments start their next episodes.
         starts.clear();
@@ -192,7 +192,7 @@ pub fn collect_steps<E: Env>(
 fn reset_timed<E: Env>(
     vec: &mut VecEnv<E>,
     starts: &[(usize, TaskId)],
-    rollout: &mut Rollout,
+    rollout: &mut Collected,
 ) -> Result<()> {
     if starts.is_empty() {
         return Ok(());
@@ -306,26 +306,26 @@ pub fn evaluate_watched<E: Env>(
     let mut vec = VecEnv::new(make_envs(n)?, threads, seed)?;
     vec.set_auto_reset(AutoReset::Off);
     let mut collected: Vec<EpisodeStats> = Vec::with_capacity(episodes);
-    let mut batch = Batch::new(&vec);
+    let mut inputs = PolicyInputs::new(&vec);
     let mut moved = vec![true; vec.len()];
     let mut round = 0;
     while collected.len() < episodes {
         vec.reset_all(task).context("evaluation")?;
         moved.fill(true);
         watch(round, &vec, &moved);
-        while batch.gather(&vec) {
+        while inputs.gather(&vec) {
             if stop.load(Ordering::Relaxed) {
                 return Ok(None);
             }
             if let Some(rgb) = blank_camera {
-                for px in batch.images.chunks_exact_mut(3) {
+                for px in inputs.images.chunks_exact_mut(3) {
                     px.copy_from_slice(&rgb);
                 }
             }
-            let act = student.act(&batch.vectors, &batch.images, batch.idx.len(), true)?;
-            batch.scatter(&act.actions, vec.action_len());
+            let act = student.act(&inputs.vectors, &inputs.images, inputs.idx.len(), true)?;
+            inputs.scatter(&act.actions, vec.action_len());
             moved.copy_from_slice(vec.active());
-            vec.step(&batch.actions).context("evaluation")?;
+            vec.step(&inputs.actions).context("evaluation")?;
             watch(round, &vec, &moved);
         }
         round += 1;
@@ -338,7 +338,7 @@ pub fn evaluate_watched<E: Env>(
 }
 
 /// The observations of the environments still running, packed for the policy.
-struct Batch {
+struct PolicyInputs {
     idx: Vec<usize>,
     vectors: Vec<f32>,
     images: Vec<u8>,
@@ -348,10 +348,10 @@ struct Batch {
     il: usize,
 }
 
-impl Batch {
-    fn new<E: Env>(vec: &VecEnv<E>) -> Batch {
+impl PolicyInputs {
+    fn new<E: Env>(vec: &VecEnv<E>) -> PolicyInputs {
         let spec = vec.obs_spec();
-        Batch {
+        PolicyInputs {
             idx: Vec::with_capacity(vec.len()),
             vectors: Vec::new(),
             images: Vec::new(),
@@ -454,7 +454,7 @@ mod tests {
     fn measured_task_costs_add_up_to_the_wall_time() {
         // 300 steps: task 0 took 100 steps and 0.3 env-seconds, task 2 200 steps and 0.1.
         // Inside the VecEnv 0.8 s of wall time, 0.4 s outside (inference), 1.2 s in all.
-        let r = Rollout {
+        let r = Collected {
             steps: 300,
             episodes: Vec::new(),
             task_steps: vec![100, 0, 200],

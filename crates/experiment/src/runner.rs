@@ -13,7 +13,7 @@
 //! 2. **update**: the student learns from the iteration's steps (`update_s`);
 //! 3. **observe**: the teacher sees one `Outcome { task, i, mean return, cost per step }` per
 //!    task that finished episodes — the iteration's task, or with the episode schedule every task
-//!    with finished episodes, each with its own cost (`Rollout::task_costs`; with
+//!    with finished episodes, each with its own cost (`Collected::task_costs`; with
 //!    `run.teacher_cost = "sampling_and_update"` plus the update seconds per sample) — and each
 //!    observation becomes a row of `teacher.csv`;
 //! 4. **log**: a row of `iterations.csv`;
@@ -63,7 +63,7 @@ use crate::config::{ExperimentConfig, Schedule, Spent, TeacherCost};
 use crate::machine::Machine;
 use crate::metrics::{EvalRow, IterationRow, TeacherRow};
 use crate::rollout::{
-    collect_steps, collect_whole_episodes, evaluate, EvalPlan, EvalStats, Rollout,
+    collect_steps, collect_whole_episodes, evaluate, Collected, EvalPlan, EvalStats,
 };
 use crate::run_logs::RunLogs;
 use crate::student::Student;
@@ -370,7 +370,7 @@ impl<'a, E: Env> OuterLoop<'a, E> {
     fn observe(
         &self,
         i: u64,
-        rollout: &Rollout,
+        rollout: &Collected,
         task: Option<TaskId>,
         cost: IterationCost,
         teacher: &mut dyn Teacher,
@@ -414,7 +414,7 @@ impl<'a, E: Env> OuterLoop<'a, E> {
     fn log_iteration(
         &mut self,
         i: u64,
-        rollout: &Rollout,
+        rollout: &Collected,
         task: Option<TaskId>,
         cost: IterationCost,
         update: crate::metrics::UpdateMetrics,
@@ -461,7 +461,7 @@ impl<'a, E: Env> OuterLoop<'a, E> {
         i: u64,
         teacher: &mut dyn Teacher,
         student: &mut dyn Student,
-    ) -> Result<Option<(Rollout, Option<TaskId>)>> {
+    ) -> Result<Option<(Collected, Option<TaskId>)>> {
         let config = self.config;
         let rc = &config.run;
         let env_seed = train_env_seed(rc.seed, i);
@@ -637,7 +637,7 @@ fn outcome_of(
 /// the mean return of those episodes and the task's own cost per step (plus `update_share`).
 fn per_task_outcomes(
     iteration: u64,
-    rollout: &Rollout,
+    rollout: &Collected,
     clock: &Clock,
     update_share: f64,
 ) -> Vec<(Outcome, u64)> {
