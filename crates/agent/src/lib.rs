@@ -46,7 +46,12 @@
 //!   `shard`s on the rayon pool — each shard's forward and backward of `loss` (the clipped
 //!   losses as a pure function of tensors) — and clips and sums gradients with `grads`.
 //! - [`checkpoint`]: to/from bytes.
+//! - [`error`]: `AgentError`, the crate's one error type.
 //! - [`bench`]: timings for `ficl bench agent`.
+//! - Tests only: `ppo_golden` (one fixed-seed update pinned to golden metrics and a parameter
+//!   checksum), `backend_checks` (the burn-flex ops `vendor/burn-flex.patch` changes, against
+//!   plain references), `wgpu_checks` (the wgpu backend against flex, skipped without a Vulkan
+//!   device).
 
 pub mod agent;
 mod backend_checks;

@@ -61,6 +61,9 @@
 //! - [`stats`], [`report`], [`plots`], [`machine`]: intervals, threshold crossings and areas;
 //!   `report.md` (headline: cost to declared thresholds and area at equal cost; the held-out
 //!   and references sections); PNG figures; the machine stamp every figure carries.
+//! - Tests only: `test_support` (a 1-D toy environment and a tiny student, so the loop's
+//!   bookkeeping is tested without a network) and `fuzz` (property-based fuzzing of the configs,
+//!   CSV files and checkpoint bytes a run reads).
 
 pub mod checkpoint;
 pub mod clock;

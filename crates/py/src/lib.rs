@@ -9,6 +9,11 @@
 //! - [`teacher::Teacher`]: any ficl-core teacher, built from the same `[curriculum]` and
 //!   `[teacher]` tables as `ficl teacher replay`.
 //! - [`tensorboard::SummaryWriter`]: ficl-tensorboard's event-file writer.
+//! - [`config`]: the config tables Python passes (TOML text or a dict's JSON) into the crates'
+//!   config structs.
+//!
+//! `python/ficl/_ficl.pyi` holds this module's type stubs (checked against it by
+//! `python/tests/test_stubs.py`).
 //!
 //! Bad input (shapes, dtypes, non-finite actions, unknown names, out-of-range sizes) is checked
 //! here, before anything is stepped, and raised as `ValueError`/`TypeError` with the field named:

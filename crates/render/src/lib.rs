@@ -28,6 +28,15 @@
 //! ray's clipping to the primitives' height range, draw distance, and reduced internal
 //! resolution at low fidelity. Rendering allocates nothing after the first frame of a given
 //! size (the shadow map: after the first frame of a scene). `ficl bench render` measures it.
+//!
+//! Modules, in the order a frame uses them: [`math`] (the `f32` 3-vector), [`primitive`] (the
+//! shapes, materials and their ray intersections), [`scene`] (sky, ground, sun and the
+//! primitives on a 2D grid, traversed by DDA), [`pinhole`] (the camera), [`profile`] (the
+//! quality knobs of a fidelity level), [`render`] (the `Renderer`: rays per internal pixel,
+//! shading, resizing into the caller's buffer); behind it `view` (the per-frame index for
+//! primary rays), `sun` (the sun's-eye index for shadow rays) and `shadow` (the lazily filled
+//! ground shadow map); `test_scenes` (tests only: random cluttered scenes the fast paths are
+//! checked against plain grid traces on).
 
 pub mod math;
 pub mod pinhole;
