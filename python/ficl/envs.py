@@ -62,20 +62,29 @@ def _image_hw(image_size: object) -> tuple[int, int]:
     else:
         raise TypeError(f"image_size must be an int or a (height, width) pair (got {image_size!r})")
     for v in hw:
-        if not 1 <= v <= _ficl.MAX_IMAGE_SIZE:
-            raise ValueError(
-                f"image_size must be in 1..{_ficl.MAX_IMAGE_SIZE} pixels per side (got {image_size!r})"
-            )
+        _check_unsigned("image_size", v)
     return hw
 
 
-def _check_int(name: str, value: object, low: int, high: Optional[int] = None) -> int:
+def _check_unsigned(name: str, value: int) -> int:
+    """That ``value`` fits the Rust side's unsigned integer, so that it reaches Rust's own range
+    check (which names the allowed range) instead of failing PyO3's conversion."""
+    if not 0 <= value < 2**64:
+        raise ValueError(f"{name} must be a non-negative int (got {value})")
+    return value
+
+
+def _check_int(name: str, value: object, low: Optional[int] = None, high: Optional[int] = None) -> int:
+    """``value`` as an int (``TypeError`` otherwise). ``low``/``high`` only for ranges that no
+    Rust code checks; a range Rust checks is left to it, so its message is the only one."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{name} must be an int (got {value!r})")
     value = int(value)
+    if low is None:
+        return _check_unsigned(name, value)
     if value < low or (high is not None and value > high):
-        bound = f"{low}..{high}" if high is not None else f">= {low}"
-        raise ValueError(f"{name} must be {bound} (got {value})")
+        bound = f"{low}..={high}" if high is not None else f">= {low}"
+        raise ValueError(f"{name} must be in {bound} (got {value})")
     return value
 
 
@@ -95,7 +104,8 @@ def _check_seed(seed: object) -> Optional[int]:
 def check_actions(actions: object, num_envs: Optional[int]) -> np.ndarray:
     """``actions`` as a C-contiguous float32 ``(num_envs, 5)`` array (``num_envs=None``: one
     action of shape ``(5,)``, returned as ``(1, 5)``), or a clear exception: ``TypeError`` for a
-    non-floating dtype, ``ValueError`` for a wrong shape or a NaN/inf."""
+    non-floating dtype, ``ValueError`` for a wrong shape. A NaN/inf is left to the Rust core,
+    which refuses it before anything is stepped (``actions[env, component] is not finite``)."""
     a = np.asarray(actions)
     name = "action" if num_envs is None else "actions"
     if a.dtype.kind != "f":
@@ -103,12 +113,7 @@ def check_actions(actions: object, num_envs: Optional[int]) -> np.ndarray:
     want = (ACTION_LEN,) if num_envs is None else (num_envs, ACTION_LEN)
     if a.shape != want:
         raise ValueError(f"{name} must have shape {want}, got {a.shape}")
-    a = np.ascontiguousarray(a.reshape(-1, ACTION_LEN), dtype=np.float32)
-    if not np.isfinite(a).all():
-        env, comp = np.argwhere(~np.isfinite(a))[0]
-        where = f"[{comp}]" if num_envs is None else f"[{env}, {comp}]"
-        raise ValueError(f"{name}{where} is not finite (got {a[env, comp]}); nothing was stepped")
-    return a
+    return np.ascontiguousarray(a.reshape(-1, ACTION_LEN), dtype=np.float32)
 
 
 def observation_space(height: int, width: int) -> spaces.Dict:
@@ -164,7 +169,7 @@ class DroneVectorEnv(VectorEnv):
 
     def set_task(self, env_index: int, task: TaskSpec) -> None:
         """Sub-environment ``env_index`` starts episodes of ``task`` from its next reset on."""
-        i = _check_int("env_index", env_index, 0, self.num_envs - 1)
+        i = _check_int("env_index", env_index)
         self._core.set_task(i, self.tasks.id(task))
 
     def next_tasks(self) -> list[int]:
@@ -264,7 +269,7 @@ class DroneVectorEnv(VectorEnv):
 
 
 def _make_core(num_envs, image_size, seed, threads, config, autoreset):
-    num_envs = _check_int("num_envs", num_envs, 1, _ficl.MAX_ENVS)
+    num_envs = _check_int("num_envs", num_envs)
     h, w = _image_hw(image_size)
     seed = _check_seed(seed)
     threads = _check_int("threads", threads, 0, 1024)

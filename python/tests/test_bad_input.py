@@ -26,7 +26,7 @@ def test_wrong_action_shape_dtype_and_non_finite_values(small_vec):
         env.step([[None] * 5] * 4)
     bad = np.zeros((4, 5), np.float32)
     bad[2, 3] = np.nan
-    with pytest.raises(ValueError, match=r"actions\[2, 3\] is not finite \(got nan\); nothing was stepped"):
+    with pytest.raises(ValueError, match=r"actions\[2, 3\] is not finite \(got NaN\); nothing was stepped"):
         env.step(bad)
     bad[2, 3] = np.inf
     with pytest.raises(ValueError, match="not finite"):
@@ -42,7 +42,7 @@ def test_single_env_action_checks():
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"action must have shape \(5,\), got \(1, 5\)"):
         env.step(np.zeros((1, 5), np.float32))
-    with pytest.raises(ValueError, match=r"action\[0\] is not finite"):
+    with pytest.raises(ValueError, match=r"actions\[0, 0\] is not finite"):
         env.step(np.array([np.nan, 0, 0, 0, 0], np.float32))
 
 
@@ -54,7 +54,7 @@ def test_unknown_difficulty_or_fidelity():
     env = make_small(num_envs=2)
     with pytest.raises(ValueError, match="task id 9 is out of range"):
         env.set_task(0, 9)
-    with pytest.raises(ValueError, match="env_index must be 0..1"):
+    with pytest.raises(ValueError, match=r"env_index 2 is out of range \(num_envs is 2\)"):
         env.set_task(2, 0)
     with pytest.raises(TypeError, match="a task must be"):
         env.set_task(0, 1.5)
@@ -64,15 +64,19 @@ def test_unknown_difficulty_or_fidelity():
 
 
 def test_image_size_and_other_sizes_out_of_range():
-    for size in (0, -3, 4097, (64, 0)):
-        with pytest.raises(ValueError, match="image_size must be in 1..4096"):
+    # Ranges are checked once, by the Rust core (its message names them); Python only makes sure
+    # the value is an int that reaches it.
+    for size in (0, 4097, (64, 0)):
+        with pytest.raises(ValueError, match="image_size must be in 1..=4096 pixels per side"):
             ficl.make_vec(num_envs=1, image_size=size)
+    with pytest.raises(ValueError, match=r"image_size must be a non-negative int \(got -3\)"):
+        ficl.make_vec(num_envs=1, image_size=-3)
     for size in ("64", 64.0, (64,), True):
         with pytest.raises(TypeError, match="image_size must be an int or a"):
             ficl.make_vec(num_envs=1, image_size=size)
     with pytest.raises(ValueError, match=r"512 images of 2048×2048 take 6.0 GiB per batch"):
         ficl.make_vec(num_envs=512, image_size=2048)
-    with pytest.raises(ValueError, match="num_envs must be 1..4096"):
+    with pytest.raises(ValueError, match=r"num_envs must be in 1..=4096 \(got 0\)"):
         ficl.make_vec(num_envs=0, image_size=16)
     with pytest.raises(TypeError, match="seed must be an int or None"):
         make_small().reset(seed=[1, 2, 3, 4])
