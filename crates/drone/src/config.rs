@@ -337,8 +337,10 @@ mod tests {
         let mut c = DroneConfig::default();
         c.difficulties[2].name = "near".into();
         assert!(c.validate().unwrap_err().to_string().contains("unique"));
-        let mut c = DroneConfig::default();
-        c.decision_interval = 0;
+        let c = DroneConfig {
+            decision_interval: 0,
+            ..DroneConfig::default()
+        };
         assert!(c
             .validate()
             .unwrap_err()

@@ -638,8 +638,10 @@ mod tests {
     }
 
     fn env_with_interval(k: u32) -> DroneEnv {
-        let mut c = DroneConfig::default();
-        c.decision_interval = k;
+        let c = DroneConfig {
+            decision_interval: k,
+            ..DroneConfig::default()
+        };
         DroneEnv::new(&c, &tasks()).unwrap()
     }
 
@@ -679,8 +681,8 @@ mod tests {
         let (mut va, mut vb) = ([0.0f32; OBS_LEN], [0.0f32; OBS_LEN]);
         for _ in 0..3 {
             let p = a.sample_episode(TaskId(2), &mut rng).unwrap();
-            a.reset_with(TaskId(2), p, &mut va, &mut []);
-            b.reset_with(TaskId(2), p, &mut vb, &mut []);
+            a.reset_with(TaskId(2), p, &mut va, &mut []).unwrap();
+            b.reset_with(TaskId(2), p, &mut vb, &mut []).unwrap();
             for t in 0.. {
                 let s = a.step(&wobble(t), &mut va, &mut []).unwrap();
                 let (reward, terminated, truncated) = one_physics_step(&mut b, &wobble(t));
@@ -703,7 +705,9 @@ mod tests {
         fn size(&self) -> (usize, usize) {
             (2, 2)
         }
-        fn reset(&mut self, _: u64, _: [f32; 3], _: usize) {}
+        fn reset(&mut self, _: u64, _: [f32; 3], _: usize) -> Result<(), EnvError> {
+            Ok(())
+        }
         fn render(&mut self, _: [f32; 3], _: f32, _: f32, out: &mut [u8]) {
             self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             out.fill(7);
@@ -714,15 +718,20 @@ mod tests {
     fn a_decision_of_k_steps_sums_their_rewards_and_renders_once() {
         use std::sync::atomic::{AtomicUsize, Ordering};
         let frames = std::sync::Arc::new(AtomicUsize::new(0));
-        let mut c = DroneConfig::default();
-        c.decision_interval = 3;
+        let c = DroneConfig {
+            decision_interval: 3,
+            ..DroneConfig::default()
+        };
         let camera = Box::new(CountingCamera(frames.clone()));
         let mut coarse = DroneEnv::with_camera(&c, &tasks(), camera).unwrap();
         let mut fine = env_with_interval(1);
         let params = fixed([45.0, 0.0, 0.0], [2.0, -1.0, 0.5]);
         let (mut vc, mut vf, mut img) = ([0.0f32; OBS_LEN], [0.0f32; OBS_LEN], [0u8; 12]);
-        coarse.reset_with(TaskId(0), params, &mut vc, &mut img);
-        fine.reset_with(TaskId(0), params, &mut vf, &mut []);
+        coarse
+            .reset_with(TaskId(0), params, &mut vc, &mut img)
+            .unwrap();
+        fine.reset_with(TaskId(0), params, &mut vf, &mut [])
+            .unwrap();
         assert_eq!(
             frames.load(Ordering::Relaxed),
             1,
@@ -786,7 +795,8 @@ mod tests {
                 fixed([45.0, 0.0, 0.0], [0.0; 3]),
                 &mut v,
                 &mut [],
-            );
+            )
+            .unwrap();
             assert_eq!(e.time_limit(), 288u32.div_ceil(k), "k = {k}");
             let mut decisions = 0;
             loop {
