@@ -23,17 +23,24 @@ pub trait Camera: Send {
 /// Builds the camera of environment `index` (so each environment can own its own scene).
 pub type CameraFactory<'a> = dyn Fn(usize) -> Box<dyn Camera> + 'a;
 
-/// A camera that sees nothing: every image is all zeros. The stand-in until the renderer lands,
-/// and a cheap way to exercise image-shaped pipelines in tests.
+/// A camera that sees nothing: every image is one colour (all zeros from [`BlackCamera::new`]).
+/// A cheap way to exercise image-shaped pipelines in tests, and, in the sky's colour, the
+/// blanked camera a blind-trained student learns with ([`BlackCamera::solid`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BlackCamera {
     height: usize,
     width: usize,
+    rgb: [u8; 3],
 }
 
 impl BlackCamera {
     pub fn new(height: usize, width: usize) -> Self {
-        Self { height, width }
+        Self::solid(height, width, [0; 3])
+    }
+
+    /// Every pixel `rgb`.
+    pub fn solid(height: usize, width: usize, rgb: [u8; 3]) -> Self {
+        Self { height, width, rgb }
     }
 }
 
@@ -42,7 +49,7 @@ impl Camera for BlackCamera {
         (self.height, self.width)
     }
 
-    /// Any fidelity index: every level is equally black.
+    /// Any fidelity index: every level is the same colour.
     fn reset(
         &mut self,
         _episode_seed: u64,
@@ -54,7 +61,9 @@ impl Camera for BlackCamera {
 
     fn render(&mut self, _position: [f32; 3], _pitch: f32, _yaw: f32, out: &mut [u8]) {
         debug_assert_eq!(out.len(), self.height * self.width * 3);
-        out.fill(0);
+        for px in out.chunks_exact_mut(3) {
+            px.copy_from_slice(&self.rgb);
+        }
     }
 }
 

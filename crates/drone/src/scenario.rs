@@ -25,9 +25,10 @@ use ficl_core::curriculum::{Curriculum, CurriculumConfig};
 use ficl_core::env::ObsSpec;
 use ficl_core::Task;
 
+use crate::camera::{BlackCamera, Camera};
 use crate::config::{ConfigError, DroneConfig};
 use crate::env::{DroneEnv, OBS_LEN};
-use crate::forest_camera::{ForestCamera, RenderConfig};
+use crate::forest_camera::{blank_sky_rgb, ForestCamera, RenderConfig};
 use crate::scene::Worker;
 
 /// Everything needed to build any number of drone environments with cameras for one curriculum.
@@ -37,6 +38,8 @@ pub struct Scenario {
     tasks: Vec<Task>,
     /// Every environment gets a clone of this validated camera (each owns its scene).
     camera: ForestCamera,
+    /// Environments see one sky-coloured image instead ([`Scenario::blanked`]).
+    blank: bool,
 }
 
 impl Scenario {
@@ -56,6 +59,7 @@ impl Scenario {
             drone: drone.clone(),
             tasks,
             camera,
+            blank: false,
         })
     }
 
@@ -66,10 +70,26 @@ impl Scenario {
         self
     }
 
+    /// The same scenario, every image blanked to the sky's colour ([`blank_sky_rgb`], the
+    /// colour of the held-out evaluation's blanked condition) and nothing rendered: what a
+    /// blind-trained control learns from.
+    pub fn blanked(mut self) -> Self {
+        self.blank = true;
+        self
+    }
+
     /// `n` environments with cameras, ready for a `VecEnv`.
     pub fn envs(&self, n: usize) -> Result<Vec<DroneEnv>, ConfigError> {
+        let (h, w) = (self.drone.image.height, self.drone.image.width);
         (0..n)
-            .map(|_| DroneEnv::with_camera(&self.drone, &self.tasks, Box::new(self.camera.clone())))
+            .map(|_| {
+                let camera: Box<dyn Camera> = if self.blank {
+                    Box::new(BlackCamera::solid(h, w, blank_sky_rgb()))
+                } else {
+                    Box::new(self.camera.clone())
+                };
+                DroneEnv::with_camera(&self.drone, &self.tasks, camera)
+            })
             .collect()
     }
 
@@ -210,5 +230,36 @@ mod tests {
             assert_eq!(envs[1].obs_spec().image, Some((8, 12)));
             assert!(im.iter().any(|&b| b != 0), "task {} drew nothing", t.id);
         }
+    }
+
+    #[test]
+    fn a_blanked_scenario_shows_only_the_sky_colour_on_the_same_episodes() {
+        let drone = small();
+        let curriculum = full_curriculum(&drone, &RenderConfig::default()).unwrap();
+        let scenario = Scenario::new(&drone, &RenderConfig::default(), &curriculum).unwrap();
+        let mut seen = scenario.envs(1).unwrap().remove(0);
+        let mut blind = scenario.clone().blanked().envs(1).unwrap().remove(0);
+        let (mut v, mut vb) = ([0.0f32; OBS_LEN], [0.0f32; OBS_LEN]);
+        let (mut im, mut imb) = (vec![0u8; 8 * 12 * 3], vec![0u8; 8 * 12 * 3]);
+        let task = curriculum.tasks().next().unwrap().id;
+        seen.reset(
+            task,
+            &mut rand::rngs::StdRng::seed_from_u64(3),
+            &mut v,
+            &mut im,
+        )
+        .unwrap();
+        blind
+            .reset(
+                task,
+                &mut rand::rngs::StdRng::seed_from_u64(3),
+                &mut vb,
+                &mut imb,
+            )
+            .unwrap();
+        assert_eq!(seen.episode(), blind.episode(), "the same episode");
+        assert_eq!(v, vb);
+        assert!(imb.chunks_exact(3).all(|px| px == blank_sky_rgb()));
+        assert_ne!(im, imb);
     }
 }

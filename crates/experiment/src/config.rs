@@ -144,6 +144,11 @@ pub struct RunConfig {
     /// removed; `heldout.csv`, issue 21); 0 skips it. Default 100.
     #[serde(default = "default_heldout_episodes")]
     pub heldout_episodes: i64,
+    /// The blind-trained control (SPEC §9.3): training and the periodic evaluations see every
+    /// image blanked to the sky's colour, so the student can only learn from the vector
+    /// observation; the held-out evaluation still plays all three conditions. Default false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub blind_training: bool,
     /// Parallel environments of the VecEnv (also used for evaluation). Default 8.
     #[serde(default = "default_num_envs")]
     pub num_envs: i64,
@@ -444,11 +449,11 @@ impl RunConfig {
             || !self
                 .method
                 .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "-_.=,+".contains(c))
+                .all(|c| c.is_ascii_alphanumeric() || "-_.=+".contains(c))
         {
-            // '.', '=', ',' and '+' for sweep variants' labels (`hf-noncl+gamma=0.995`).
+            // '.', '=' and '+' for sweep variants' labels (`hf-noncl+gamma=0.995`).
             bail!(
-                "run.method must be non-empty and use only letters, digits and - _ . = , + (got {:?})",
+                "run.method must be non-empty and use only letters, digits and - _ . = + (got {:?})",
                 self.method
             );
         }
@@ -704,6 +709,7 @@ mod tests {
             eval_every_env_steps: None,
             eval_episodes: 10,
             heldout_episodes: 100,
+            blind_training: false,
             num_envs: 8,
             schedule: Schedule::Iteration,
             min_steps_per_iteration: None,

@@ -35,11 +35,26 @@ pub fn env_factory_with(
     let scenario = Scenario::new(&config.drone, &config.render, curriculum)
         .context("while building the drone scenario")?
         .with_worker(worker);
-    Ok(Box::new(move |n| {
+    Ok(factory_of(scenario))
+}
+
+/// [`env_factory`] whose every image is the sky's colour (`run.blind_training`).
+pub fn blind_env_factory(
+    config: &ExperimentConfig,
+    curriculum: &Curriculum,
+) -> Result<EnvFactory<DroneEnv>> {
+    let scenario = Scenario::new(&config.drone, &config.render, curriculum)
+        .context("while building the drone scenario")?
+        .blanked();
+    Ok(factory_of(scenario))
+}
+
+fn factory_of(scenario: Scenario) -> EnvFactory<DroneEnv> {
+    Box::new(move |n| {
         scenario
             .envs(n)
             .with_context(|| format!("while building {n} drone environments"))
-    }))
+    })
 }
 
 /// The observation every drone environment of `config` produces.
@@ -53,7 +68,11 @@ pub fn build_run(config: ExperimentConfig, config_name: &str) -> Result<RunSetup
     let curriculum = Curriculum::from_config(&config.curriculum)?;
     let teacher = build_teacher(&config.teacher, &curriculum)?;
     let student = PpoStudent::from_config(&config, obs_spec(&config.drone), ACTION_LEN)?;
-    let make_envs = env_factory(&config, &curriculum)?;
+    let make_envs = if config.run.blind_training {
+        blind_env_factory(&config, &curriculum)?
+    } else {
+        env_factory(&config, &curriculum)?
+    };
     Ok(RunSetup {
         config,
         config_name: config_name.to_string(),

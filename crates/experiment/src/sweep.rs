@@ -10,9 +10,10 @@
 //! ```
 //!
 //! Every variant is applied to every method of `[compare]` after `[override]` and before the
-//! command line's `--set`. A variant's label joins its assignments as `key=value` with `,`
+//! command line's `--set`. A variant's label joins its assignments as `key=value` with `+`
 //! (the key's last segment, unless two swept keys share it); the run's label is
-//! `<method>+<variant>` (the method's own label for `{}`). The cells are variants × seeds as
+//! `<method>+<variant>` (the method's own label for `{}`), e.g.
+//! `hf-noncl+decision_interval=4+gamma=0.995`: no commas, so `--only` can list labels. The cells are variants × seeds as
 //! in any comparison, so `--resume`, `--jobs` and `--launcher slurm` work unchanged.
 //!
 //! The ranking ([`rank`], `ranking.csv`, the report's sweep section) orders variants by the IQM
@@ -128,7 +129,7 @@ impl SweepSection {
                 .iter()
                 .map(|(k, v)| format!("{}={}", short(k), literal(v)))
                 .collect::<Vec<_>>()
-                .join(","),
+                .join("+"),
             sets: pairs.iter().map(|(k, v)| format!("{k}={v}")).collect(),
         };
         let mut out = Vec::new();
@@ -166,7 +167,7 @@ impl SweepSection {
             if let Some(c) = v
                 .label
                 .chars()
-                .find(|c| !(c.is_ascii_alphanumeric() || "-_.=,+".contains(*c)))
+                .find(|c| !(c.is_ascii_alphanumeric() || "-_.=+".contains(*c)))
             {
                 bail!(
                     "sweep: variant {:?} has {c:?} in its label (it names run directories); use numbers, booleans or plain words as values",
@@ -387,12 +388,12 @@ mod tests {
         assert_eq!(
             labels,
             [
-                "decision_interval=1,gamma=0.99",
-                "decision_interval=1,gamma=0.995",
-                "decision_interval=4,gamma=0.99",
-                "decision_interval=4,gamma=0.995",
+                "decision_interval=1+gamma=0.99",
+                "decision_interval=1+gamma=0.995",
+                "decision_interval=4+gamma=0.99",
+                "decision_interval=4+gamma=0.995",
                 "",
-                "ent_coef=0.01,schedule=episode",
+                "ent_coef=0.01+schedule=episode",
             ]
         );
         assert_eq!(v[3].sets, ["drone.decision_interval=4", "ppo.gamma=0.995"]);
@@ -400,7 +401,7 @@ mod tests {
         assert_eq!(v[4].method_label("hf-noncl"), "hf-noncl");
         assert_eq!(
             v[2].method_label("hf-noncl"),
-            "hf-noncl+decision_interval=4,gamma=0.99"
+            "hf-noncl+decision_interval=4+gamma=0.99"
         );
     }
 
@@ -411,7 +412,7 @@ mod tests {
         let v = s.variants(&[]).unwrap();
         assert_eq!(
             v[0].label,
-            "ppo.learning_rate=0.0001,teacher.learning_rate=0.5"
+            "ppo.learning_rate=0.0001+teacher.learning_rate=0.5"
         );
     }
 

@@ -210,6 +210,7 @@ pub(crate) fn config(budget: Budget, fixed: bool) -> ExperimentConfig {
             eval_every_env_steps: None,
             eval_episodes: 3,
             heldout_episodes: 0,
+            blind_training: false,
             num_envs: 2,
             schedule: Schedule::Iteration,
             min_steps_per_iteration: Some(20),
