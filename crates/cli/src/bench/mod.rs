@@ -5,6 +5,7 @@
 mod agent;
 mod env;
 mod render;
+mod train;
 
 use clap::Subcommand;
 
@@ -17,6 +18,9 @@ pub enum BenchCommand {
     Render(render::BenchRenderArgs),
     /// Network inference / PPO training step timings and end-to-end learner throughput.
     Agent(agent::BenchAgentArgs),
+    /// End-to-end policy decisions per second of a short real training run, split into
+    /// sampling, update and evaluation.
+    Train(train::BenchTrainArgs),
 }
 
 pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
@@ -24,5 +28,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Env(args) => env::run(args),
         BenchCommand::Render(args) => render::run(args),
         BenchCommand::Agent(args) => agent::run(args),
+        BenchCommand::Train(args) => train::run_bench(args),
     }
 }
