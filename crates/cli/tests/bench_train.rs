@@ -29,7 +29,10 @@ fn bench_train_runs_a_short_training_and_prints_the_end_to_end_line() {
     );
     // The iteration schedule's whole episodes, 4 physics steps a decision (base.toml).
     assert!(stdout.contains("· 2 iterations · "), "{stdout}");
-    assert!(stdout.contains(" decisions (4 physics steps each)"), "{stdout}");
+    assert!(
+        stdout.contains(" decisions (4 physics steps each)"),
+        "{stdout}"
+    );
     assert!(
         stdout.contains("MFLOP/decision (3 × 4 epochs × forward)"),
         "{stdout}"

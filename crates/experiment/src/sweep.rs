@@ -220,21 +220,21 @@ pub struct WallRow {
 
 /// Appends a row to `dir/wall.csv` (writing the header first when the file is new).
 pub fn append_wall(dir: &Path, row: &WallRow) -> Result<()> {
-    use std::io::Write as _;
     let path = dir.join(WALL_FILE);
     let fresh = !path.is_file();
-    let mut f = std::fs::OpenOptions::new()
+    let file = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(&path)
         .with_context(|| format!("while opening {}", path.display()))?;
-    let mut text = String::new();
-    if fresh {
-        text.push_str("method,seed,wall_s\n");
-    }
-    writeln!(text, "{},{},{}", row.method, row.seed, row.wall_s)?;
-    f.write_all(text.as_bytes())?;
-    f.sync_data()?;
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(fresh)
+        .from_writer(file);
+    w.serialize(row)?;
+    w.flush()?;
+    w.into_inner()
+        .map_err(|e| anyhow::anyhow!("while writing {}: {e}", path.display()))?
+        .sync_data()?;
     Ok(())
 }
 
