@@ -200,7 +200,7 @@ fn first_round_top(
             )
         })
         .collect();
-    let ranked = crate::sweep::rank(first, &borrowed)?;
+    let ranked = crate::sweep_results::rank(first, &borrowed)?;
     Ok(ranked.into_iter().take(top).map(|r| r.method).collect())
 }
 
@@ -288,7 +288,7 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         });
         let Some((k, job)) = next else { return };
         if let Some(cap) = max_machine_hours {
-            let spent = crate::sweep::machine_hours(&dir).unwrap_or(0.0);
+            let spent = crate::sweep_results::machine_hours(&dir).unwrap_or(0.0);
             if spent >= cap {
                 eprintln!(
                     "compare {name}: run {}/{total} ({} seed {}) not started: the runs have taken {spent:.2} of sweep.max_machine_hours = {cap} h",
@@ -309,12 +309,12 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         run_options.multi = multi.clone();
         let (method, seed, t0) = (job.method.clone(), job.seed, std::time::Instant::now());
         let outcome = run_one(&runs_dir, &name, job, &run_options, resume, &post);
-        let wall = crate::sweep::WallRow {
+        let wall = crate::sweep_results::WallRow {
             method,
             seed,
             wall_s: t0.elapsed().as_secs_f64(),
         };
-        if let Err(e) = crate::sweep::append_wall(&dir, &wall) {
+        if let Err(e) = crate::sweep_results::append_wall(&dir, &wall) {
             eprintln!("compare {name}: could not record the run's wall time: {e:#}");
         }
         match outcome {

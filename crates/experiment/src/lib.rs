@@ -56,8 +56,9 @@
 //!   [`heldout`]: best and last checkpoints on held-out episodes in three camera conditions
 //!   (`heldout.csv`); [`references`]: the scripted blind and oracle policies on every task
 //!   (`ficl reference`, `references.csv`).
-//! - [`compare`]: methods × seeds; [`sweep`]: methods × variants of `--set`s, their ranking, the
-//!   confirmation round and the machine-hour cap; [`slurm`]: the same as a Slurm job array;
+//! - [`compare`]: methods × seeds; [`sweep`]: methods × variants of `--set`s and the
+//!   confirmation round; [`sweep_results`]: their ranking and the wall time the machine-hour cap
+//!   counts; [`slurm`]: the same as a Slurm job array;
 //!   [`recost`]: a cost-blind run under another cost regime.
 //! - [`stats`], [`report`], [`plots`], [`machine`]: intervals, threshold crossings and areas;
 //!   `report.md` (headline: cost to declared thresholds and area at equal cost; the held-out
@@ -95,6 +96,7 @@ pub mod stats;
 pub mod student;
 pub mod summary;
 pub mod sweep;
+pub mod sweep_results;
 #[cfg(test)]
 pub(crate) mod test_support;
 pub mod top_down;

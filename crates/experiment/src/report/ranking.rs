@@ -7,7 +7,7 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use crate::sweep::{rank, ranking_csv, RANKED_CHECKPOINT, RANKING_FILE};
+use crate::sweep_results::{rank, ranking_csv, RANKED_CHECKPOINT, RANKING_FILE};
 
 use super::runs::RunData;
 
