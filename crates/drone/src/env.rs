@@ -530,9 +530,8 @@ mod tests {
         assert_eq!(e.step(&[0.0; 5], &mut v, &mut []), Err(EnvError::NotReset));
     }
 
-    #[test]
-    fn truncation_at_tmax_and_return_without_goal() {
-        let mut e = env();
+    /// Resets `e` to an episode whose goal is 45 m ahead on +x (Tmax = 288), no offsets.
+    fn start_45_m_from_the_goal(e: &mut DroneEnv) -> [f32; OBS_LEN] {
         let mut v = [0.0f32; OBS_LEN];
         e.reset_with(
             TaskId(0),
@@ -541,6 +540,13 @@ mod tests {
             &mut [],
         )
         .unwrap();
+        v
+    }
+
+    #[test]
+    fn truncation_at_tmax_and_return_without_goal() {
+        let mut e = env();
+        let mut v = start_45_m_from_the_goal(&mut e);
         let d0 = e.distance();
         let mut total = 0.0f64;
         for t in 1..=288 {
@@ -789,14 +795,7 @@ mod tests {
         // which is ceil(288 / k) decisions, the last one short when k does not divide 288.
         for k in [1u32, 4, 5, 7, 288, 1000] {
             let mut e = env_with_interval(k);
-            let mut v = [0.0f32; OBS_LEN];
-            e.reset_with(
-                TaskId(0),
-                fixed([45.0, 0.0, 0.0], [0.0; 3]),
-                &mut v,
-                &mut [],
-            )
-            .unwrap();
+            let mut v = start_45_m_from_the_goal(&mut e);
             assert_eq!(e.time_limit(), 288u32.div_ceil(k), "k = {k}");
             let mut decisions = 0;
             loop {
