@@ -48,6 +48,15 @@ pub struct ReferenceArgs {
     /// Speed along the spiral, m/s (with --spacing).
     #[arg(long, requires = "spacing")]
     speed: Option<f64>,
+    /// The camera pitch both policies hold while they search, degrees in [-90, 90] (> 0 looks
+    /// up; negative looks down, for a search above the canopy). It changes what the oracle sees,
+    /// never the flight.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    camera_pitch: f64,
+    /// Tune the oracle's own search over these leg spacings, m (comma-separated; per task, on
+    /// the tuning episodes); default: the oracle flies the blind search's.
+    #[arg(long, value_delimiter = ',')]
+    oracle_spacings: Vec<f64>,
     /// Experiment config whose [drone] and [render] tables define the tasks.
     #[arg(long, default_value = "configs/hf-noncl.toml")]
     config: PathBuf,
@@ -109,7 +118,18 @@ pub fn run_cmd(args: ReferenceArgs) -> anyhow::Result<()> {
             );
         }
     }
+    if !(-90.0..=90.0).contains(&args.camera_pitch) {
+        bail!(
+            "--camera-pitch must be in [-90, 90] degrees (got {})",
+            args.camera_pitch
+        );
+    }
+    if let Some(bad) = args.oracle_spacings.iter().find(|s| !(**s > 0.0)) {
+        bail!("--oracle-spacings must all be > 0 m (got {bad})");
+    }
     let options = ReferenceOptions {
+        oracle_spacings: args.oracle_spacings.clone(),
+        camera_pitch_deg: args.camera_pitch,
         episodes: args.episodes,
         seed: args.seed,
         min_pixels: args.min_pixels,

@@ -321,6 +321,9 @@ fn compare_resume_keeps_finished_runs_and_adds_missing_ones() {
     }
     let report = std::fs::read_to_string(tmp.path().join("smoke/report.md")).unwrap();
     assert!(report.contains("| ficl | 2 |"), "{report}");
+    // One wall-time row a cell: the kept cells of seed 1 cost nothing the second time.
+    let wall = std::fs::read_to_string(tmp.path().join("smoke/wall.csv")).unwrap();
+    assert_eq!(wall.lines().count(), 1 + 6, "{wall}");
 }
 
 /// The run directory in `runs` whose name starts with `prefix` (e.g. `hf-tscl__`).

@@ -64,6 +64,10 @@ pub struct SearchConfig {
     pub speed: f64,
     /// Speed of the first leg, from the start to the told target, m/s (default 38).
     pub approach_speed: f64,
+    /// The camera pitch the search holds, rad (> 0 looks up; default 0: level). Pitch only turns
+    /// the camera, so it changes what the oracle sees and nothing of the flight: a search that
+    /// looks down from above the canopy sees the ground ahead of it.
+    pub camera_pitch: f64,
 }
 
 impl Default for SearchConfig {
@@ -74,6 +78,7 @@ impl Default for SearchConfig {
             extent: 34.0,
             speed: 30.0,
             approach_speed: 38.0,
+            camera_pitch: 0.0,
         }
     }
 }
@@ -88,6 +93,8 @@ const PLAN_DECEL: f64 = 18.0;
 const SWITCH_RADIUS: f64 = 3.0;
 /// Yaw-rate gain, 1/s: the camera turns towards the direction of travel.
 const YAW_GAIN: f64 = 6.0;
+/// Pitch-rate gain, 1/s: the camera turns to the search's pitch.
+const PITCH_GAIN: f64 = 6.0;
 
 /// The spiral's waypoints relative to the told target (x, y), starting at the target itself:
 /// legs of 1, 1, 2, 2, 3, … spacings turning left (+x, +y, −x, −y), each corner clipped to the
@@ -179,7 +186,9 @@ impl Steer {
     }
 
     /// The action flying from `pos` (velocity `vel`, yaw `yaw`) towards `target` at up to
-    /// `speed`, slowing to arrive, with the camera turning along the desired velocity.
+    /// `speed`, slowing to arrive, with the camera turning along the desired velocity and from
+    /// `pitch` to `pitch_target`.
+    #[allow(clippy::too_many_arguments)]
     fn towards(
         &self,
         pos: [f64; 3],
@@ -187,6 +196,8 @@ impl Steer {
         yaw: f64,
         target: [f64; 3],
         speed: f64,
+        pitch: f64,
+        pitch_target: f64,
     ) -> [f32; ACTION_LEN] {
         let d: [f64; 3] = std::array::from_fn(|i| target[i] - pos[i]);
         let dist = norm3(d);
@@ -213,11 +224,13 @@ impl Steer {
         } else {
             0.0
         };
+        // Exactly 0 at the target, so a level search (the default) never moves the gimbal.
+        let pitch_rate = ((pitch_target - pitch) * PITCH_GAIN / self.max_rate).clamp(-1.0, 1.0);
         [
             local[0] as f32,
             local[1] as f32,
             local[2] as f32,
-            0.0,
+            pitch_rate as f32,
             yaw_rate as f32,
         ]
     }
@@ -306,8 +319,15 @@ impl BlindSearch {
         } else {
             self.search.speed
         };
-        self.steer
-            .towards(pos, vel, yaw, [w[0], w[1], self.z0], speed)
+        self.steer.towards(
+            pos,
+            vel,
+            yaw,
+            [w[0], w[1], self.z0],
+            speed,
+            vector[6] as f64,
+            self.search.camera_pitch,
+        )
     }
 }
 
@@ -367,6 +387,8 @@ impl OracleDetector {
             vector[7] as f64,
             self.goal_rel,
             b.search.approach_speed,
+            vector[6] as f64,
+            b.search.camera_pitch,
         )
     }
 }
@@ -601,6 +623,69 @@ mod tests {
             straight < reached / 2,
             "{straight} of {n} without the spiral"
         );
+    }
+
+    /// A pitched search turns only its camera: the drone flies the level search's path step for
+    /// step, and the camera settles on the pitch it was told.
+    #[test]
+    fn a_pitched_search_flies_the_level_path_with_its_camera_at_the_pitch() {
+        let config = DroneConfig::default();
+        let far = far_task(&config);
+        let (mut level_env, mut pitched_env) = (
+            DroneEnv::new(&config, &far).unwrap(),
+            DroneEnv::new(&config, &far).unwrap(),
+        );
+        let pitch = -0.5;
+        let mut level = BlindSearch::new(&config, SearchConfig::default());
+        let mut pitched = BlindSearch::new(
+            &config,
+            SearchConfig {
+                camera_pitch: pitch,
+                ..SearchConfig::default()
+            },
+        );
+        let (mut a, mut b) = ([0.0f32; OBS_LEN], [0.0f32; OBS_LEN]);
+        level_env
+            .reset(
+                TaskId(0),
+                &mut ChaCha8Rng::seed_from_u64(5),
+                &mut a,
+                &mut [],
+            )
+            .unwrap();
+        pitched_env
+            .reset(
+                TaskId(0),
+                &mut ChaCha8Rng::seed_from_u64(5),
+                &mut b,
+                &mut [],
+            )
+            .unwrap();
+        let d = level_env.episode().difficulty;
+        level.reset(&a, d);
+        pitched.reset(&b, d);
+        for t in 0.. {
+            let (x, y) = (level.act(&a), pitched.act(&b));
+            assert_eq!(x[3], 0.0, "a level search never moves the gimbal");
+            let sa = level_env.step(&x, &mut a, &mut []).unwrap();
+            let sb = pitched_env.step(&y, &mut b, &mut []).unwrap();
+            for i in (0..OBS_LEN).filter(|&i| i != 6) {
+                assert_eq!(a[i], b[i], "step {t}: observation {i} differs");
+            }
+            assert_eq!(a[6], 0.0);
+            if t >= 100 {
+                assert!(
+                    (b[6] as f64 - pitch).abs() < 1e-3,
+                    "step {t}: pitch {}",
+                    b[6]
+                );
+            }
+            assert_eq!((sa.terminated, sa.truncated), (sb.terminated, sb.truncated));
+            if sa.terminated || sa.truncated {
+                assert!(t > 100, "the far search ended after {t} steps");
+                break;
+            }
+        }
     }
 
     /// The near tasks at every fidelity, with a camera, the worker drawn or removed.

@@ -40,6 +40,16 @@ pub struct ForestConfig {
     /// Edge of the renderer's acceleration-grid cells, m (default 8; a speed knob, no visual
     /// effect).
     pub grid_cell: f32,
+    /// Side of a square signal panel in the vest's red laid on the ground under the worker, m
+    /// (default 0: none; ours). Ground-to-air marker panels are how a worker is seen from the
+    /// air: the vest alone covers ~0.3 m² and shows 2 pixels of a 64 × 64 frame only within
+    /// ~25 m. It belongs to the worker: the worker-removed condition removes it too.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub signal_panel: f32,
+}
+
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }
 
 impl Default for ForestConfig {
@@ -55,6 +65,7 @@ impl Default for ForestConfig {
             margin_ahead: 120.0,
             half_width: 160.0,
             grid_cell: 8.0,
+            signal_panel: 0.0,
         }
     }
 }
@@ -96,6 +107,15 @@ impl ForestConfig {
         }
         if !(self.grid_cell >= 1.0 && self.grid_cell <= 100.0) {
             return bad("grid_cell", "in [1, 100]", self.grid_cell);
+        }
+        // Inside the trees' clearing, so no trunk stands on it.
+        let panel_max = 2.0 * self.worker_clearing / std::f32::consts::SQRT_2;
+        if !(0.0..=panel_max).contains(&self.signal_panel) {
+            return bad(
+                "signal_panel",
+                &format!("in [0, {panel_max:.2}] (its corners inside worker_clearing)"),
+                self.signal_panel,
+            );
         }
         Ok(())
     }
@@ -181,6 +201,7 @@ pub fn build_forest_with(
     );
     if worker == Worker::Drawn {
         push_worker(scene, gx, gy, g);
+        push_signal_panel(scene, gx, gy, g, config.signal_panel);
     }
 
     let s = config.tree_spacing;
@@ -217,7 +238,8 @@ pub fn build_forest_with(
                 let ux = cx + cell.unit() * s;
                 let uy = cy + cell.unit() * s;
                 let kind = cell.unit();
-                let near_worker = !far(ux, uy, gx, gy, 2.5);
+                // Bushes and rocks stay off the signal panel.
+                let near_worker = !far(ux, uy, gx, gy, (config.signal_panel * 0.75).max(2.5));
                 let near_start = !far(ux, uy, 0.0, 0.0, 2.0);
                 if near_worker || near_start {
                     continue;
@@ -274,6 +296,26 @@ fn push_worker(scene: &mut Scene, x: f32, y: f32, g: f32) {
             radius: 0.14,
         },
         Material::plain([0.80, 0.62, 0.48]),
+    ));
+}
+
+/// The worker's signal panel: a square of side `side` m in the vest's red, 2 cm thick, on the
+/// ground centred under the worker (nothing when `side` is 0).
+fn push_signal_panel(scene: &mut Scene, x: f32, y: f32, g: f32, side: f32) {
+    if side <= 0.0 {
+        return;
+    }
+    let h = side / 2.0;
+    scene.push(Primitive::always(
+        Shape::Box {
+            min: [x - h, y - h, g],
+            max: [x + h, y + h, g + 0.02],
+        },
+        Material {
+            color: VEST_RED,
+            pattern: Pattern::Plain,
+            glow: 1.0,
+        },
     ));
 }
 
@@ -494,6 +536,74 @@ mod tests {
         assert_eq!(s.primitives(), forest(1, [45.0, 0.0, 0.0]).primitives());
     }
 
+    /// The signal panel: a vest-red square on the ground under the worker, gone with the worker,
+    /// and at side 0 (the default) the scene is the thesis task's, primitive for primitive.
+    #[test]
+    fn the_signal_panel_lies_under_the_worker_and_goes_with_it() {
+        let goal = [60.0, -8.0, 0.0];
+        let panel = ForestConfig {
+            signal_panel: 5.0,
+            ..ForestConfig::default()
+        };
+        // [min x, min y, min z, max x, max y, max z] of every vest-red primitive.
+        let reds = |s: &Scene| -> Vec<[f32; 6]> {
+            s.primitives()
+                .iter()
+                .filter(|p| p.material.color == VEST_RED)
+                .map(|p| {
+                    let (lo, hi) = p.bounds();
+                    [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z]
+                })
+                .collect()
+        };
+        let mut s = Scene::default();
+        build_forest(&mut s, &panel, 2, goal);
+        let with_panel = reds(&s);
+        let without = reds(&forest(2, goal));
+        assert_eq!(
+            with_panel.len(),
+            without.len() + 1,
+            "one panel beside the vest"
+        );
+        let b = *with_panel
+            .iter()
+            .find(|b| b[3] - b[0] > 4.0)
+            .expect("a panel 5 m wide");
+        let g = panel.ground_z;
+        assert!((b[0] - 57.5).abs() < 1e-4 && (b[3] - 62.5).abs() < 1e-4);
+        assert!((b[1] + 10.5).abs() < 1e-4 && (b[4] + 5.5).abs() < 1e-4);
+        assert!(
+            (b[2] - g).abs() < 1e-4 && b[5] - g < 0.05,
+            "flat on the ground"
+        );
+        build_forest_with(&mut s, &panel, 2, goal, Worker::Removed);
+        assert!(
+            reds(&s).is_empty(),
+            "the worker-removed condition removes the panel"
+        );
+        // No bush or rock on the panel: nothing but the worker and the panel near it, low down.
+        build_forest(&mut s, &panel, 2, goal);
+        let others_on_panel = s
+            .primitives()
+            .iter()
+            .filter(|p| p.material.color != VEST_RED)
+            .filter(|p| {
+                let (lo, hi) = p.bounds();
+                lo.x < 62.5 && hi.x > 57.5 && lo.y < -5.5 && hi.y > -10.5 && lo.z < g + 0.5
+            })
+            .count();
+        assert!(
+            others_on_panel <= 5,
+            "{others_on_panel} primitives cover the panel"
+        );
+        let default = ForestConfig {
+            signal_panel: 0.0,
+            ..ForestConfig::default()
+        };
+        build_forest(&mut s, &default, 2, goal);
+        assert_eq!(s.primitives(), forest(2, goal).primitives());
+    }
+
     #[test]
     fn validation_names_the_field() {
         let c = ForestConfig {
@@ -514,5 +624,13 @@ mod tests {
             .to_string()
             .contains("ground_z"));
         ForestConfig::default().validate("render.forest").unwrap();
+        let c = ForestConfig {
+            signal_panel: 9.0,
+            ..ForestConfig::default()
+        };
+        assert_eq!(
+            c.validate("render.forest").unwrap_err().to_string(),
+            "render.forest.signal_panel must be in [0, 8.49] (its corners inside worker_clearing) (got 9)"
+        );
     }
 }

@@ -92,4 +92,42 @@ mod tests {
         let blank: Vec<u8> = blank_sky_rgb().repeat(n * n);
         assert_eq!(vest_pixels(&blank), 0);
     }
+
+    /// The signal panel (`render.forest.signal_panel`) is what a camera 40 m above the ground
+    /// finds: looking down at the worker 40 m ahead (57 m away) the vest alone shows nothing and
+    /// the panel several pixels at LF1 (no fog) and HF; LF2's denser fog (0.008 against HF's
+    /// 0.006) blends it past the colour test. The worker-removed view shows none.
+    #[test]
+    fn from_above_the_signal_panel_shows_where_the_vest_alone_does_not() {
+        let camera = |panel: f32, worker: Worker| {
+            let mut config = RenderConfig::default();
+            config.forest.ground_z = -40.0;
+            config.forest.signal_panel = panel;
+            let names = config.level_names();
+            let c = ForestCamera::new(&config, 64, 64, &names).unwrap();
+            (c.with_worker(worker), names)
+        };
+        let (mut bare, names) = camera(0.0, Worker::Drawn);
+        let (mut marked, _) = camera(5.0, Worker::Drawn);
+        let (mut empty, _) = camera(5.0, Worker::Removed);
+        let mut image = vec![0u8; 64 * 64 * 3];
+        let goal = [40.0, 0.0, 0.0];
+        let down = -1.0f32.atan(); // 40 m down, 40 m ahead
+        let mut panel_pixels = std::collections::BTreeMap::new();
+        for (fidelity, name) in names.iter().enumerate() {
+            let mut count = |c: &mut ForestCamera| {
+                c.reset(3, goal, fidelity).unwrap();
+                c.render([0.0, 0.0, 0.0], down, 0.0, &mut image);
+                vest_pixels(&image)
+            };
+            let (b, m, e) = (count(&mut bare), count(&mut marked), count(&mut empty));
+            assert!(b == 0 && e == 0, "{name}: vest alone {b}, removed {e}");
+            panel_pixels.insert(name.as_str(), m);
+        }
+        assert!(
+            panel_pixels["LF1"] >= 4 && panel_pixels["HF"] >= 4,
+            "{panel_pixels:?}"
+        );
+        assert!(panel_pixels["LF2"] < panel_pixels["HF"], "{panel_pixels:?}");
+    }
 }

@@ -162,8 +162,10 @@ pub fn plan(path: &Path, options: &CompareOptions) -> Result<ComparePlan> {
     })
 }
 
-/// The `top` best variants of the sweep's first round in `first` (every cell finished with its
-/// held-out evaluation), best first.
+/// The `top` best variants of the sweep's first round in `first`, best first, ranked over the
+/// cells finished with their held-out evaluation. A first round run by successive halving
+/// leaves the weaker variants' later seeds unrun, so unfinished cells are listed on stderr, not
+/// refused; a round with fewer than `top` variants ranked is.
 fn first_round_top(
     first: &Path,
     name: &str,
@@ -173,23 +175,16 @@ fn first_round_top(
 ) -> Result<Vec<String>> {
     let runs_dir = first.join("runs");
     let mut runs = Vec::new();
-    let mut missing = Vec::new();
+    let mut unfinished = Vec::new();
     for (_, cfg) in &setup.methods {
         let mut cells = Vec::new();
         for &seed in seeds {
             match existing_run(&runs_dir, &cfg.run.method, name, seed) {
                 Some(d) if d.join(HELDOUT_FILE).is_file() => cells.push((seed, d)),
-                _ => missing.push(format!("{} seed {seed}", cfg.run.method)),
+                _ => unfinished.push(format!("{} seed {seed}", cfg.run.method)),
             }
         }
         runs.push((cfg.run.method.clone(), cells));
-    }
-    if !missing.is_empty() {
-        bail!(
-            "--confirm needs the first round in {} finished, held-out evaluations included; missing: {} (finish it with --resume)",
-            first.display(),
-            missing.join(", ")
-        );
     }
     let borrowed: Vec<(String, Vec<(u64, &Path)>)> = runs
         .iter()
@@ -201,6 +196,19 @@ fn first_round_top(
         })
         .collect();
     let ranked = crate::sweep_results::rank(first, &borrowed)?;
+    if ranked.len() < top {
+        bail!(
+            "--confirm needs {top} variants of the first round in {} with a finished cell (held-out evaluation included); {} have one (run it with --resume)",
+            first.display(),
+            ranked.len()
+        );
+    }
+    if !unfinished.is_empty() {
+        eprintln!(
+            "--confirm: ranking the first round over its finished cells; unfinished: {}",
+            unfinished.join(", ")
+        );
+    }
     Ok(ranked.into_iter().take(top).map(|r| r.method).collect())
 }
 
@@ -309,16 +317,19 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         run_options.multi = multi.clone();
         let (method, seed, t0) = (job.method.clone(), job.seed, std::time::Instant::now());
         let outcome = run_one(&runs_dir, &name, job, &run_options, resume, &post);
-        let wall = crate::sweep_results::WallRow {
-            method,
-            seed,
-            wall_s: t0.elapsed().as_secs_f64(),
-        };
-        if let Err(e) = crate::sweep_results::append_wall(&dir, &wall) {
-            eprintln!("compare {name}: could not record the run's wall time: {e:#}");
+        // A cell kept whole cost nothing now; its wall time is already in wall.csv.
+        if !matches!(outcome, Ok(CellWork::Kept)) {
+            let wall = crate::sweep_results::WallRow {
+                method,
+                seed,
+                wall_s: t0.elapsed().as_secs_f64(),
+            };
+            if let Err(e) = crate::sweep_results::append_wall(&dir, &wall) {
+                eprintln!("compare {name}: could not record the run's wall time: {e:#}");
+            }
         }
         match outcome {
-            Ok(()) => {}
+            Ok(_) => {}
             Err(e) => {
                 eprintln!("compare {name}: {e:#}");
                 if let Ok(mut v) = errors.lock() {
@@ -408,6 +419,15 @@ pub(crate) struct PostRun {
     recost: Vec<CostRegime>,
 }
 
+/// What [`run_one`] did with a cell.
+#[derive(Debug, PartialEq)]
+enum CellWork {
+    /// It was finished, post-run evaluations included: nothing ran.
+    Kept,
+    /// It trained, resumed or completed its post-run evaluations.
+    Worked,
+}
+
 fn run_one(
     runs_dir: &Path,
     name: &str,
@@ -415,7 +435,7 @@ fn run_one(
     options: &RunOptions,
     resume: bool,
     post: &PostRun,
-) -> Result<()> {
+) -> Result<CellWork> {
     let mut start = Start::Fresh(runs_dir.to_path_buf());
     if resume {
         remove_unstarted(runs_dir, &job.method, name, job.seed)?;
@@ -424,12 +444,18 @@ fn run_one(
                 .is_ok_and(|s| s.stop_reason.starts_with("budget"));
             let rd = RunDir::open(&dir)?;
             let checkpoints = CHECKPOINTS.iter().all(|c| rd.checkpoint(c).is_file());
-            if trained && (post.complete(&dir, job.config.run.heldout_episodes) || checkpoints) {
+            let complete = post.complete(&dir, job.config.run.heldout_episodes);
+            if trained && (complete || checkpoints) {
                 eprintln!(
                     "compare {name}: {} seed {} already trained; kept",
                     job.method, job.seed
                 );
-                return after_training(&dir, runs_dir, name, &job, post, options);
+                after_training(&dir, runs_dir, name, &job, post, options)?;
+                return Ok(if complete {
+                    CellWork::Kept
+                } else {
+                    CellWork::Worked
+                });
             }
             if !trained && rd.checkpoint("last").is_file() {
                 start = Start::Resume(dir);
@@ -451,10 +477,10 @@ fn run_one(
         .with_context(|| format!("while building {} seed {}", job.method, job.seed))?;
     let outcome = run(setup, start, options.clone())
         .with_context(|| format!("{} seed {}", job.method, job.seed))?;
-    if outcome.interrupted {
-        return Ok(());
+    if !outcome.interrupted {
+        after_training(&outcome.dir, runs_dir, name, &job, post, options)?;
     }
-    after_training(&outcome.dir, runs_dir, name, &job, post, options)
+    Ok(CellWork::Worked)
 }
 
 impl PostRun {
@@ -517,4 +543,90 @@ fn after_training(
 pub fn recost_label(method: &str, regime: &CostRegime) -> String {
     let base = method.strip_suffix("-measured").unwrap_or(method);
     format!("{base}-{}", regime.name())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::heldout::{write_heldout, Condition, HeldoutRow};
+
+    /// A finished cell of the first round: its `config.toml` marker and held-out rows whose
+    /// final checkpoint succeeds at `success`.
+    fn finished_cell(runs: &Path, method: &str, seed: u64, success: f64) {
+        let dir = runs.join(format!("{method}__student__seed{seed}__0"));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(CONFIG_FILE), "").unwrap();
+        let rows: Vec<HeldoutRow> = Condition::ALL
+            .iter()
+            .map(|c| HeldoutRow {
+                checkpoint: "last".into(),
+                condition: c.name().into(),
+                episodes: 10,
+                successes: 0,
+                success_rate: success,
+                success_lo: 0.0,
+                success_hi: 1.0,
+                mean_return: 0.0,
+                se_return: 0.0,
+                mean_frac_tmax: 1.0,
+                mean_length: 1.0,
+                seed,
+            })
+            .collect();
+        write_heldout(&dir.join(HELDOUT_FILE), &rows).unwrap();
+    }
+
+    #[test]
+    fn confirm_ranks_a_successively_halved_first_round_over_its_finished_cells() {
+        let tmp = tempfile::tempdir().unwrap();
+        let method = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/hf-noncl.toml");
+        let config = tmp.path().join("student.toml");
+        std::fs::write(
+            &config,
+            format!(
+                "[compare]\nname = \"student\"\nmethods = [{:?}]\nseeds = [1, 2]\n\n\
+                 [sweep]\ngrid = {{ \"ppo.gamma\" = [0.9, 0.95, 0.99] }}\n\
+                 confirm = {{ top = 2, seeds = [7, 8] }}\n",
+                method.display().to_string()
+            ),
+        )
+        .unwrap();
+        let options = CompareOptions {
+            out: tmp.path().to_path_buf(),
+            confirm: true,
+            ..Default::default()
+        };
+        let runs = tmp.path().join("student/runs");
+        let label = |g: &str| format!("hf-noncl+gamma={g}");
+        // Seed 1 of every variant; seed 2 only of the two best (successive halving).
+        finished_cell(&runs, &label("0.95"), 1, 0.6);
+        let err = plan(&config, &options).err().unwrap().to_string();
+        assert!(
+            err.contains("needs 2 variants") && err.contains("1 have one"),
+            "{err}"
+        );
+
+        finished_cell(&runs, &label("0.9"), 1, 0.2);
+        finished_cell(&runs, &label("0.99"), 1, 0.5);
+        finished_cell(&runs, &label("0.95"), 2, 0.4);
+        finished_cell(&runs, &label("0.99"), 2, 0.9);
+        let plan = plan(&config, &options).unwrap();
+        assert_eq!(plan.name, "student-confirm");
+        assert_eq!(plan.dir, tmp.path().join("student-confirm"));
+        assert_eq!(plan.methods, vec![label("0.99"), label("0.95")]);
+        let cells: Vec<(String, u64)> = plan
+            .jobs
+            .iter()
+            .map(|j| (j.method.clone(), j.seed))
+            .collect();
+        assert_eq!(
+            cells,
+            vec![
+                (label("0.99"), 7),
+                (label("0.95"), 7),
+                (label("0.99"), 8),
+                (label("0.95"), 8)
+            ]
+        );
+    }
 }

@@ -78,6 +78,14 @@ pub struct ReferenceOptions {
     pub tune_episodes: usize,
     /// The patterns tuning chooses among (both: the strongest blind search).
     pub patterns: Vec<Pattern>,
+    /// Leg spacings the oracle's own search is tuned over (per task, on the tuning stream, each
+    /// pattern of `patterns`, the blind search's extent, the fastest tuning speed); empty: the
+    /// oracle flies the blind search's (SPEC §9.1's reference). A camera that sees far makes
+    /// legs of 2 ε_g apart a waste of its sight.
+    pub oracle_spacings: Vec<f64>,
+    /// The camera pitch both policies hold during the search, degrees (> 0 looks up). It
+    /// changes what the oracle sees, never the flight, so tuning (blind) does not depend on it.
+    pub camera_pitch_deg: f64,
     /// Worker threads; 0 = one per core.
     pub threads: usize,
 }
@@ -116,6 +124,9 @@ pub struct ReferenceRow {
     /// The oracle's detection threshold, vest pixels (0 for the blind search).
     pub min_pixels: u64,
     pub seed: u64,
+    /// The camera pitch held during the search, degrees (files from before it: level, 0).
+    #[serde(default)]
+    pub camera_pitch_deg: f64,
 }
 
 /// Writes `references.csv` (atomically).
@@ -279,33 +290,59 @@ impl ReferenceWorld {
         pool: &rayon::ThreadPool,
     ) -> Result<SearchConfig> {
         let range = self.drone.episode.offset_range;
-        let mut best: Option<(u64, f64, SearchConfig)> = None;
+        let mut candidates = Vec::new();
         for &pattern in patterns {
             for &spacing in &TUNE_SPACINGS {
                 for &margin in &TUNE_EXTENT_MARGINS {
                     for &speed in &TUNE_SPEEDS {
-                        let search = SearchConfig {
+                        candidates.push(SearchConfig {
                             pattern,
                             spacing,
                             extent: (range + margin).max(0.0),
                             speed,
                             ..SearchConfig::default()
-                        };
-                        let cell = Cell {
-                            policy: Policy::Blind,
-                            task,
-                            search,
-                            min_pixels: 0,
-                        };
-                        let eps = self.play(cell, tuning_seed(seed, d), episodes, pool)?;
-                        let wins = eps.iter().filter(|e| e.reached).count() as u64;
-                        let ret = eps.iter().map(|e| e.episode_return).sum::<f64>()
-                            / eps.len().max(1) as f64;
-                        if best.is_none_or(|(w, r, _)| wins > w || (wins == w && ret > r)) {
-                            best = Some((wins, ret, search));
-                        }
+                        });
                     }
                 }
+            }
+        }
+        self.best_of(
+            Policy::Blind,
+            task,
+            &candidates,
+            0,
+            tuning_seed(seed, d),
+            episodes,
+            pool,
+        )
+    }
+
+    /// The candidate of `searches` with which `policy` succeeds most on episodes `0..episodes`
+    /// of `stream_seed`, then with the highest mean return; the first of equals.
+    #[allow(clippy::too_many_arguments)]
+    fn best_of(
+        &self,
+        policy: Policy,
+        task: TaskId,
+        searches: &[SearchConfig],
+        min_pixels: usize,
+        stream_seed: u64,
+        episodes: usize,
+        pool: &rayon::ThreadPool,
+    ) -> Result<SearchConfig> {
+        let mut best: Option<(u64, f64, SearchConfig)> = None;
+        for &search in searches {
+            let cell = Cell {
+                policy,
+                task,
+                search,
+                min_pixels,
+            };
+            let eps = self.play(cell, stream_seed, episodes, pool)?;
+            let wins = eps.iter().filter(|e| e.reached).count() as u64;
+            let ret = eps.iter().map(|e| e.episode_return).sum::<f64>() / eps.len().max(1) as f64;
+            if best.is_none_or(|(w, r, _)| wins > w || (wins == w && ret > r)) {
+                best = Some((wins, ret, search));
             }
         }
         Ok(best.map(|b| b.2).unwrap_or_default())
@@ -356,9 +393,42 @@ pub fn references(
                     }
                 },
             };
+            let search = SearchConfig {
+                camera_pitch: options.camera_pitch_deg.to_radians(),
+                ..search
+            };
             let min_pixels = match policy {
                 Policy::Blind => 0,
                 Policy::Oracle => options.min_pixels,
+            };
+            let search = if policy == Policy::Oracle && !options.oracle_spacings.is_empty() {
+                let speed = TUNE_SPEEDS.iter().copied().fold(0.0, f64::max);
+                let candidates: Vec<SearchConfig> = options
+                    .patterns
+                    .iter()
+                    .flat_map(|&pattern| {
+                        options
+                            .oracle_spacings
+                            .iter()
+                            .map(move |&spacing| SearchConfig {
+                                pattern,
+                                spacing,
+                                speed,
+                                ..search
+                            })
+                    })
+                    .collect();
+                world.best_of(
+                    policy,
+                    task,
+                    &candidates,
+                    min_pixels,
+                    tuning_seed(options.seed, d),
+                    options.tune_episodes,
+                    &pool,
+                )?
+            } else {
+                search
             };
             let cell = Cell {
                 policy,
@@ -416,6 +486,7 @@ fn row_of(
         speed: search.speed,
         min_pixels: min_pixels as u64,
         seed,
+        camera_pitch_deg: search.camera_pitch.to_degrees(),
     }
 }
 
@@ -427,7 +498,7 @@ pub fn table(rows: &[ReferenceRow]) -> String {
     );
     for r in rows {
         out.push_str(&format!(
-            "| {} | {}/{} | {} | {}/{} = {:.2} [{:.2}, {:.2}] | {:.4} ± {:.4} | {:.0} ({:.0}) | {} | {}, {} m, ±{} m, {} m/s |\n",
+            "| {} | {}/{} | {} | {}/{} = {:.2} [{:.2}, {:.2}] | {:.4} ± {:.4} | {:.0} ({:.0}) | {} | {}, {} m, ±{} m, {} m/s{} |\n",
             r.policy,
             r.difficulty,
             r.fidelity,
@@ -449,7 +520,12 @@ pub fn table(rows: &[ReferenceRow]) -> String {
             r.pattern,
             r.spacing,
             r.extent,
-            r.speed
+            r.speed,
+            if r.camera_pitch_deg != 0.0 {
+                format!(", camera {:+.0}°", r.camera_pitch_deg)
+            } else {
+                String::new()
+            }
         ));
     }
     out
