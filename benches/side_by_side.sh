@@ -12,6 +12,9 @@
 #   --reps   repetitions per timing, passed to both sides (default 12, as `ficl bench agent`)
 #   --threads  torch.set_num_threads for PyTorch (default 2 = this machine's cores; burn's
 #            flex backend uses every core it is given)
+#   --train-iterations N  outer iterations of the end-to-end run (`ficl bench train` on
+#            configs/hf-noncl.toml at decision interval 1, issue 24's reference workload: far/HF,
+#            8 envs, 4 epochs x minibatch 64; default 8, ~10k decisions each; 0 skips it)
 #   --from DIR  build and run nothing: print the table from burn.txt and torch.txt saved in DIR
 #
 # What it does:
@@ -35,12 +38,14 @@ SIZE=64
 REPS=12
 THREADS=2
 FROM=""
+TRAIN_ITERATIONS=8
 while [[ $# -gt 0 ]]; do
     case "$1" in
         --size) SIZE="$2"; shift 2 ;;
         --reps) REPS="$2"; shift 2 ;;
         --threads) THREADS="$2"; shift 2 ;;
         --from) FROM="$2"; shift 2 ;;
+        --train-iterations) TRAIN_ITERATIONS="$2"; shift 2 ;;
         -h|--help) sed -n '2,/^set /{/^set /!p}' "$0"; exit 0 ;;
         *) echo "unknown argument: $1 (see --help)" >&2; exit 2 ;;
     esac
@@ -78,6 +83,11 @@ EOF
     echo "== $PYTHON benches/torch_default_net.py --size $SIZE --reps $REPS --threads $THREADS --batches $BATCHES"
     "$PYTHON" benches/torch_default_net.py --size "$SIZE" --reps "$REPS" --threads "$THREADS" \
         --batches "$BATCHES" | tee "$OUTDIR/torch.txt"
+    if [[ "$TRAIN_ITERATIONS" != 0 ]]; then
+        echo "== target/release/ficl bench train --config configs/hf-noncl.toml --set drone.decision_interval=1 --iterations $TRAIN_ITERATIONS"
+        target/release/ficl bench train --config configs/hf-noncl.toml --set drone.decision_interval=1 \
+            --iterations "$TRAIN_ITERATIONS" | tee "$OUTDIR/train.txt"
+    fi
     echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)" >>"$OUTDIR/load.txt"
 fi
 LOAD="$(awk 'NR > 1 { printf "; " } { printf "%s", $0 }' "$OUTDIR/load.txt" 2>/dev/null || echo 'load not recorded')"
@@ -128,4 +138,11 @@ fi
 row "infer b16 (ms)" "$(f2 "$B_B16")" "$(f2 "$T_B16")" "$(ratio "$B_B16" "$T_B16")" "burn/torch"
 row "train step b64 (ms)" "$(f2 "$B_TRAIN")" "$(f2 "$T_TRAIN")" "$(ratio "$B_TRAIN" "$T_TRAIN")" "burn/torch"
 row "learner (samples/s)" "$B_LEARN" "$T_LEARN" "$(ratio "$T_LEARN" "$B_LEARN")" "torch/burn"
+if [[ -s "$OUTDIR/train.txt" ]]; then
+    E2E="$(sed -n 's/^end_to_end: \([0-9.]*\) decisions\/s$/\1/p' "$OUTDIR/train.txt")"
+    UPD="$(sed -n 's/.*update: \([0-9.]*\) ms\/decision.*/\1/p' "$OUTDIR/train.txt")"
+    SMP="$(sed -n 's/^sampling: \([0-9.]*\) ms\/decision.*/\1/p' "$OUTDIR/train.txt")"
+    row "end to end k=1 (decisions/s)" "${E2E:-?}" "n/a" "" "ficl bench train (no torch twin)"
+    row "  sampling / update (ms/dec.)" "${SMP:-?} / ${UPD:-?}" "" "" ""
+fi
 echo "(goal, issue 7: inference and train ratios <= 1.5; burn learner >= 600 samples/s; raw outputs in $OUTDIR)"

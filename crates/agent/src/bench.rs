@@ -205,3 +205,36 @@ pub fn learner_throughput(
         samples_per_s: samples as f64 / (rollout_s + update_s),
     })
 }
+
+/// The matrix-product ceiling the learner's GFLOP/s is judged against: GFLOP/s of one
+/// `size × size` by `size × size` f32 product on `device`, median of `reps` after a warm-up,
+/// with `threads` rayon threads (burn-flex hands large products to gemm's rayon threading, so
+/// the pool's size is the number of cores it uses).
+pub fn sgemm_gflops(
+    size: usize,
+    reps: usize,
+    threads: usize,
+    device: ComputeDevice,
+) -> Result<f64, AgentError> {
+    let dev = device.device()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| AgentError::Device(format!("a {threads}-thread pool: {e}")))?;
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut random = || {
+        let v: Vec<f32> = (0..size * size)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        burn::tensor::Tensor::<2>::from_data(burn::tensor::TensorData::new(v, [size, size]), &dev)
+    };
+    let (a, b) = (random(), random());
+    let ms = pool.install(|| {
+        median_ms(1, reps, || {
+            // Reading one value back waits for the product (and is all a lazy backend runs).
+            let _ = a.clone().matmul(b.clone()).slice([0..1, 0..1]).into_data();
+            Ok(())
+        })
+    })?;
+    Ok(2.0 * (size as f64).powi(3) / (ms * 1e-3) / 1e9)
+}

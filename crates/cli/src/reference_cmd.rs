@@ -124,7 +124,11 @@ pub fn run_cmd(args: ReferenceArgs) -> anyhow::Result<()> {
             args.camera_pitch
         );
     }
-    if let Some(bad) = args.oracle_spacings.iter().find(|s| s.is_nan() || **s <= 0.0) {
+    if let Some(bad) = args
+        .oracle_spacings
+        .iter()
+        .find(|s| s.is_nan() || **s <= 0.0)
+    {
         bail!("--oracle-spacings must all be > 0 m (got {bad})");
     }
     let options = ReferenceOptions {

@@ -1,7 +1,9 @@
 //! `ficl bench train`: end-to-end policy decisions per second of a real short training run — a
 //! config, a fixed seed, N iterations under measured costs, its periodic evaluations included —
-//! split into sampling, update and evaluation, with the learner's FLOPs per decision. The run
-//! goes to a temporary folder that is removed afterwards.
+//! split into sampling, update and evaluation, with the learner's FLOPs per decision and, after
+//! the run, the ceiling they are judged against (one large f32 matrix product on 1 thread and on
+//! every core, through the same burn backend). The run goes to a temporary folder that is
+//! removed afterwards.
 //!
 //! The last line is machine-readable: `end_to_end: <N> decisions/s`. Figures are printed, never
 //! asserted: compare two binaries by alternating their runs on one idle machine
@@ -11,7 +13,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use ficl_agent::flops_per_frame;
+use ficl_agent::bench::sgemm_gflops;
+use ficl_agent::{flops_per_frame, ComputeDevice};
 use ficl_experiment::load::load_experiment;
 use ficl_experiment::runner::{config_name, run, RunOptions, Start};
 use ficl_experiment::scenario::{build_run, obs_spec};
@@ -30,6 +33,10 @@ pub struct BenchTrainArgs {
     /// Override a config value, as `ficl train --set` (e.g. drone.decision_interval=1).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
+    /// Size of the square f32 matrix product timed after the run as the learner's ceiling
+    /// (0: skip it).
+    #[arg(long, default_value_t = 1024)]
+    sgemm_size: usize,
 }
 
 pub fn run_bench(args: BenchTrainArgs) -> Result<()> {
@@ -75,15 +82,29 @@ pub fn run_bench(args: BenchTrainArgs) -> Result<()> {
         update_flops / 1e6,
         epochs
     );
+    let update_gflops = update_flops * decisions / t.update_s.max(1e-9) / 1e9;
     println!(
         "sampling: {:.3} ms/decision ({:.1} s) · update: {:.3} ms/decision ({:.1} s, {:.1} GFLOP/s) · training: {:.0} decisions/s",
         per_decision_ms(t.sample_s),
         t.sample_s,
         per_decision_ms(t.update_s),
         t.update_s,
-        update_flops * decisions / t.update_s.max(1e-9) / 1e9,
+        update_gflops,
         decisions / t.train_s.max(1e-9),
     );
+    if args.sgemm_size > 0 {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let ceiling = |threads| {
+            sgemm_gflops(args.sgemm_size, 5, threads, ComputeDevice::Cpu)
+                .context("the sgemm ceiling")
+        };
+        let (one, all) = (ceiling(1)?, ceiling(cores)?);
+        println!(
+            "sgemm ceiling ({n}×{n}×{n} f32): {one:.1} GFLOP/s on 1 thread, {all:.1} on {cores}; the update runs at {:.0}% of the {cores}-thread figure",
+            100.0 * update_gflops / all,
+            n = args.sgemm_size,
+        );
+    }
     println!(
         "evaluation: {:.1} s ({:.0}% of the run's {:.1} s of wall time)",
         t.eval_s,
