@@ -1,5 +1,6 @@
-//! `ficl bench train`: a tiny real training run reports its decisions, the split of its time
-//! and the machine-readable end-to-end line, and leaves no run directory behind.
+//! `ficl bench train`: a tiny real training run reports its decisions, the split of its time,
+//! the sgemm ceiling beside it and the machine-readable end-to-end line, and leaves no run
+//! directory behind.
 
 use std::process::Command;
 
@@ -16,7 +17,7 @@ fn bench_train_runs_a_short_training_and_prints_the_end_to_end_line() {
     ];
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_ficl"));
     cmd.current_dir(root)
-        .args(["bench", "train", "--iterations", "2"]);
+        .args(["bench", "train", "--iterations", "2", "--sgemm-size", "96"]);
     for s in sets {
         cmd.args(["--set", s]);
     }
@@ -37,6 +38,17 @@ fn bench_train_runs_a_short_training_and_prints_the_end_to_end_line() {
         stdout.contains("MFLOP/decision (3 × 4 epochs × forward)"),
         "{stdout}"
     );
+    // The ceiling the update is judged against, on 1 thread and on every core.
+    let ceiling = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("sgemm ceiling (96×96×96 f32): "))
+        .unwrap_or_else(|| panic!("no sgemm line: {stdout}"));
+    let one: f64 = ceiling
+        .split(" GFLOP/s on 1 thread")
+        .next()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("sgemm line: {ceiling:?}"));
+    assert!(one.is_finite() && one > 0.0, "{ceiling}");
     let last = stdout.lines().last().unwrap_or_default();
     let rate: f64 = last
         .strip_prefix("end_to_end: ")
