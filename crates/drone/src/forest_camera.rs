@@ -24,6 +24,11 @@ pub struct RenderConfig {
     /// (default 60; ours: ±30° covers the goal spread of every difficulty from the start,
     /// ±18.4° at near, and keeps the worker ~7 px tall at 15 m in a 64 × 64 image).
     pub fov_deg: f32,
+    /// The camera's fixed pitch on its mount, degrees, in [−90, 90], added to the drone's pitch
+    /// when it renders (default 0: it looks along the body; negative looks down). Ours: a
+    /// camera that looks at the ground without the policy first learning to pitch down.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub mount_pitch_deg: f32,
     /// The fidelity levels by name (`[render.levels.<name>]`, see [`FidelityLevels`]): LF1, LF2
     /// and HF ship; a partial table overrides only the fields it names; a new name adds a level.
     pub levels: FidelityLevels,
@@ -37,6 +42,7 @@ pub struct RenderConfig {
 #[serde(deny_unknown_fields)]
 struct RenderToml {
     fov_deg: Option<f32>,
+    mount_pitch_deg: Option<f32>,
     levels: Option<FidelityLevels>,
     #[serde(default, deserialize_with = "lf1_over")]
     lf1: Option<FidelityProfile>,
@@ -65,6 +71,7 @@ impl TryFrom<RenderToml> for RenderConfig {
         }
         Ok(RenderConfig {
             fov_deg: t.fov_deg.unwrap_or(d.fov_deg),
+            mount_pitch_deg: t.mount_pitch_deg.unwrap_or(d.mount_pitch_deg),
             levels,
             forest: t.forest.unwrap_or(d.forest),
         })
@@ -83,10 +90,17 @@ impl Default for RenderConfig {
     fn default() -> Self {
         Self {
             fov_deg: 60.0,
+            mount_pitch_deg: 0.0,
             levels: FidelityLevels::default(),
             forest: ForestConfig::default(),
         }
     }
+}
+
+/// Resolved configs leave an untilted mount out, so those written before it existed stay as
+/// they were.
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }
 
 fn lf1_over<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<FidelityProfile>, D::Error> {
@@ -108,6 +122,12 @@ impl RenderConfig {
             return Err(ConfigError(format!(
                 "render.fov_deg must be in [10, 150] (got {})",
                 self.fov_deg
+            )));
+        }
+        if !(self.mount_pitch_deg >= -90.0 && self.mount_pitch_deg <= 90.0) {
+            return Err(ConfigError(format!(
+                "render.mount_pitch_deg must be in [-90, 90] (got {})",
+                self.mount_pitch_deg
             )));
         }
         for (name, p) in self.levels.iter() {
@@ -156,6 +176,8 @@ pub struct ForestCamera {
     height: usize,
     width: usize,
     fov_deg: f32,
+    /// `render.mount_pitch_deg`, radians.
+    mount_pitch: f32,
     forest: ForestConfig,
     profiles: Vec<FidelityProfile>,
     fidelity: usize,
@@ -187,6 +209,7 @@ impl ForestCamera {
             height,
             width,
             fov_deg: config.fov_deg,
+            mount_pitch: config.mount_pitch_deg.to_radians(),
             forest: config.forest.clone(),
             profiles,
             fidelity: 0,
@@ -257,6 +280,12 @@ impl Camera for ForestCamera {
     }
 
     fn render(&mut self, position: [f32; 3], pitch: f32, yaw: f32, out: &mut [u8]) {
+        // An untilted mount leaves the pitch untouched (not even −0.0 + 0.0).
+        let pitch = if self.mount_pitch == 0.0 {
+            pitch
+        } else {
+            pitch + self.mount_pitch
+        };
         let view = Pinhole {
             position,
             yaw,
@@ -390,6 +419,34 @@ mod tests {
             // 0.3 rad of a 60° (1.047 rad) field over 64 rows is about 15 rows (tan mapping: more).
             assert!(rows[2] - rows[1] >= 10, "fidelity {fidelity}: {rows:?}");
         }
+    }
+
+    #[test]
+    fn a_tilted_mount_sees_what_the_level_mount_sees_from_a_pitched_body() {
+        let config = RenderConfig {
+            mount_pitch_deg: -30.0,
+            ..Default::default()
+        };
+        let mut tilted = ForestCamera::new(&config, N, N, &["LF1", "LF2", "HF"]).unwrap();
+        let mut level = camera(N);
+        let at = [GOAL[0] - 30.0, GOAL[1], 20.0];
+        for fidelity in 0..3 {
+            tilted.reset(5, GOAL, fidelity).unwrap();
+            level.reset(5, GOAL, fidelity).unwrap();
+            let down = view(&mut level, at, -30f32.to_radians(), 0.0);
+            assert_eq!(view(&mut tilted, at, 0.0, 0.0), down, "fidelity {fidelity}");
+            assert_ne!(view(&mut level, at, 0.0, 0.0), down, "fidelity {fidelity}");
+        }
+        let text = toml::to_string(&RenderConfig::default()).unwrap();
+        assert!(!text.contains("mount_pitch_deg"), "{text}");
+        let bad = RenderConfig {
+            mount_pitch_deg: -100.0,
+            ..Default::default()
+        };
+        assert_eq!(
+            bad.validate().unwrap_err().to_string(),
+            "render.mount_pitch_deg must be in [-90, 90] (got -100)"
+        );
     }
 
     #[test]
