@@ -149,6 +149,15 @@ pub struct RunConfig {
     /// observation; the held-out evaluation still plays all three conditions. Default false.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub blind_training: bool,
+    /// Start the student from this checkpoint file (a run's `checkpoints/*.ckpt`, path relative
+    /// to the working directory) instead of fresh weights: its parameters, optimiser state and
+    /// normaliser statistics, as saved. Everything else starts fresh: the teacher, the counters,
+    /// the budget and the learning-rate schedule. This is a staged curriculum by hand (train on
+    /// one task, then go on on another) or fine-tuning; the network and observations must match
+    /// the checkpoint's. Only when the run starts; `--resume` continues from the run's own
+    /// checkpoint. Default: none (fresh weights).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_checkpoint: Option<String>,
     /// Parallel environments of the VecEnv (also used for evaluation). Default 8.
     #[serde(default = "default_num_envs")]
     pub num_envs: i64,
@@ -508,6 +517,13 @@ impl RunConfig {
         if let Some(v) = self.rollout_steps {
             positive_int("run.rollout_steps", v)?;
         }
+        if self
+            .init_checkpoint
+            .as_deref()
+            .is_some_and(|p| p.trim().is_empty())
+        {
+            bail!("run.init_checkpoint must be a checkpoint file's path (got an empty string)");
+        }
         if self.threads < 0 {
             bail!(
                 "run.threads must be >= 0 (0 = one per core) (got {})",
@@ -710,6 +726,7 @@ mod tests {
             eval_episodes: 10,
             heldout_episodes: 100,
             blind_training: false,
+            init_checkpoint: None,
             num_envs: 8,
             schedule: Schedule::Iteration,
             min_steps_per_iteration: None,

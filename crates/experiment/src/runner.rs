@@ -166,6 +166,18 @@ fn train_env_seed(seed: u64, i: u64) -> u64 {
     derive_seed(seed, STREAM_TRAIN_ENVS, i)
 }
 
+/// Loads the student saved in the checkpoint file at `path` (`run.init_checkpoint`).
+fn init_student(student: &mut dyn Student, path: &Path) -> Result<()> {
+    let (_, bytes) = crate::checkpoint::read(path)
+        .with_context(|| format!("run.init_checkpoint: cannot read {}", path.display()))?;
+    student.load_bytes(&bytes).with_context(|| {
+        format!(
+            "run.init_checkpoint: the student in {} does not fit this run's",
+            path.display()
+        )
+    })
+}
+
 /// Trains one run to its budget. See the module docs for the loop.
 pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Result<RunOutcome> {
     let RunSetup {
@@ -177,10 +189,15 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
         make_envs,
     } = setup;
     let (mut logs, state) = match &start {
-        Start::Fresh(out) => (
-            RunLogs::create(out, &config, &config_name, &curriculum)?,
-            RunnerState::default(),
-        ),
+        Start::Fresh(out) => {
+            if let Some(path) = &config.run.init_checkpoint {
+                init_student(&mut *student, Path::new(path))?;
+            }
+            (
+                RunLogs::create(out, &config, &config_name, &curriculum)?,
+                RunnerState::default(),
+            )
+        }
         Start::Resume(path) => {
             let (logs, resumed) = RunLogs::resume(path, &curriculum, options.break_lock)?;
             student
@@ -858,6 +875,79 @@ mod tests {
             lengths.len() > 1,
             "every evaluation replayed the same episodes"
         );
+    }
+
+    /// `run.init_checkpoint`: the run's first evaluation (before any update) plays the saved
+    /// student, not a fresh one: the same as evaluating a student loaded from that checkpoint
+    /// on the episodes of iteration 0, and unlike a fresh run's.
+    #[test]
+    fn a_run_starts_from_its_init_checkpoint() {
+        let first = tempfile::tempdir().unwrap();
+        let trained = run(
+            setup(config(iterations(6), true), NudgeStudent::new(1)),
+            Start::Fresh(first.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let ckpt = trained.dir.join("checkpoints/last.ckpt");
+        let mut cfg = config(iterations(2), true);
+        cfg.run.init_checkpoint = Some(ckpt.display().to_string());
+        let second = tempfile::tempdir().unwrap();
+        let warm = run(
+            setup(cfg.clone(), NudgeStudent::new(1)),
+            Start::Fresh(second.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let warm_first = &read_evals(&RunDir::open(&warm.dir).unwrap().eval()).unwrap()[0];
+        let fresh_first = &read_evals(&RunDir::open(&trained.dir).unwrap().eval()).unwrap()[0];
+        assert_eq!((warm_first.iteration, fresh_first.iteration), (0, 0));
+
+        let mut loaded = NudgeStudent::new(1);
+        let (_, bytes) = crate::checkpoint::read(&ckpt).unwrap();
+        loaded.load_bytes(&bytes).unwrap();
+        let curriculum = Curriculum::from_config(&cfg.curriculum).unwrap();
+        let tasks: Vec<ficl_core::Task> = curriculum.tasks().collect();
+        let make = move |n: usize| -> Result<Vec<LineEnv>> {
+            Ok((0..n).map(|_| LineEnv::new(tasks.clone())).collect())
+        };
+        let plan = EvalPlan {
+            task: curriculum.target(),
+            episodes: cfg.run.eval_episodes as usize,
+            num_envs: cfg.run.num_envs as usize,
+            threads: 1,
+            seed: periodic_eval_seed(cfg.run.seed, 0),
+            blank_camera: None,
+        };
+        let want = evaluate(&mut loaded, &make, &plan, &AtomicBool::new(false))
+            .unwrap()
+            .unwrap();
+        assert_eq!(warm_first.mean_return, want.mean_return);
+        assert_ne!(
+            warm_first.mean_return, fresh_first.mean_return,
+            "the warm-started run played a fresh student"
+        );
+        let resolved = std::fs::read_to_string(warm.dir.join("config.toml")).unwrap();
+        assert!(resolved.contains("init_checkpoint"), "{resolved}");
+    }
+
+    #[test]
+    fn a_missing_init_checkpoint_names_the_field_and_makes_no_run_directory() {
+        let mut cfg = config(iterations(2), true);
+        cfg.run.init_checkpoint = Some("no/such/last.ckpt".into());
+        let dir = tempfile::tempdir().unwrap();
+        let err = run(
+            setup(cfg, NudgeStudent::new(1)),
+            Start::Fresh(dir.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap_err();
+        let msg = format!("{err:#}");
+        assert!(
+            msg.contains("run.init_checkpoint") && msg.contains("no/such/last.ckpt"),
+            "{msg}"
+        );
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 
     /// The thesis (iteration) schedule's logs with fixed costs, captured before the episode

@@ -211,6 +211,7 @@ pub(crate) fn config(budget: Budget, fixed: bool) -> ExperimentConfig {
             eval_episodes: 3,
             heldout_episodes: 0,
             blind_training: false,
+            init_checkpoint: None,
             num_envs: 2,
             schedule: Schedule::Iteration,
             min_steps_per_iteration: Some(20),
