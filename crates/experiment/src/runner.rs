@@ -828,6 +828,30 @@ mod tests {
         }
     }
 
+    /// `student` on the episodes of the periodic evaluation after `iteration` of a run of `cfg`.
+    fn periodic_eval_of(
+        student: &mut NudgeStudent,
+        cfg: &ExperimentConfig,
+        iteration: u64,
+    ) -> crate::rollout::EvalStats {
+        let curriculum = Curriculum::from_config(&cfg.curriculum).unwrap();
+        let tasks: Vec<ficl_core::Task> = curriculum.tasks().collect();
+        let make = move |n: usize| -> Result<Vec<LineEnv>> {
+            Ok((0..n).map(|_| LineEnv::new(tasks.clone())).collect())
+        };
+        let plan = EvalPlan {
+            task: curriculum.target(),
+            episodes: cfg.run.eval_episodes as usize,
+            num_envs: cfg.run.num_envs as usize,
+            threads: 1,
+            seed: periodic_eval_seed(cfg.run.seed, iteration),
+            blank_camera: None,
+        };
+        evaluate(student, &make, &plan, &AtomicBool::new(false))
+            .unwrap()
+            .unwrap()
+    }
+
     /// The runner evaluates each time on the episodes of (run seed, iteration): a policy that
     /// never changes gets different episodes (here: different mean lengths) at each evaluation,
     /// exactly those of `periodic_eval_seed`.
@@ -845,28 +869,8 @@ mod tests {
         .unwrap();
         let evals = read_evals(&RunDir::open(&out.dir).unwrap().eval()).unwrap();
         assert!(evals.len() >= 3);
-        let curriculum = Curriculum::from_config(&cfg.curriculum).unwrap();
-        let tasks: Vec<ficl_core::Task> = curriculum.tasks().collect();
-        let make = move |n: usize| -> Result<Vec<LineEnv>> {
-            Ok((0..n).map(|_| LineEnv::new(tasks.clone())).collect())
-        };
         for e in &evals {
-            let plan = EvalPlan {
-                task: curriculum.target(),
-                episodes: cfg.run.eval_episodes as usize,
-                num_envs: cfg.run.num_envs as usize,
-                threads: 1,
-                seed: periodic_eval_seed(cfg.run.seed, e.iteration),
-                blank_camera: None,
-            };
-            let s = evaluate(
-                &mut NudgeStudent::new(1),
-                &make,
-                &plan,
-                &AtomicBool::new(false),
-            )
-            .unwrap()
-            .unwrap();
+            let s = periodic_eval_of(&mut NudgeStudent::new(1), &cfg, e.iteration);
             assert_eq!(s.mean_length, e.mean_length, "iteration {}", e.iteration);
         }
         let mut lengths: Vec<f64> = evals.iter().map(|e| e.mean_length).collect();
@@ -906,22 +910,7 @@ mod tests {
         let mut loaded = NudgeStudent::new(1);
         let (_, bytes) = crate::checkpoint::read(&ckpt).unwrap();
         loaded.load_bytes(&bytes).unwrap();
-        let curriculum = Curriculum::from_config(&cfg.curriculum).unwrap();
-        let tasks: Vec<ficl_core::Task> = curriculum.tasks().collect();
-        let make = move |n: usize| -> Result<Vec<LineEnv>> {
-            Ok((0..n).map(|_| LineEnv::new(tasks.clone())).collect())
-        };
-        let plan = EvalPlan {
-            task: curriculum.target(),
-            episodes: cfg.run.eval_episodes as usize,
-            num_envs: cfg.run.num_envs as usize,
-            threads: 1,
-            seed: periodic_eval_seed(cfg.run.seed, 0),
-            blank_camera: None,
-        };
-        let want = evaluate(&mut loaded, &make, &plan, &AtomicBool::new(false))
-            .unwrap()
-            .unwrap();
+        let want = periodic_eval_of(&mut loaded, &cfg, 0);
         assert_eq!(warm_first.mean_return, want.mean_return);
         assert_ne!(
             warm_first.mean_return, fresh_first.mean_return,
