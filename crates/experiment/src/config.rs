@@ -766,6 +766,20 @@ mod tests {
     }
 
     #[test]
+    fn an_empty_init_checkpoint_is_an_error_naming_the_field() {
+        let steps = || Budget {
+            env_steps: Some(10),
+            ..Budget::default()
+        };
+        let mut r = run(steps());
+        r.init_checkpoint = Some("  ".into());
+        let err = r.validate().unwrap_err().to_string();
+        assert!(err.starts_with("run.init_checkpoint must be"), "{err}");
+        r.init_checkpoint = Some("runs/a/checkpoints/last.ckpt".into());
+        r.validate().unwrap();
+    }
+
+    #[test]
     fn budget_spent_by_hand() {
         let b = Budget {
             iterations: Some(10),
