@@ -27,7 +27,10 @@
 //! while the scene is unchanged (`shadow.rs`), tight bounding circles tested before each exact intersection, the
 //! ray's clipping to the primitives' height range, draw distance, and reduced internal
 //! resolution at low fidelity. Rendering allocates nothing after the first frame of a given
-//! size (the shadow map: after the first frame of a scene). `ficl bench render` measures it.
+//! size (the shadow map: after the first frame of a scene). On x86-64 CPUs with AVX2 and FMA the
+//! frame runs as a copy of the same code compiled for them, chosen at run time, with the same
+//! bytes out (set `FICL_RENDER_PORTABLE=1` to run the portable copy, e.g. to time both in one
+//! binary). `ficl bench render` measures it.
 //!
 //! Modules, in the order a frame uses them: [`math`] (the `f32` 3-vector), [`primitive`] (the
 //! shapes, materials and their ray intersections), [`scene`] (sky, ground, sun and the

@@ -140,7 +140,7 @@ pub enum Part {
 }
 
 /// Solve `a t² + b t + c = 0`; roots ascending. Handles `a ≈ 0` as a linear equation.
-#[inline]
+#[inline(always)]
 fn quadratic(a: f32, b: f32, c: f32) -> Option<(f32, f32)> {
     if a.abs() < 1e-9 {
         if b.abs() < 1e-12 {
@@ -166,7 +166,7 @@ fn quadratic(a: f32, b: f32, c: f32) -> Option<(f32, f32)> {
 }
 
 /// Nearest hit of the ray `o + t d` with `shape` for `T_EPS < t < t_max`.
-#[inline]
+#[inline(always)]
 pub fn intersect(shape: &Shape, o: V3, d: V3, t_max: f32) -> Option<(f32, Part)> {
     match *shape {
         Shape::Sphere { center, radius } => {
@@ -330,7 +330,7 @@ pub fn intersect(shape: &Shape, o: V3, d: V3, t_max: f32) -> Option<(f32, Part)>
 }
 
 /// Outward unit normal of `shape` at hit point `p` on `part`.
-#[inline]
+#[inline(always)]
 pub fn normal(shape: &Shape, part: Part, p: V3) -> V3 {
     match (*shape, part) {
         (_, Part::Top) => V3::new(0.0, 0.0, 1.0),

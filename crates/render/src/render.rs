@@ -63,6 +63,47 @@ impl Renderer {
             height * width * 3,
             "output buffer must hold height * width * 3 bytes"
         );
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2_fma() {
+            // SAFETY: the CPU has every feature `render_avx2` is compiled for.
+            unsafe { self.render_avx2(scene, camera, profile, height, width, out) };
+            return;
+        }
+        self.render_frame(scene, camera, profile, height, width, out);
+    }
+
+    /// [`Renderer::render`] compiled for AVX2 and FMA, chosen at run time so that the binary
+    /// still runs on any x86-64 CPU. The images are byte-identical to the portable build's:
+    /// Rust never fuses `a * b + c` into an FMA or reorders float operations, so the extra
+    /// instructions change how fast the same IEEE operations run, not their results (tested
+    /// below).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn render_avx2(
+        &mut self,
+        scene: &Scene,
+        camera: &Pinhole,
+        profile: &FidelityProfile,
+        height: usize,
+        width: usize,
+        out: &mut [u8],
+    ) {
+        self.render_frame(scene, camera, profile, height, width, out);
+    }
+
+    /// The frame itself. Everything on its per-pixel path is `#[inline(always)]`, so that each
+    /// caller (the portable `render` and `render_avx2`) gets its own copy compiled for its
+    /// instruction set.
+    #[inline(always)]
+    fn render_frame(
+        &mut self,
+        scene: &Scene,
+        camera: &Pinhole,
+        profile: &FidelityProfile,
+        height: usize,
+        width: usize,
+        out: &mut [u8],
+    ) {
         if height == 0 || width == 0 {
             return;
         }
@@ -164,8 +205,32 @@ impl Renderer {
     }
 }
 
+/// Whether this CPU runs [`Renderer::render`]'s AVX2 variant: it has the features, and the
+/// environment variable `FICL_RENDER_PORTABLE` is unset or empty (set it to time the portable
+/// code in the same binary, as `benches/README.md` does). Read once per process.
+#[cfg(target_arch = "x86_64")]
+fn has_avx2_fma() -> bool {
+    static CHOICE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *CHOICE.get_or_init(|| {
+        let forced_portable =
+            std::env::var_os("FICL_RENDER_PORTABLE").is_some_and(|v| !v.is_empty());
+        !forced_portable && cpu_has_avx2_variant_features()
+    })
+}
+
+/// Whether the CPU has every feature `Renderer::render_avx2` is compiled for.
+#[cfg(target_arch = "x86_64")]
+fn cpu_has_avx2_variant_features() -> bool {
+    std::is_x86_feature_detected!("avx2")
+        && std::is_x86_feature_detected!("fma")
+        && std::is_x86_feature_detected!("bmi1")
+        && std::is_x86_feature_detected!("bmi2")
+        && std::is_x86_feature_detected!("lzcnt")
+        && std::is_x86_feature_detected!("popcnt")
+}
+
 /// Linear [0, 1] colour to u8; non-finite channels (which shading never produces) become 0.
-#[inline]
+#[inline(always)]
 fn quantize(c: [f32; 3]) -> [u8; 3] {
     let q = |v: f32| {
         if v.is_finite() {
@@ -178,7 +243,7 @@ fn quantize(c: [f32; 3]) -> [u8; 3] {
 }
 
 /// Colour of internal pixel (i, j), averaging `ss × ss` sub-pixel rays.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn supersampled(
     scene: &Scene,
@@ -215,7 +280,7 @@ fn supersampled(
 }
 
 /// Sky colour for a ray direction.
-#[inline]
+#[inline(always)]
 fn sky(scene: &Scene, profile: &FidelityProfile, d: V3) -> [f32; 3] {
     let env = &scene.environment;
     if profile.sky_gradient {
@@ -233,7 +298,7 @@ pub(crate) fn shade(scene: &Scene, profile: &FidelityProfile, o: V3, d: V3) -> [
 
 /// Colour seen along one ray (d unit length); primary rays use the frame's view bins (whose
 /// origin is `o`) when given.
-#[inline]
+#[inline(always)]
 fn shade_with(
     scene: &Scene,
     profile: &FidelityProfile,
@@ -327,7 +392,7 @@ fn shade_with(
 }
 
 /// Applies a material pattern at hit point `p`.
-#[inline]
+#[inline(always)]
 fn pattern(shape: &Shape, pattern: Pattern, part: Part, p: V3, base: [f32; 3]) -> [f32; 3] {
     let (Pattern::CrossPatch { patch, cross }, Shape::Box { min, max }, Part::Face { axis, .. }) =
         (pattern, *shape, part)
@@ -359,8 +424,10 @@ fn pattern(shape: &Shape, pattern: Pattern, part: Part, p: V3, base: [f32; 3]) -
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::hash32;
     use crate::primitive::{Material, Primitive};
     use crate::scene::Environment;
+    use crate::test_scenes::push_random_shapes;
 
     fn env() -> Environment {
         Environment {
@@ -376,6 +443,54 @@ mod tests {
             pitch,
             fov_x_deg: 60.0,
         }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_variant_renders_the_same_bytes_as_the_portable_code() {
+        if !cpu_has_avx2_variant_features() {
+            eprintln!("skipped: this CPU lacks a feature of the AVX2 variant");
+            return;
+        }
+        let mut scene = Scene::new(env(), 8.0);
+        push_random_shapes(&mut scene, 400, 100.0, -1.0, 0.3, &mut 11);
+        scene.build();
+        let supersampled = FidelityProfile {
+            supersample: 2,
+            ..FidelityProfile::hf()
+        };
+        let profiles = [
+            FidelityProfile::lf1(),
+            FidelityProfile::lf2(),
+            FidelityProfile::hf(),
+            supersampled,
+        ];
+        let (h, w) = (24, 32);
+        let (mut portable, mut avx2) = (vec![0u8; h * w * 3], vec![0u8; h * w * 3]);
+        let (mut a, mut b) = (Renderer::new(), Renderer::new());
+        let mut lit_pixels = 0;
+        for c in 0..24u32 {
+            let k = hash32(c + 5);
+            let camera = Pinhole {
+                position: [
+                    (k % 160) as f32 - 80.0,
+                    (hash32(k) % 160) as f32 - 80.0,
+                    0.5 + (k % 37) as f32,
+                ],
+                yaw: (k % 628) as f32 * 0.01,
+                // Level to straight down: the view bins and the grid fallback.
+                pitch: -((k % 158) as f32) * 0.01,
+                fov_x_deg: 70.0,
+            };
+            for p in &profiles {
+                a.render_frame(&scene, &camera, p, h, w, &mut portable);
+                // SAFETY: the CPU has every feature of the variant (checked above).
+                unsafe { b.render_avx2(&scene, &camera, p, h, w, &mut avx2) };
+                assert_eq!(portable, avx2, "camera {c}, profile {p:?}");
+                lit_pixels += portable.iter().filter(|&&v| v > 0).count();
+            }
+        }
+        assert!(lit_pixels > 0);
     }
 
     #[test]

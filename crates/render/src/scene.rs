@@ -312,7 +312,7 @@ impl Scene {
     /// Whether the ray from `p` towards the sun ([`Scene::sun`]) hits a primitive drawn at
     /// `detail`: the same answer as an any-hit [`Scene::trace`] along the sun, from an index of
     /// the primitives as seen from the sun.
-    #[inline]
+    #[inline(always)]
     pub fn in_shadow(&self, p: V3, detail: u8) -> bool {
         debug_assert!(
             self.built,
@@ -327,7 +327,7 @@ impl Scene {
     /// Two-level traversal: a DDA over blocks of `BLOCK × BLOCK` cells skips blocks the ray
     /// passes wholly above or below (the sky above the canopy), then a DDA over the block's cells
     /// tests each cell's primitives, bounding cylinder first.
-    #[inline]
+    #[inline(always)]
     pub fn trace(&self, o: V3, d: V3, t_max: f32, detail: u8, any: bool) -> Option<Hit> {
         debug_assert!(
             self.built,

@@ -66,8 +66,8 @@ impl GroundShadows {
 
     /// Sunlight reaching ground point (x, y): 0 shadowed, 1 lit, from shadow rays
     /// starting `bias` above the plane. Call [`GroundShadows::prepare`] for the scene first.
-    #[inline]
     /// `far`: the pixel covers more than a texel (use the nearest texel only).
+    #[inline(always)]
     pub(crate) fn light(&mut self, scene: &Scene, x: f32, y: f32, bias: f32, far: bool) -> f32 {
         let z = self.ground_z;
         let [nx, ny] = self.size;
@@ -110,7 +110,7 @@ impl GroundShadows {
     }
 
     /// Whether texel `k` sees the sun, tracing it on first use.
-    #[inline]
+    #[inline(always)]
     fn texel_lit(&mut self, scene: &Scene, k: usize, bias: f32) -> bool {
         let mut s = self.state[k];
         if s == UNKNOWN {

@@ -129,7 +129,7 @@ impl SunGrid {
     }
 
     /// Whether the ray from `p` towards the sun hits a primitive drawn at `detail`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn blocked(&self, primitives: &[Primitive], p: V3, detail: u8) -> bool {
         let [nx, ny] = self.size;
         if nx == 0 {

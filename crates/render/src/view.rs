@@ -68,6 +68,7 @@ impl ViewBins {
     /// Indexes `scene`'s primitives drawn at `detail` within `reach` (2D world units) for rays
     /// from `origin` along `forward + u right + v up`, u, v ∈ [−1, 1], into `bins` bins.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)] // compiled into each of the renderer's instruction-set variants
     pub(crate) fn build(
         &mut self,
         scene: &Scene,
@@ -206,7 +207,7 @@ impl ViewBins {
     /// Nearest hit along `origin + t d` (d unit length, from the frame's camera) with
     /// `t < t_max` among the binned primitives; falls back to the grid when the frame or the ray
     /// is not covered.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn trace(&self, scene: &Scene, d: V3, t_max: f32, detail: u8) -> Option<Hit> {
         let dh = d.x * self.fwd[0] + d.y * self.fwd[1];
         if !self.active || dh.is_nan() || dh <= 1e-4 {
@@ -235,7 +236,7 @@ impl ViewBins {
     }
 
     /// [`ViewBins::trace`] for a ray whose bin `b` is known (the frame must be binned).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn trace_bin(&self, scene: &Scene, d: V3, t_max: f32, b: usize) -> Option<Hit> {
         let o = self.origin;
         // Nothing lies above or below the primitives' height range.
