@@ -21,7 +21,7 @@ use ficl_core::env::ObsSpec;
 use crate::config::{NetworkConfig, PpoConfig};
 use crate::distribution::gaussian_entropy;
 use crate::error::AgentError;
-use crate::network::{flops_per_frame, images_to_tensor, ActorCritic};
+use crate::network::{flops_per_frame, images_to_patches, ActorCritic};
 use crate::normalize::{RewardScaler, RunningMeanStd};
 
 /// Where the tensors live. Only `Cpu` is compiled by default; the GPU kinds need the `cuda` or
@@ -248,7 +248,14 @@ impl Agent {
         n: usize,
         device: &Device,
     ) -> (Option<Tensor<4>>, Option<Tensor<2>>) {
-        model_inputs(self.spec, norm_vectors, images, n, device)
+        model_inputs(
+            self.spec,
+            self.infer.image_patch(),
+            norm_vectors,
+            images,
+            n,
+            device,
+        )
     }
 
     /// Means (`n · action_dim`) and values (`n`) from the inference network. Batches larger
@@ -352,16 +359,20 @@ impl Agent {
     }
 }
 
-/// The network's inputs for `n` observations of shape `spec`: images as NHWC in `[0, 1]`,
+/// The network's inputs for `n` observations of shape `spec`: images in `[0, 1]` cut into
+/// `patch × patch` patches ([`crate::network::ActorCritic::image_patch`]; 1: NHWC),
 /// already-normalised vectors as `[n, vector_len]` (each `None` when the part is absent).
 pub(crate) fn model_inputs(
     spec: ObsSpec,
+    patch: usize,
     norm_vectors: Vec<f32>,
     images: &[u8],
     n: usize,
     device: &Device,
 ) -> (Option<Tensor<4>>, Option<Tensor<2>>) {
-    let img = spec.image.map(|hw| images_to_tensor(images, n, hw, device));
+    let img = spec
+        .image
+        .map(|hw| images_to_patches(images, n, hw, patch, device));
     let vec = (spec.vector_len > 0)
         .then(|| Tensor::from_data(TensorData::new(norm_vectors, [n, spec.vector_len]), device));
     (img, vec)

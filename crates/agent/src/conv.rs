@@ -88,16 +88,37 @@ impl ConvNhwc {
         self.weight.dims()[1]
     }
 
-    /// `[n, h, w, c_in]` → `[n, oh, ow, c_out]`. Panics if the kernel does not fit the input
-    /// (the network checks sizes from the config before building layers).
+    /// Whether this is a patchify layer (kernel = stride, no padding), whose im2col matrix is a
+    /// rearrangement of its input that the caller may do instead (see [`Self::forward`]).
+    pub fn is_patchify(&self) -> bool {
+        self.kernel == self.stride && self.padding == 0
+    }
+
+    /// Kernel side (= stride for a patchify layer).
+    pub fn kernel(&self) -> usize {
+        self.kernel
+    }
+
+    /// `[n, h, w, c_in]` → `[n, oh, ow, c_out]`. A patchify layer with kernel k > 1 also takes
+    /// its input already cut into patches, `[n, oh, ow, k·k·c_in]` with each patch in
+    /// (ky, kx, c) order (what [`crate::network::images_to_patches`] makes from raw images),
+    /// and then skips the rearrangement; the two shapes cannot be confused, as their last
+    /// dimensions differ. Panics if the kernel does not fit the input (the network checks
+    /// sizes from the config before building layers).
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
         let [n, h, w, c] = x.dims();
         let (k, s, p) = (self.kernel, self.stride, self.padding);
+        let c_in = self.weight.dims()[0] / (k * k);
+        if self.is_patchify() && k > 1 && c == k * k * c_in {
+            let y = x.reshape([n * h * w, c]).matmul(self.weight.val())
+                + self.bias.val().unsqueeze::<2>();
+            return y.reshape([n, h, w, self.channels_out()]);
+        }
         let (oh, ow) = match (conv_out_size(h, k, s, p), conv_out_size(w, k, s, p)) {
             (Some(a), Some(b)) => (a, b),
             _ => panic!("ConvNhwc: kernel {k} does not fit a {h}×{w} input with padding {p}"),
         };
-        let cols = if k == s && p == 0 {
+        let cols = if self.is_patchify() {
             // Non-overlapping patches: im2col is a pure rearrangement.
             let x = if oh * k != h || ow * k != w {
                 x.slice([0..n, 0..oh * k, 0..ow * k, 0..c])
@@ -290,6 +311,39 @@ mod tests {
     #[test]
     fn patchify_with_a_ragged_edge_matches_burn_conv2d() {
         compare_with_burn(2, (10, 9), 3, 4, 4, 4, 0);
+    }
+
+    /// A patchify layer given its input already cut into patches (by
+    /// `network::images_to_patches`) computes exactly what it computes from NHWC: the same
+    /// output and parameter gradients, bit for bit, on whole and ragged sizes.
+    #[test]
+    fn patchify_on_cut_patches_is_bit_identical_to_patchify_on_nhwc() {
+        use crate::network::{images_to_patches, images_to_tensor};
+        let dev = Device::flex().autodiff();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(17);
+        for (n, (h, w), k, cout) in [(3, (16, 16), 4, 16), (2, (10, 9), 4, 5), (2, (6, 6), 2, 3)] {
+            let wt: Vec<f32> = (0..cout * 3 * k * k)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            let b: Vec<f32> = (0..cout).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let images: Vec<u8> = (0..n * h * w * 3).map(|_| rng.random()).collect();
+            let run = |x: Tensor<4>| {
+                let conv = ConvNhwc::from_oihw(&wt, &b, [cout, 3, k], k, 0, &dev);
+                let y = conv.forward(x);
+                let g = y.clone().mul_scalar(0.5).sin(); // a fixed, varied upstream gradient
+                let grads = (y.clone() * g.detach()).sum().backward();
+                (
+                    y.dims(),
+                    to_vec(y),
+                    to_vec(conv.weight.val().grad(&grads).unwrap()),
+                    to_vec(conv.bias.val().grad(&grads).unwrap()),
+                )
+            };
+            let from_nhwc = run(images_to_tensor(&images, n, (h, w), &dev));
+            let from_patches = run(images_to_patches(&images, n, (h, w), k, &dev));
+            assert_eq!(from_nhwc.0, [n, h / k, w / k, cout]);
+            assert_eq!(from_nhwc, from_patches, "n {n}, {h}×{w}, k {k}");
+        }
     }
 
     #[test]

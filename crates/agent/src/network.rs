@@ -341,6 +341,15 @@ impl ActorCritic {
         })
     }
 
+    /// Side of the patches [`Self::forward`] prefers its images cut into
+    /// ([`images_to_patches`]): the kernel of a patchify stem, else 1 (plain NHWC).
+    pub fn image_patch(&self) -> usize {
+        match self.encoder.as_ref().and_then(|e| e.stem.as_ref()) {
+            Some(stem) if stem.is_patchify() => stem.kernel(),
+            _ => 1,
+        }
+    }
+
     fn act_fn(&self) -> Activation {
         if self.activation == 1 {
             Activation::Relu
@@ -350,7 +359,9 @@ impl ActorCritic {
     }
 
     /// Gaussian mean `[n, action_dim]` and value `[n, 1]`. `images` must be given exactly when
-    /// the network has an encoder; `vectors` is `[n, vector_len]` (already normalised).
+    /// the network has an encoder, as NHWC ([`images_to_tensor`]) or cut into the stem's
+    /// patches ([`images_to_patches`] with [`Self::image_patch`], the same result without a
+    /// copy); `vectors` is `[n, vector_len]` (already normalised).
     pub fn forward(
         &self,
         images: Option<Tensor<4>>,
@@ -374,6 +385,41 @@ impl ActorCritic {
         };
         (self.pi.forward(ha), self.v.forward(hc))
     }
+}
+
+/// RGB `u8` HWC images (`n·h·w·3` bytes) → the input of an encoder whose first layer is a
+/// `k × k`, stride-`k` patchify convolution, already cut into its patches:
+/// `[n, h / k, w / k, k·k·3]` in `[0, 1]`, each patch's values in (ky, kx, c) order — that
+/// layer's im2col matrix, made in the same scaling pass as [`images_to_tensor`] instead of by a
+/// tensor permute and copy per forward pass. Rows and columns beyond the last whole patch are
+/// dropped, as the convolution drops them. `k = 1` is [`images_to_tensor`].
+pub fn images_to_patches(
+    images: &[u8],
+    n: usize,
+    (h, w): (usize, usize),
+    k: usize,
+    device: &Device,
+) -> Tensor<4> {
+    if k <= 1 {
+        return images_to_tensor(images, n, (h, w), device);
+    }
+    let (oh, ow) = (h / k, w / k);
+    let mut out = Vec::with_capacity(n * oh * ow * k * k * 3);
+    for image in images[..n * h * w * 3].chunks_exact(h * w * 3) {
+        for oy in 0..oh {
+            for ox in 0..ow {
+                for ky in 0..k {
+                    let start = ((oy * k + ky) * w + ox * k) * 3;
+                    out.extend(
+                        image[start..start + k * 3]
+                            .iter()
+                            .map(|&b| b as f32 / 255.0),
+                    );
+                }
+            }
+        }
+    }
+    Tensor::from_data(TensorData::new(out, [n, oh, ow, k * k * 3]), device)
 }
 
 /// RGB `u8` HWC images (`n·h·w·3` bytes) → `[n, h, w, 3]` (NHWC) in `[0, 1]`: the byte order
@@ -437,6 +483,54 @@ mod tests {
             let b = if k >= 6 { b / 255.0 } else { b };
             assert!((a - b).abs() < 1e-6, "{k}: {a} vs {b}");
         }
+    }
+
+    #[test]
+    fn images_are_cut_into_patches_in_ky_kx_c_order_and_ragged_edges_dropped() {
+        let dev = Device::flex();
+        // One 3×5 image (rows 0..3, columns 0..5), pixel (y, x) = (10y + x, 100 + 10y + x, 200),
+        // cut into 2×2 patches: 1×2 of them; row 2 and column 4 are dropped.
+        let mut img = Vec::new();
+        for y in 0..3u8 {
+            for x in 0..5u8 {
+                img.extend([10 * y + x, 100 + 10 * y + x, 200]);
+            }
+        }
+        let t = images_to_patches(&img, 1, (3, 5), 2, &dev);
+        assert_eq!(t.dims(), [1, 1, 2, 12]);
+        let got: Vec<u8> = t
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap()
+            .iter()
+            .map(|v| (v * 255.0).round() as u8)
+            .collect();
+        let px = |y: u8, x: u8| [10 * y + x, 100 + 10 * y + x, 200];
+        let patch = |ox: u8| {
+            [
+                px(0, 2 * ox),
+                px(0, 2 * ox + 1),
+                px(1, 2 * ox),
+                px(1, 2 * ox + 1),
+            ]
+        };
+        let want: Vec<u8> = [patch(0), patch(1)]
+            .into_iter()
+            .flatten()
+            .flatten()
+            .collect();
+        assert_eq!(got, want);
+        // The values are the NHWC conversion's, bit for bit.
+        let nhwc = images_to_tensor(&img, 1, (3, 5), &dev)
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap();
+        let p = images_to_patches(&img, 1, (3, 5), 2, &dev)
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap();
+        assert_eq!(p[3], nhwc[3]); // pixel (0, 1), red
+        assert_eq!(p[6], nhwc[5 * 3]); // pixel (1, 0), red
     }
 
     #[test]

@@ -82,7 +82,7 @@ fn shard_pass(
         advantages: t1(mb.advantages),
         returns: t1(mb.returns),
     };
-    let (img, vec) = model_inputs(spec, mb.vectors, &mb.images, b, dev);
+    let (img, vec) = model_inputs(spec, model.image_patch(), mb.vectors, &mb.images, b, dev);
     let (mean, value) = model.forward(img, vec);
     let (loss, stats) = ppo_loss(mean, value, model.log_std.val(), inputs, cfg);
     let stats = stats.read();
