@@ -64,7 +64,7 @@ impl Renderer {
             "output buffer must hold height * width * 3 bytes"
         );
         #[cfg(target_arch = "x86_64")]
-        if has_avx2_fma() {
+        if runs_avx2_copy() {
             // SAFETY: the CPU has every feature `render_avx2` is compiled for.
             unsafe { self.render_avx2(scene, camera, profile, height, width, out) };
             return;
@@ -209,7 +209,7 @@ impl Renderer {
 /// environment variable `FICL_RENDER_PORTABLE` is unset or empty (set it to time the portable
 /// code in the same binary, as `benches/README.md` does). Read once per process.
 #[cfg(target_arch = "x86_64")]
-fn has_avx2_fma() -> bool {
+fn runs_avx2_copy() -> bool {
     static CHOICE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *CHOICE.get_or_init(|| {
         let forced_portable =
