@@ -3,7 +3,8 @@
 //! Built from a [`NetworkConfig`] (config → init, every size in the config), orthogonally
 //! initialised as CleanRL (gain √2 for hidden layers, 0.01 for the policy head, 1.0 for the value
 //! head, zero biases). The image arrives as RGB `u8` HWC and is scaled to `[0, 1]` here, once
-//! per batch, staying channels-last (NHWC) through the encoder: its convolutions are
+//! per batch (cut into the stem's patches in the same pass when the stem is a patchify layer),
+//! staying channels-last (NHWC) through the encoder: its convolutions are
 //! [`ConvNhwc`] (im2col + matmul, see [`crate::conv`]), which burn's flex CPU backend runs several
 //! times faster than its NCHW `Conv2d`, so no layout change is ever paid. The vector arrives already normalised (see [`crate::normalize`]). This file
 //! also counts FLOPs per frame from the config alone ([`flops_per_frame`]); it knows nothing of
