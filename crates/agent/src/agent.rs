@@ -55,9 +55,16 @@ impl ComputeDevice {
     }
 }
 
-/// Largest batch one inference pass takes; larger ones run in chunks of this size in
-/// parallel (see `Agent::forward_infer`). 8 = `run.num_envs` of the default config.
+/// Largest batch one inference pass takes; larger ones run in parallel chunks of at most this
+/// size (see `Agent::forward_infer`). 8 = `run.num_envs` of the default config.
 pub const INFER_CHUNK: usize = 8;
+
+/// Rows per chunk of [`Agent::forward_infer`] for a batch of `n`: at least two chunks (a
+/// rollout's batch of `run.num_envs` then uses two cores, not one while the other waits for the
+/// next environment step), each at most [`INFER_CHUNK`], as equal as whole rows allow.
+fn infer_chunk_rows(n: usize) -> usize {
+    n.div_ceil(n.div_ceil(INFER_CHUNK).max(2))
+}
 
 /// The student's two config tables, for callers that keep them together.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -258,25 +265,27 @@ impl Agent {
         )
     }
 
-    /// Means (`n · action_dim`) and values (`n`) from the inference network. Batches larger
-    /// than [`INFER_CHUNK`] run as chunks of that size on the rayon pool. Why: flex hands
-    /// large products to gemm's internal threading, which scales badly on our skinny conv
-    /// shapes, while independent chunks keep every core busy (figures in benches/README.md).
-    /// The chunking depends on `n` only, so results stay deterministic.
+    /// Means (`n · action_dim`) and values (`n`) from the inference network. A batch runs as
+    /// chunks of [`infer_chunk_rows`] on the rayon pool. Why: flex hands large products to
+    /// gemm's internal threading, which scales badly on our skinny conv shapes, while
+    /// independent chunks keep every core busy (figures in benches/README.md). A row's result
+    /// does not depend on the rows beside it (tested bit for bit), and the chunking depends on
+    /// `n` only.
     pub(crate) fn forward_infer(
         &self,
         vectors: &[f32],
         images: &[u8],
         n: usize,
     ) -> (Vec<f32>, Vec<f32>) {
-        if n <= INFER_CHUNK {
+        let rows = infer_chunk_rows(n);
+        if rows >= n {
             return self.forward_infer_one(vectors, images, n);
         }
         let (vl, il) = (self.spec.vector_len, self.spec.image_len());
-        let chunks: Vec<(Vec<f32>, Vec<f32>)> = (0..n.div_ceil(INFER_CHUNK))
+        let chunks: Vec<(Vec<f32>, Vec<f32>)> = (0..n.div_ceil(rows))
             .into_par_iter()
             .map(|c| {
-                let (lo, hi) = (c * INFER_CHUNK, ((c + 1) * INFER_CHUNK).min(n));
+                let (lo, hi) = (c * rows, ((c + 1) * rows).min(n));
                 self.forward_infer_one(
                     &vectors[lo * vl..hi * vl],
                     &images[lo * il..hi * il],
@@ -383,32 +392,52 @@ mod tests {
     use super::*;
 
     #[test]
-    fn chunked_inference_equals_one_pass() {
+    fn a_batch_is_cut_into_at_least_two_chunks_of_at_most_infer_chunk_rows() {
+        for (n, rows) in [
+            (1, 1),
+            (2, 1),
+            (7, 4),
+            (8, 4),
+            (9, 5),
+            (16, 8),
+            (17, 6),
+            (19, 7),
+        ] {
+            assert_eq!(infer_chunk_rows(n), rows, "n = {n}");
+        }
+    }
+
+    /// Chunked inference gives every row the bits one pass gives it: the default and the IMPALA
+    /// encoder at the project's 64×64, the rollout's batch of 8 and a ragged 19.
+    #[test]
+    fn chunked_inference_equals_one_pass_bit_for_bit() {
         let spec = ObsSpec {
             vector_len: 3,
-            image: Some((16, 16)),
+            image: Some((64, 64)),
         };
-        let agent = Agent::new(&NetworkConfig::default(), &PpoConfig::default(), spec, 2, 1)
-            .expect("agent");
-        let n = 2 * INFER_CHUNK + 3; // two full chunks and a ragged one
-        let vectors: Vec<f32> = (0..n * 3).map(|i| (i as f32 * 0.37).sin()).collect();
-        let images: Vec<u8> = (0..n * spec.image_len())
-            .map(|i| (i * 31 % 251) as u8)
-            .collect();
-        let (m_chunked, v_chunked) = agent.forward_infer(&vectors, &images, n);
-        let (m_one, v_one) = agent.forward_infer_one(&vectors, &images, n);
-        assert_eq!((m_chunked.len(), v_chunked.len()), (n * 2, n));
-        for (a, b) in m_chunked
-            .iter()
-            .zip(&m_one)
-            .chain(v_chunked.iter().zip(&v_one))
-        {
-            assert!((a - b).abs() <= 1e-5 * a.abs().max(1.0), "{a} vs {b}");
+        let impala = NetworkConfig {
+            encoder: crate::EncoderConfig::impala(),
+            ..NetworkConfig::default()
+        };
+        for network in [NetworkConfig::default(), impala] {
+            let agent = Agent::new(&network, &PpoConfig::default(), spec, 2, 1).expect("agent");
+            for n in [8, 2 * INFER_CHUNK + 3] {
+                let vectors: Vec<f32> = (0..n * 3).map(|i| (i as f32 * 0.37).sin()).collect();
+                let images: Vec<u8> = (0..n * spec.image_len())
+                    .map(|i| (i * 31 % 251) as u8)
+                    .collect();
+                let (m_chunked, v_chunked) = agent.forward_infer(&vectors, &images, n);
+                let (m_one, v_one) = agent.forward_infer_one(&vectors, &images, n);
+                assert_eq!((m_chunked.len(), v_chunked.len()), (n * 2, n));
+                let bits = |x: &[f32]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&m_chunked), bits(&m_one), "means, n = {n}");
+                assert_eq!(bits(&v_chunked), bits(&v_one), "values, n = {n}");
+                // The rows really differ, so a chunk mix-up would show.
+                assert!(
+                    v_one.windows(2).any(|w| (w[0] - w[1]).abs() > 1e-4),
+                    "{v_one:?}"
+                );
+            }
         }
-        // The rows really differ, so a chunk mix-up would show.
-        assert!(
-            v_one.windows(2).any(|w| (w[0] - w[1]).abs() > 1e-4),
-            "{v_one:?}"
-        );
     }
 }
