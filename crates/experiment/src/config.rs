@@ -295,6 +295,13 @@ pub struct Budget {
     /// Training seconds: sampling (simulation + rendering + inference) plus PPO updates,
     /// evaluation excluded. The natural budget for comparing methods on cost.
     pub train_seconds: Option<f64>,
+    /// Also stop after the first periodic evaluation (`run.eval_episodes` fresh episodes of the
+    /// target task, including the one before training) whose success rate is at least this, in
+    /// (0, 1]: a stage of a curriculum by hand that ends when the student has learned it. Not a
+    /// limit on its own: one of the others must be set. The evaluation is a selection, so the
+    /// held-out evaluation after training, not this one, says how good the run is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_success: Option<f64>,
 }
 
 /// How much of a run's budget is spent.
@@ -327,6 +334,15 @@ impl Budget {
             Some("budget: train_seconds")
         } else {
             None
+        }
+    }
+
+    /// `"budget: eval_success"` when the last periodic evaluation's success rate
+    /// (`last_eval_success`) reached [`Self::eval_success`], else `None`.
+    pub fn success_reached(&self, last_eval_success: Option<f64>) -> Option<&'static str> {
+        match (self.eval_success, last_eval_success) {
+            (Some(goal), Some(rate)) if rate >= goal => Some("budget: eval_success"),
+            _ => None,
         }
     }
 
@@ -482,6 +498,11 @@ impl RunConfig {
         if let Some(v) = b.train_seconds {
             if !(v.is_finite() && v > 0.0) {
                 bail!("run.budget.train_seconds must be finite and > 0 (got {v})");
+            }
+        }
+        if let Some(v) = b.eval_success {
+            if !(v > 0.0 && v <= 1.0) {
+                bail!("run.budget.eval_success must be a success rate in (0, 1] (got {v})");
             }
         }
         positive_int("run.eval_every", self.eval_every)?;
@@ -785,6 +806,7 @@ mod tests {
             iterations: Some(10),
             env_steps: Some(1000),
             train_seconds: None,
+            eval_success: None,
         };
         let spent = |iterations, env_steps| Spent {
             iterations,
@@ -804,6 +826,43 @@ mod tests {
         };
         assert_eq!(t.exhausted(&spent(0, 0)), Some("budget: train_seconds"));
         assert_eq!(t.progress(&spent(0, 0)), (3, 99, "train s"));
+        let goal = Budget {
+            eval_success: Some(0.9),
+            ..t
+        };
+        assert_eq!(goal.success_reached(None), None, "no evaluation yet");
+        assert_eq!(goal.success_reached(Some(0.875)), None);
+        assert_eq!(
+            goal.success_reached(Some(0.90625)),
+            Some("budget: eval_success")
+        );
+        assert_eq!(Budget::default().success_reached(Some(1.0)), None);
+    }
+
+    #[test]
+    fn eval_success_is_a_rate_and_not_a_budget_alone() {
+        let err = run(Budget {
+            eval_success: Some(0.9),
+            ..Budget::default()
+        })
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("run.budget needs at least one"), "{err}");
+        for bad in [0.0, -0.5, 1.5, f64::NAN] {
+            let err = run(Budget {
+                env_steps: Some(10),
+                eval_success: Some(bad),
+                ..Budget::default()
+            })
+            .validate()
+            .unwrap_err()
+            .to_string();
+            assert!(
+                err.starts_with("run.budget.eval_success must be a success rate in (0, 1]"),
+                "{err}"
+            );
+        }
     }
 
     #[test]

@@ -655,6 +655,7 @@ mod tests {
                 iterations: Some(5),
                 env_steps: Some(100),
                 train_seconds: None,
+                eval_success: None,
             }
         );
         assert_eq!(

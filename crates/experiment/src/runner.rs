@@ -330,7 +330,12 @@ impl<'a, E: Env> OuterLoop<'a, E> {
             self.checkpoint(logs, student)?;
         }
         for i in self.state.iteration + 1.. {
-            if let Some(reason) = rc.budget.exhausted(&spent(&self.state)) {
+            let last_success = logs.evals.last().map(|e| e.success_rate);
+            if let Some(reason) = rc
+                .budget
+                .exhausted(&spent(&self.state))
+                .or_else(|| rc.budget.success_reached(last_success))
+            {
                 return Ok(Ended::Budget(reason));
             }
 
@@ -1094,6 +1099,33 @@ mod tests {
             assert!((r.cost_per_step - c).abs() < 1e-15);
             assert!((r.update_s - 0.0001 * r.steps as f64).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn a_success_goal_stops_the_run_after_the_first_evaluation_that_reaches_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let budget = Budget {
+            eval_success: Some(0.5),
+            ..iterations(40)
+        };
+        let out = run(
+            setup(config(budget, true), NudgeStudent::new(1)),
+            Start::Fresh(dir.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(out.summary.stop_reason, "budget: eval_success");
+        let evals = read_evals(&out.dir.join("eval.csv")).unwrap();
+        let (last, before) = evals.split_last().unwrap();
+        assert!(last.success_rate >= 0.5, "{}", last.success_rate);
+        assert!(before.iter().all(|e| e.success_rate < 0.5), "{before:?}");
+        let its = read_iterations(&out.dir.join("iterations.csv")).unwrap();
+        let n = its.len() as u64;
+        assert!(n < 40, "stopped early: {n} iterations");
+        assert_eq!(
+            last.iteration, n,
+            "stopped at the evaluation that reached it"
+        );
     }
 
     #[test]
