@@ -8,7 +8,7 @@
 //! ratio starts at exactly 1). Learning lives in [`crate::ppo`], checkpoints in
 //! [`crate::checkpoint`].
 
-use burn::optim::{AdamConfig, ModuleOptimizer};
+use burn::optim::ModuleOptimizer;
 use burn::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -137,7 +137,7 @@ impl Agent {
         let device = infer_device.clone().autodiff();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let model = ActorCritic::new(network, spec, action_dim, &mut rng, &device)?;
-        let optim = AdamConfig::new().with_epsilon(ppo.adam_eps).init();
+        let optim = crate::adam::adam(ppo.adam_eps);
         let mut agent = Self {
             network: network.clone(),
             ppo: ppo.clone(),

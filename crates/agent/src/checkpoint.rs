@@ -11,7 +11,6 @@
 //! into an existing agent and, when the networks differ, says which parameter shapes do.
 
 use burn::module::{Module, ModuleVisitor, Param};
-use burn::optim::AdamConfig;
 use burn::prelude::*;
 use burn::store::ModuleRecord;
 use burn::tensor::Bytes;
@@ -279,9 +278,7 @@ impl Agent {
             .clone()
             .try_load_record(record)
             .map_err(record_err("parameters"))?;
-        let optim = AdamConfig::new()
-            .with_epsilon(header.ppo.adam_eps)
-            .init()
+        let optim = crate::adam::adam(header.ppo.adam_eps)
             .from_bytes(Bytes::from_bytes_vec(optim_bytes.to_vec()))
             .map_err(record_err("optimiser state"))?;
 

@@ -53,6 +53,7 @@
 //!   plain references), `wgpu_checks` (the wgpu backend against flex, skipped without a Vulkan
 //!   device).
 
+pub mod adam;
 pub mod agent;
 mod backend_checks;
 mod batch;
