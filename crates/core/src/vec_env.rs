@@ -30,6 +30,7 @@
 //! caller can charge each task its own simulation cost. It knows nothing about what the
 //! environments simulate.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -538,17 +539,23 @@ impl<E: Env> VecEnv<E> {
         results
     }
 
-    /// Steps every environment (see [`VecEnv::step`]) in contiguous parts, one per thread: with
-    /// one thread a single part on the calling thread, else on the crew, the calling thread
-    /// stepping the first part. Each part also writes its environments' rewards, flags and
-    /// finished episodes, so the slots stay with the thread that steps them. Parts only decide
-    /// which thread steps an environment, never what it computes, and finished episodes are
-    /// appended part by part, so results do not depend on the thread count.
+    /// Steps every environment (see [`VecEnv::step`]): with one thread all on the calling
+    /// thread, else on the crew, each thread taking the next environment not yet taken until
+    /// none is left. Taking them one at a time, rather than a fixed share each, keeps both
+    /// threads busy when environments differ in cost (frames of different views, episodes that
+    /// ended in an evaluation). Each environment's part also writes its rewards, flags and
+    /// finished episode, so a slot stays with the thread that steps it. Which thread steps an
+    /// environment never changes what it computes, and finished episodes are appended in index
+    /// order, so results do not depend on the thread count or on the order threads took them.
     fn step_parts(&mut self, actions: &[f32], auto: bool, timing: bool) -> Result<(), VecEnvError> {
         let (al, vl, il) = (self.action_len, self.spec.vector_len, self.spec.image_len());
-        let n_parts = self.crew.as_ref().map_or(1, Crew::parts);
-        let per = self.slots.len().div_ceil(n_parts).max(1);
-        let mut parts: Vec<Mutex<Part<'_, E>>> = Vec::with_capacity(n_parts);
+        // One part per environment when a crew shares them out, one part in all without one.
+        let per = if self.crew.is_some() {
+            1
+        } else {
+            self.slots.len().max(1)
+        };
+        let mut parts: Vec<Mutex<Part<'_, E>>> = Vec::with_capacity(self.slots.len() / per + 1);
         let (mut slots, mut a) = (&mut self.slots[..], actions);
         let (mut v, mut fv) = (&mut self.vectors[..], &mut self.final_vectors[..]);
         let (mut im, mut fim) = (&mut self.images[..], &mut self.final_images[..]);
@@ -585,6 +592,7 @@ impl<E: Env> VecEnv<E> {
                 result: Ok(()),
             }));
         }
+        let next = AtomicUsize::new(0);
         let step_part = |p: usize| {
             let Some(part) = parts.get(p) else { return };
             let mut guard = part.lock().unwrap_or_else(|e| e.into_inner());
@@ -608,11 +616,18 @@ impl<E: Env> VecEnv<E> {
                 r
             });
         };
+        let take_parts = |_thread: usize| loop {
+            let p = next.fetch_add(1, Ordering::Relaxed);
+            if p >= parts.len() {
+                break;
+            }
+            step_part(p);
+        };
         match &self.crew {
-            Some(crew) => crew.run(&step_part),
+            Some(crew) => crew.run(&take_parts),
             None => step_part(0),
         }
-        // In index order: parts are contiguous, each stops at its first error.
+        // In index order; the first error in that order is the one reported.
         let mut result = Ok(());
         for part in parts {
             let part = part.into_inner().unwrap_or_else(|e| e.into_inner());
