@@ -186,6 +186,11 @@ pub struct VecEnv<E: Env> {
     timing: bool,
     episodes: Vec<EpisodeStats>,
     steps: u64,
+    /// The order in which a crew's threads take environments in `step`: the slowest to step
+    /// last time first, so that the last ones taken are short and both threads end together.
+    step_order: Vec<usize>,
+    /// Wall seconds of each environment's last step (for `step_order`).
+    step_cost: Vec<f64>,
 }
 
 impl<E: Env> VecEnv<E> {
@@ -265,6 +270,8 @@ impl<E: Env> VecEnv<E> {
             timing: false,
             episodes: Vec::new(),
             steps: 0,
+            step_order: (0..n).collect(),
+            step_cost: vec![0.0; n],
         })
     }
 
@@ -541,14 +548,16 @@ impl<E: Env> VecEnv<E> {
 
     /// Steps every environment (see [`VecEnv::step`]): with one thread all on the calling
     /// thread, else on the crew, each thread taking the next environment not yet taken until
-    /// none is left. Taking them one at a time, rather than a fixed share each, keeps both
-    /// threads busy when environments differ in cost (frames of different views, episodes that
-    /// ended in an evaluation). Each environment's part also writes its rewards, flags and
+    /// none is left, the slowest of the last step first. Taking them one at a time, rather than
+    /// a fixed share each, keeps both threads busy when environments differ in cost (frames of
+    /// different views, episodes that ended in an evaluation); the slowest first, so that the
+    /// last ones taken are short. Each environment's part also writes its rewards, flags and
     /// finished episode, so a slot stays with the thread that steps it. Which thread steps an
     /// environment never changes what it computes, and finished episodes are appended in index
     /// order, so results do not depend on the thread count or on the order threads took them.
     fn step_parts(&mut self, actions: &[f32], auto: bool, timing: bool) -> Result<(), VecEnvError> {
         let (al, vl, il) = (self.action_len, self.spec.vector_len, self.spec.image_len());
+        let order = &self.step_order;
         // One part per environment when a crew shares them out, one part in all without one.
         let per = if self.crew.is_some() {
             1
@@ -590,6 +599,7 @@ impl<E: Env> VecEnv<E> {
                 active: ac0,
                 finished: Vec::new(),
                 result: Ok(()),
+                seconds: 0.0,
             }));
         }
         let next = AtomicUsize::new(0);
@@ -597,6 +607,7 @@ impl<E: Env> VecEnv<E> {
             let Some(part) = parts.get(p) else { return };
             let mut guard = part.lock().unwrap_or_else(|e| e.into_inner());
             let part = &mut *guard;
+            let start = Instant::now();
             part.result = part.slots.iter_mut().enumerate().try_for_each(|(k, slot)| {
                 let buffers = SlotBuffers {
                     action: &part.actions[k * al..(k + 1) * al],
@@ -615,13 +626,12 @@ impl<E: Env> VecEnv<E> {
                 }
                 r
             });
+            part.seconds = start.elapsed().as_secs_f64();
         };
-        let take_parts = |_thread: usize| loop {
-            let p = next.fetch_add(1, Ordering::Relaxed);
-            if p >= parts.len() {
-                break;
+        let take_parts = |_thread: usize| {
+            while let Some(&p) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                step_part(p);
             }
-            step_part(p);
         };
         match &self.crew {
             Some(crew) => crew.run(&take_parts),
@@ -629,12 +639,19 @@ impl<E: Env> VecEnv<E> {
         }
         // In index order; the first error in that order is the one reported.
         let mut result = Ok(());
-        for part in parts {
+        let one_env_each = parts.len() == self.step_cost.len();
+        for (i, part) in parts.into_iter().enumerate() {
             let part = part.into_inner().unwrap_or_else(|e| e.into_inner());
             self.episodes.extend(part.finished);
+            if one_env_each {
+                self.step_cost[i] = part.seconds;
+            }
             if result.is_ok() {
                 result = part.result;
             }
+        }
+        if one_env_each {
+            sort_costliest_first(&mut self.step_order, &self.step_cost);
         }
         result
     }
@@ -749,6 +766,13 @@ struct Part<'a, E: Env> {
     /// Episodes that ended in this step, in index order.
     finished: Vec<EpisodeStats>,
     result: Result<(), VecEnvError>,
+    /// Wall seconds this part took.
+    seconds: f64,
+}
+
+/// Orders environment indices by `cost` (seconds), the costliest first; ties by index.
+fn sort_costliest_first(order: &mut [usize], cost: &[f64]) {
+    order.sort_by(|&a, &b| cost[b].total_cmp(&cost[a]).then(a.cmp(&b)));
 }
 
 /// One environment's slices of the `VecEnv`'s buffers for one step.
@@ -984,6 +1008,27 @@ mod tests {
         }
         trace.5 = v.take_episodes();
         trace
+    }
+
+    #[test]
+    fn the_costliest_environment_is_taken_first() {
+        let mut order: Vec<usize> = (0..5).collect();
+        sort_costliest_first(&mut order, &[0.2, 0.9, 0.2, 0.0, 0.5]);
+        assert_eq!(order, [1, 4, 0, 2, 3]);
+    }
+
+    #[test]
+    fn a_crew_steps_every_environment_once_and_learns_their_costs() {
+        let mut v = vec_env(5, 2, true);
+        v.reset_all(TaskId(0)).unwrap();
+        let actions = vec![0.1; 5 * v.action_len()];
+        v.step(&actions).unwrap();
+        let mut sorted = v.step_order.clone();
+        sorted.sort();
+        assert_eq!(sorted, [0, 1, 2, 3, 4]);
+        assert!(v.step_cost.iter().all(|&c| c > 0.0), "{:?}", v.step_cost);
+        let costs: Vec<f64> = v.step_order.iter().map(|&i| v.step_cost[i]).collect();
+        assert!(costs.windows(2).all(|w| w[0] >= w[1]), "{costs:?}");
     }
 
     #[test]
