@@ -4,9 +4,9 @@
 //! Why: burn's `Adam` runs a parameter's step as about a dozen tensor ops (two moment updates,
 //! a square, a square root, a division, scalings), each a pass over memory and a dispatch; on the
 //! CPU the default network's step of 22 parameters took about a tenth of a minibatch's time.
-//! Here the CPU backend's values are read once (the gradient and moments without a copy, as
-//! burn's CPU tensors hand over a buffer they alone own), updated element by element, and
-//! handed back. The arithmetic is burn's, operation for operation in the same order, with no
+//! Here the CPU backend's values are read once (without a copy where the tensor alone owns its
+//! buffer, as burn's CPU tensors hand it over: the gradient and the moments always, the
+//! parameter when the caller moved the module in), updated element by element, and handed back. The arithmetic is burn's, operation for operation in the same order, with no
 //! fused multiply-adds, so every parameter and moment is bit-identical to `AdamConfig`'s
 //! optimiser (tested); the state is burn's own `AdamState`, so the optimiser's record, and with
 //! it the checkpoint format, is unchanged. On other devices (wgpu, cuda) the step is burn's

@@ -184,7 +184,10 @@ impl Agent {
         if norm > cfg.max_grad_norm {
             scale_gradients(&mut grads, &self.model, cfg.max_grad_norm / (norm + 1e-6));
         }
-        let model = self.model.clone();
+        // Moved, not cloned, into the step: a parameter nothing else holds is updated in its
+        // own buffer (see `crate::adam`) instead of being copied first. `update` holds the
+        // backup it restores on error; `infer` stands in for the few instructions in between.
+        let model = std::mem::replace(&mut self.model, self.infer.clone());
         self.model = self.optim.step(lr, model, grads);
         Ok((stats, norm))
     }
