@@ -1,7 +1,7 @@
 //! `VecEnv`: N environments stepped in parallel, with auto-reset and statistics for every
-//! finished episode. `step` runs on a [`Crew`](crate::crew::Crew) (the calling thread steps one
-//! share of the environments, spinning workers the others: a step can be microseconds of work),
-//! the rarer whole-batch calls (resets, snapshots) on a rayon pool.
+//! finished episode. `step` runs on a [`Crew`](crate::crew::Crew) (the calling thread and
+//! spinning workers each take the next environment, the slowest of the last step first: a step
+//! can be microseconds of work), the rarer whole-batch calls (resets, snapshots) on a rayon pool.
 //!
 //! Observations live in flat caller-visible buffers (`n · vector_len` f32s, `n · h · w · 3` bytes)
 //! so an agent can batch them without copying. Each environment owns a ChaCha8 RNG seeded from
