@@ -2,11 +2,12 @@
 //! values on the CPU backend ([`HostAdam`], built by [`adam`]).
 //!
 //! Why: burn's `Adam` runs a parameter's step as about a dozen tensor ops (two moment updates,
-//! a square, a square root, a division, scalings), each a pass over memory and a dispatch; on the
-//! CPU the default network's step of 22 parameters took about a tenth of a minibatch's time.
+//! a square, a square root, a division, scalings), each a pass over memory and a dispatch, which
+//! for our small parameters costs more than the arithmetic (benches/README.md, issue 24 round 4).
 //! Here the CPU backend's values are read once (without a copy where the tensor alone owns its
 //! buffer, as burn's CPU tensors hand it over: the gradient and the moments always, the
-//! parameter when the caller moved the module in), updated element by element, and handed back. The arithmetic is burn's, operation for operation in the same order, with no
+//! parameter when the caller moved the module in), updated element by element, and handed back.
+//! The arithmetic is burn's, operation for operation in the same order, with no
 //! fused multiply-adds, so every parameter and moment is bit-identical to `AdamConfig`'s
 //! optimiser (tested); the state is burn's own `AdamState`, so the optimiser's record, and with
 //! it the checkpoint format, is unchanged. On other devices (wgpu, cuda) the step is burn's
@@ -180,9 +181,19 @@ mod tests {
             .collect()
     }
 
+    /// What the optimiser receives on the CPU, an agent's parameter without its autodiff
+    /// wrapper, is on the device that takes the host step.
     #[test]
-    fn the_cpu_backend_takes_the_host_step() {
-        assert!(HostAdam::runs_on_host(&Device::flex()));
+    fn an_agents_parameters_take_the_host_step_on_the_cpu() {
+        let spec = ObsSpec {
+            vector_len: 3,
+            image: Some((16, 16)),
+        };
+        let agent =
+            Agent::new(&NetworkConfig::default(), &PpoConfig::default(), spec, 2, 1).unwrap();
+        assert!(HostAdam::runs_on_host(
+            &agent.model.log_std.val().inner().device()
+        ));
     }
 
     /// One step by hand: g = 0.5 on p = 1, lr 0.1, ε = 1e-8. m₁ = 0.1 · 0.5 = 0.05,

@@ -559,7 +559,8 @@ impl<E: Env> VecEnv<E> {
         let (al, vl, il) = (self.action_len, self.spec.vector_len, self.spec.image_len());
         let order = &self.step_order;
         // One part per environment when a crew shares them out, one part in all without one.
-        let per = if self.crew.is_some() {
+        let part_per_env = self.crew.is_some();
+        let per = if part_per_env {
             1
         } else {
             self.slots.len().max(1)
@@ -639,18 +640,17 @@ impl<E: Env> VecEnv<E> {
         }
         // In index order; the first error in that order is the one reported.
         let mut result = Ok(());
-        let one_env_each = parts.len() == self.step_cost.len();
         for (i, part) in parts.into_iter().enumerate() {
             let part = part.into_inner().unwrap_or_else(|e| e.into_inner());
             self.episodes.extend(part.finished);
-            if one_env_each {
+            if part_per_env {
                 self.step_cost[i] = part.seconds;
             }
             if result.is_ok() {
                 result = part.result;
             }
         }
-        if one_env_each {
+        if part_per_env {
             sort_costliest_first(&mut self.step_order, &self.step_cost);
         }
         result
