@@ -106,6 +106,13 @@ impl ConvNhwc {
     /// dimensions differ. Panics if the kernel does not fit the input (the network checks
     /// sizes from the config before building layers).
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let host = host_op_available(&x.device());
+        self.forward_on(x, host)
+    }
+
+    /// [`Self::forward`], with the im2col gather and product as the CPU backend's one op
+    /// ([`crate::conv_host`]) when `host`, as tensor ops otherwise (same values either way).
+    fn forward_on(&self, x: Tensor<4>, host: bool) -> Tensor<4> {
         let [n, h, w, c] = x.dims();
         let (k, s, p) = (self.kernel, self.stride, self.padding);
         let c_in = self.weight.dims()[0] / (k * k);
@@ -118,6 +125,11 @@ impl ConvNhwc {
             (Some(a), Some(b)) => (a, b),
             _ => panic!("ConvNhwc: kernel {k} does not fit a {h}×{w} input with padding {p}"),
         };
+        if host && !self.is_patchify() {
+            let y = crate::conv_host::im2col_matmul(x, self.weight.val(), k, s, p, (oh, ow))
+                + self.bias.val().unsqueeze::<2>();
+            return y.reshape([n, oh, ow, self.channels_out()]);
+        }
         let cols = if self.is_patchify() {
             // Non-overlapping patches: im2col is a pure rearrangement.
             let x = if oh * k != h || ow * k != w {
@@ -149,6 +161,19 @@ impl ConvNhwc {
         };
         let y = cols.matmul(self.weight.val()) + self.bias.val().unsqueeze::<2>();
         y.reshape([n, oh, ow, self.channels_out()])
+    }
+}
+
+/// Whether the im2col gather and product can run as the CPU backend's one op.
+fn host_op_available(device: &Device) -> bool {
+    #[cfg(feature = "flex")]
+    {
+        crate::conv_host::runs_on_host(device)
+    }
+    #[cfg(not(feature = "flex"))]
+    {
+        let _ = device;
+        false
     }
 }
 
@@ -356,6 +381,107 @@ mod tests {
     fn same_3x3_matches_burn_conv2d() {
         compare_with_burn(3, (8, 8), 32, 32, 3, 1, 1);
         compare_with_burn(1, (5, 6), 4, 3, 3, 1, 1);
+    }
+
+    /// The CPU backend's one-op path (`conv_host`) against the tensor-op path, with the same
+    /// weights and input: output and every gradient (input, weight, bias) equal bit for bit,
+    /// on each convolution shape of the default and IMPALA encoders at 64×64 and on ragged,
+    /// strided, unpadded and wide-kernel ones; without autodiff too (inference).
+    #[cfg(feature = "flex")]
+    #[test]
+    fn host_op_is_bit_identical_to_tensor_ops() {
+        // (n, (h, w), c_in, c_out, kernel, stride, padding)
+        let shapes = [
+            (3, (16, 16), 16, 32, 3, 2, 1), // default: the stage's downsampling conv
+            (3, (8, 8), 32, 32, 3, 1, 1),   // default: the residual block's convs
+            (2, (64, 64), 3, 16, 3, 1, 1),  // IMPALA stage 1
+            (2, (32, 32), 16, 32, 3, 1, 1), // IMPALA stage 2
+            (2, (16, 16), 32, 32, 3, 1, 1), // IMPALA stage 3
+            (2, (8, 8), 32, 32, 3, 1, 1),   // IMPALA stage 3's blocks after pooling
+            (2, (7, 9), 5, 6, 3, 2, 1),
+            (1, (5, 6), 4, 3, 3, 1, 1),
+            (2, (6, 5), 3, 2, 1, 1, 0),
+            (1, (9, 9), 2, 3, 5, 2, 2),
+            (2, (4, 5), 2, 2, 3, 1, 0),
+        ];
+        let mut rng = rand::rngs::StdRng::seed_from_u64(29);
+        for (n, (h, w), cin, cout, k, s, p) in shapes {
+            let wt: Vec<f32> = (0..cout * cin * k * k)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            let b: Vec<f32> = (0..cout).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let x: Vec<f32> = (0..n * h * w * cin)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            let run = |host: bool| {
+                let dev = Device::flex().autodiff();
+                let conv = ConvNhwc::from_oihw(&wt, &b, [cout, cin, k], s, p, &dev);
+                let xt = Tensor::<4>::from_data(TensorData::new(x.clone(), [n, h, w, cin]), &dev)
+                    .require_grad();
+                let y = conv.forward_on(xt.clone(), host);
+                let g = y.clone().mul_scalar(0.7).sin(); // a fixed, varied upstream gradient
+                let grads = (y.clone() * g.detach()).sum().backward();
+                (
+                    y.dims(),
+                    to_vec(y),
+                    to_vec(xt.grad(&grads).unwrap()),
+                    to_vec(conv.weight.val().grad(&grads).unwrap()),
+                    to_vec(conv.bias.val().grad(&grads).unwrap()),
+                )
+            };
+            let what = format!("n {n}, {h}×{w}, {cin}→{cout}, k {k} s {s} p {p}");
+            let (host, ops) = (run(true), run(false));
+            assert_eq!(host.0, ops.0, "{what}: output shape");
+            assert_eq!(host.1, ops.1, "{what}: output");
+            assert_eq!(host.2, ops.2, "{what}: input gradient");
+            assert_eq!(host.3, ops.3, "{what}: weight gradient");
+            assert_eq!(host.4, ops.4, "{what}: bias gradient");
+
+            let dev = Device::flex();
+            let conv = ConvNhwc::from_oihw(&wt, &b, [cout, cin, k], s, p, &dev);
+            let xt = Tensor::<4>::from_data(TensorData::new(x.clone(), [n, h, w, cin]), &dev);
+            let (a, b) = (
+                to_vec(conv.forward_on(xt.clone(), true)),
+                to_vec(conv.forward_on(xt, false)),
+            );
+            assert_eq!(a, b, "{what}: inference output");
+        }
+    }
+
+    /// The one-op path with only one side tracked: an input that needs no gradient (the weight
+    /// still gets its own), and a frozen weight (the input still gets its own), both equal to
+    /// the tensor-op path's.
+    #[cfg(feature = "flex")]
+    #[test]
+    fn host_op_with_one_side_untracked() {
+        let (n, h, w, cin, cout) = (2, 6, 7, 3, 4);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(31);
+        let mut f =
+            |len: usize| -> Vec<f32> { (0..len).map(|_| rng.random_range(-1.0..1.0)).collect() };
+        let (wt, x) = (f(9 * cin * cout), f(n * h * w * cin));
+        let dev = Device::flex().autodiff();
+        for host in [true, false] {
+            let conv = ConvNhwc::from_oihw(&wt, &vec![0.0; cout], [cout, cin, 3], 1, 1, &dev);
+            let xt = Tensor::<4>::from_data(TensorData::new(x.clone(), [n, h, w, cin]), &dev);
+            let grads = conv.forward_on(xt, host).sum().backward();
+            assert!(conv.weight.val().grad(&grads).is_some(), "host {host}");
+        }
+        let grad_x_with_frozen_weight = |host: bool| {
+            let conv = ConvNhwc::from_oihw(&wt, &vec![0.0; cout], [cout, cin, 3], 1, 1, &dev);
+            let conv = ConvNhwc {
+                weight: Param::from_tensor(conv.weight.val().detach()),
+                ..conv
+            };
+            let xt = Tensor::<4>::from_data(TensorData::new(x.clone(), [n, h, w, cin]), &dev)
+                .require_grad();
+            let y = conv.forward_on(xt.clone(), host);
+            let grads = (y.clone() * y).sum().backward();
+            to_vec(xt.grad(&grads).unwrap())
+        };
+        assert_eq!(
+            grad_x_with_frozen_weight(true),
+            grad_x_with_frozen_weight(false)
+        );
     }
 
     #[test]

@@ -61,6 +61,8 @@ pub mod bench;
 pub mod checkpoint;
 pub mod config;
 pub mod conv;
+#[cfg(feature = "flex")]
+mod conv_host;
 pub mod distribution;
 pub mod error;
 pub mod gae;
