@@ -403,6 +403,7 @@ mod tests {
             (2, (6, 5), 3, 2, 1, 1, 0),
             (1, (9, 9), 2, 3, 5, 2, 2),
             (2, (4, 5), 2, 2, 3, 1, 0),
+            (2, (3, 4), 2, 3, 1, 1, 1), // padding wider than the kernel: a border of bias only
         ];
         let mut rng = rand::rngs::StdRng::seed_from_u64(29);
         for (n, (h, w), cin, cout, k, s, p) in shapes {

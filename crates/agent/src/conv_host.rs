@@ -83,30 +83,29 @@ impl Geometry {
 /// row gather.
 fn im2col(x: &[f32], g: &Geometry) -> Vec<f32> {
     let (c, k) = (g.c, g.kernel);
-    let row_len = g.cols();
-    let mut cols = vec![0.0f32; g.rows() * row_len];
-    let mut rows = cols.chunks_exact_mut(row_len);
+    // Every value is written once, in order (no zero-fill pass first: the matrix is larger
+    // than the layer's input, and a fresh buffer's first touch is most of its cost).
+    let mut cols = Vec::with_capacity(g.rows() * g.cols());
+    let zeros = |cols: &mut Vec<f32>, len: usize| cols.extend(std::iter::repeat_n(0.0, len));
     for b in 0..g.n {
         for oy in 0..g.oh {
             for ox in 0..g.ow {
-                let row = rows.next().expect("one im2col row per output pixel");
                 let (kx0, kx1) = g.inside_taps(ox);
-                if kx0 == kx1 {
-                    continue;
-                }
-                let ix0 = g.input_x(ox, kx0).expect("kx0 is inside");
                 for ky in 0..k {
-                    let Some(iy) = g.input_y(oy, ky) else {
-                        continue;
-                    };
-                    let src = ((b * g.h + iy) * g.w + ix0) * c;
-                    let dst = (ky * k + kx0) * c;
-                    let len = (kx1 - kx0) * c;
-                    row[dst..dst + len].copy_from_slice(&x[src..src + len]);
+                    match (g.input_y(oy, ky), g.input_x(ox, kx0)) {
+                        (Some(iy), Some(ix0)) if kx0 < kx1 => {
+                            let src = ((b * g.h + iy) * g.w + ix0) * c;
+                            zeros(&mut cols, kx0 * c);
+                            cols.extend_from_slice(&x[src..src + (kx1 - kx0) * c]);
+                            zeros(&mut cols, (k - kx1) * c);
+                        }
+                        _ => zeros(&mut cols, k * c),
+                    }
                 }
             }
         }
     }
+    debug_assert_eq!(cols.len(), g.rows() * g.cols());
     cols
 }
 
