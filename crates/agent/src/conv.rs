@@ -392,8 +392,10 @@ mod tests {
     fn host_op_is_bit_identical_to_tensor_ops() {
         // (n, (h, w), c_in, c_out, kernel, stride, padding)
         let shapes = [
-            (3, (16, 16), 16, 32, 3, 2, 1), // default: the stage's downsampling conv
-            (3, (8, 8), 32, 32, 3, 1, 1),   // default: the residual block's convs
+            // Batches that the one-op path cuts into several chunks of whole samples, the last
+            // one short (chunks of 7 and of 3 samples at these two shapes).
+            (9, (16, 16), 16, 32, 3, 2, 1), // default: the stage's downsampling conv
+            (7, (8, 8), 32, 32, 3, 1, 1),   // default: the residual block's convs
             (2, (64, 64), 3, 16, 3, 1, 1),  // IMPALA stage 1
             (2, (32, 32), 16, 32, 3, 1, 1), // IMPALA stage 2
             (2, (16, 16), 32, 32, 3, 1, 1), // IMPALA stage 3

@@ -6,13 +6,16 @@
 //! copies each c-float row by itself, and in the backward pass a zero-filled buffer, a row
 //! scatter-add and a slice — several passes over buffers larger than the layer's input, and a
 //! node each in the autodiff graph (benches/README.md, issue 24 round 5, has the profile). Here
-//! the forward pass writes the im2col matrix straight from the NHWC input (each tap row of
-//! k·c contiguous floats in one copy) and multiplies it with burn-flex's own matmul; the
-//! backward pass is burn's matmul backward (the same two products, with the same operands in
-//! the same layouts) and a col2im that adds each tap's gradient row into the input gradient in
-//! the order burn's scatter-add does. Every output and gradient is therefore bit-identical to
-//! the tensor-op path (tested on every shape of the default and IMPALA encoders), so training
-//! results do not move. Other devices keep the tensor ops.
+//! a chunk of whole samples at a time, small enough to stay in the core's L2 cache, has its
+//! im2col rows written straight from the NHWC input (each tap row of k·c contiguous floats in
+//! one copy) and multiplied at once; the backward pass multiplies the output gradient's chunk
+//! by the transposed weight and adds it straight into the input gradient (col2im), and takes
+//! the weight's gradient as burn's matmul backward does, from the whole saved im2col matrix.
+//! Each product is gemm called as burn-flex calls it, whose sums do not depend on how many rows
+//! are computed together, and col2im adds in the order of burn's scatter-add: every output and
+//! gradient is bit-identical to the tensor-op path (tested on every shape of the default and
+//! IMPALA encoders, chunked and whole), so training results do not move. Other devices keep
+//! the tensor ops.
 
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::CheckpointStrategy;
@@ -78,16 +81,15 @@ impl Geometry {
     }
 }
 
-/// The im2col matrix `[n·oh·ow, k·k·c]` of an NHWC input: row (b, oy, ox), columns (ky, kx, c),
-/// zeros for taps in the padding. The same values, in the same places, as the tensor path's
-/// row gather.
-fn im2col(x: &[f32], g: &Geometry) -> Vec<f32> {
+/// Appends the im2col rows of samples `samples` of an NHWC input to `cols`: row (b, oy, ox),
+/// columns (ky, kx, c), zeros for taps in the padding. The same values, in the same places, as
+/// the tensor path's row gather.
+fn im2col_append(x: &[f32], g: &Geometry, samples: std::ops::Range<usize>, cols: &mut Vec<f32>) {
     let (c, k) = (g.c, g.kernel);
     // Every value is written once, in order (no zero-fill pass first: the matrix is larger
     // than the layer's input, and a fresh buffer's first touch is most of its cost).
-    let mut cols = Vec::with_capacity(g.rows() * g.cols());
     let zeros = |cols: &mut Vec<f32>, len: usize| cols.extend(std::iter::repeat_n(0.0, len));
-    for b in 0..g.n {
+    for b in samples {
         for oy in 0..g.oh {
             for ox in 0..g.ow {
                 let (kx0, kx1) = g.inside_taps(ox);
@@ -95,28 +97,33 @@ fn im2col(x: &[f32], g: &Geometry) -> Vec<f32> {
                     match (g.input_y(oy, ky), g.input_x(ox, kx0)) {
                         (Some(iy), Some(ix0)) if kx0 < kx1 => {
                             let src = ((b * g.h + iy) * g.w + ix0) * c;
-                            zeros(&mut cols, kx0 * c);
+                            zeros(cols, kx0 * c);
                             cols.extend_from_slice(&x[src..src + (kx1 - kx0) * c]);
-                            zeros(&mut cols, (k - kx1) * c);
+                            zeros(cols, (k - kx1) * c);
                         }
-                        _ => zeros(&mut cols, k * c),
+                        _ => zeros(cols, k * c),
                     }
                 }
             }
         }
     }
-    debug_assert_eq!(cols.len(), g.rows() * g.cols());
+}
+
+/// The im2col matrix `[n·oh·ow, k·k·c]` of a whole NHWC input (see [`im2col_append`]).
+#[cfg(test)]
+fn im2col(x: &[f32], g: &Geometry) -> Vec<f32> {
+    let mut cols = Vec::with_capacity(g.rows() * g.cols());
+    im2col_append(x, g, 0..g.n, &mut cols);
     cols
 }
 
-/// The input gradient `[n, h, w, c]` from the im2col matrix's gradient: every inside tap's row
-/// added into its input pixel, row by row in (b, oy, ox, ky, kx) order — the order of the
-/// tensor path's scatter-add, so each input pixel sums the same terms in the same order.
-fn col2im(dcols: &[f32], g: &Geometry) -> Vec<f32> {
+/// Adds the im2col matrix's gradient `dcols` of `g.n` samples into their input gradient `dx`
+/// (`[g.n, h, w, c]`): every inside tap's row added into its input pixel, row by row in
+/// (b, oy, ox, ky, kx) order — the order of the tensor path's scatter-add, so each input pixel
+/// sums the same terms in the same order.
+fn col2im_add(dcols: &[f32], g: &Geometry, dx: &mut [f32]) {
     let (c, k) = (g.c, g.kernel);
-    let row_len = g.cols();
-    let mut dx = vec![0.0f32; g.n * g.h * g.w * c];
-    let mut rows = dcols.chunks_exact(row_len);
+    let mut rows = dcols.chunks_exact(g.cols());
     for b in 0..g.n {
         for oy in 0..g.oh {
             for ox in 0..g.ow {
@@ -138,6 +145,152 @@ fn col2im(dcols: &[f32], g: &Geometry) -> Vec<f32> {
                 }
             }
         }
+    }
+}
+
+/// The input gradient `[n, h, w, c]` of a whole im2col gradient (see [`col2im_add`]).
+#[cfg(test)]
+fn col2im(dcols: &[f32], g: &Geometry) -> Vec<f32> {
+    let mut dx = vec![0.0f32; g.n * g.h * g.w * g.c];
+    col2im_add(dcols, g, &mut dx);
+    dx
+}
+
+/// Samples per chunk of the chunked products: as many whole samples as keep a chunk's im2col
+/// rows within 256 KiB, so that what one step writes (im2col's rows, the input-gradient
+/// product's rows) is still in the core's L2 cache when the next step reads it. Whole samples,
+/// so that chunks never share an input pixel.
+fn samples_per_chunk(g: &Geometry) -> usize {
+    const CHUNK_FLOATS: usize = 64 * 1024;
+    (CHUNK_FLOATS / (g.oh * g.ow * g.cols()).max(1)).clamp(1, g.n.max(1))
+}
+
+/// burn-flex's rule for a product's threading (`ops/matmul.rs`): gemm's own rayon split from
+/// 192³ multiply-adds on.
+fn parallelism(m: usize, n: usize, k: usize) -> gemm::Parallelism {
+    if m.saturating_mul(n).saturating_mul(k) >= 192 * 192 * 192 {
+        gemm::Parallelism::Rayon(0)
+    } else {
+        gemm::Parallelism::None
+    }
+}
+
+/// `dst[m, n] = lhs[m, k] · rhs[k, n]` into row-major `dst`, with gemm called as burn-flex's
+/// 2D matmul calls it (no read of `dst`, α = 0, β = 1): gemm's k blocks do not depend on m,
+/// and each row of the product is the same sum in the same order whichever rows are computed
+/// with it, so products of row chunks equal burn's whole product bit for bit (tested).
+/// Strides are (row, column) in elements.
+///
+/// # Safety
+/// `dst` must be valid for `m·n` writes, `lhs` and `rhs` for reads at every offset their
+/// strides give inside `m × k` and `k × n`.
+#[allow(clippy::too_many_arguments)]
+unsafe fn gemm_rows(
+    (m, n, k): (usize, usize, usize),
+    dst: *mut f32,
+    lhs: *const f32,
+    (lhs_rs, lhs_cs): (usize, usize),
+    rhs: *const f32,
+    (rhs_rs, rhs_cs): (usize, usize),
+) {
+    // SAFETY: the caller's contract.
+    unsafe {
+        gemm::gemm(
+            m,
+            n,
+            k,
+            dst,
+            1,
+            n as isize,
+            false,
+            lhs,
+            lhs_cs as isize,
+            lhs_rs as isize,
+            rhs,
+            rhs_cs as isize,
+            rhs_rs as isize,
+            0.0,
+            1.0,
+            false,
+            false,
+            false,
+            parallelism(m, n, k),
+        );
+    }
+}
+
+/// `im2col(x) · weight` chunk by chunk (each chunk's im2col rows multiplied while they are in
+/// cache): the product `[n·oh·ow, c_out]` and, when `keep_cols`, the whole im2col matrix for
+/// the weight's gradient.
+fn forward(x: &[f32], weight: &[f32], g: &Geometry, keep_cols: bool) -> (Vec<f32>, Vec<f32>) {
+    let (kkc, rows_per_sample) = (g.cols(), g.oh * g.ow);
+    let c_out = weight.len() / kkc;
+    let per = samples_per_chunk(g);
+    let mut cols = Vec::with_capacity(
+        if keep_cols {
+            g.rows()
+        } else {
+            per * rows_per_sample
+        } * kkc,
+    );
+    let mut y: Vec<f32> = Vec::with_capacity(g.rows() * c_out);
+    for b0 in (0..g.n).step_by(per) {
+        let b1 = (b0 + per).min(g.n);
+        if !keep_cols {
+            cols.clear();
+        }
+        let first = cols.len();
+        im2col_append(x, g, b0..b1, &mut cols);
+        let (row0, rows) = (b0 * rows_per_sample, (b1 - b0) * rows_per_sample);
+        // SAFETY: `y` has capacity for all n·oh·ow rows and this chunk writes rows
+        // row0..row0 + rows; `cols` holds this chunk's `rows × kkc` values from `first`;
+        // `weight` is `kkc × c_out`, row-major.
+        unsafe {
+            gemm_rows(
+                (rows, c_out, kkc),
+                y.as_mut_ptr().add(row0 * c_out),
+                cols.as_ptr().add(first),
+                (kkc, 1),
+                weight.as_ptr(),
+                (c_out, 1),
+            );
+        }
+    }
+    // SAFETY: the chunks have written every one of the n·oh·ow rows (gemm with k > 0 writes
+    // every output it is given).
+    unsafe { y.set_len(g.rows() * c_out) };
+    (y, cols)
+}
+
+/// The input gradient `[n, h, w, c]` from the output gradient `[n·oh·ow, c_out]`: chunk by
+/// chunk, `grad · weightᵀ` (burn's operands and layouts: the weight read transposed in place)
+/// and at once its col2im, so the im2col-sized gradient never leaves the cache.
+fn input_grad(grad: &[f32], weight: &[f32], g: &Geometry) -> Vec<f32> {
+    let (kkc, rows_per_sample) = (g.cols(), g.oh * g.ow);
+    let c_out = weight.len() / kkc;
+    let per = samples_per_chunk(g);
+    let pixels = g.h * g.w * g.c;
+    let mut dx = vec![0.0f32; g.n * pixels];
+    let mut dcols: Vec<f32> = Vec::with_capacity(per * rows_per_sample * kkc);
+    for b0 in (0..g.n).step_by(per) {
+        let b1 = (b0 + per).min(g.n);
+        let (row0, rows) = (b0 * rows_per_sample, (b1 - b0) * rows_per_sample);
+        dcols.clear();
+        // SAFETY: `dcols` has capacity for `rows × kkc`; `grad` holds rows row0..row0 + rows
+        // of `c_out` values; `weight` is `kkc × c_out` row-major, read as its transpose.
+        unsafe {
+            gemm_rows(
+                (rows, kkc, c_out),
+                dcols.as_mut_ptr(),
+                grad.as_ptr().add(row0 * c_out),
+                (c_out, 1),
+                weight.as_ptr(),
+                (1, c_out),
+            );
+            dcols.set_len(rows * kkc);
+        }
+        let chunk = Geometry { n: b1 - b0, ..*g };
+        col2im_add(&dcols, &chunk, &mut dx[b0 * pixels..b1 * pixels]);
     }
     dx
 }
@@ -161,10 +314,6 @@ fn flex_tensor(values: Vec<f32>, shape: Vec<usize>) -> FlexTensor {
         Layout::contiguous(shape.into()),
         DType::F32,
     )
-}
-
-fn flex_im2col(x: &FlexTensor, g: &Geometry) -> FlexTensor {
-    flex_tensor(im2col(&values(x), g), vec![g.rows(), g.cols()])
 }
 
 /// The op as a backend extension: implemented for the flex backend and its autodiff wrapper,
@@ -217,7 +366,9 @@ impl Im2colMatmulBackend for Flex {
         ow: usize,
     ) -> FlexTensor {
         let g = geometry(&x, kernel, stride, padding, oh, ow);
-        Flex::float_matmul(flex_im2col(&x, &g), weight)
+        let c_out = weight.layout().shape()[1];
+        let (y, _) = forward(&values(&x), &values(&weight), &g, false);
+        flex_tensor(y, vec![g.rows(), c_out])
     }
 }
 
@@ -242,8 +393,7 @@ impl Backward<Flex, 2> for Im2colMatmulStep {
         // The order and the operands of burn's `Matmul` backward: the input side first.
         if let Some(node) = node_x {
             let weight = weight.expect("the weight is kept when the input is tracked");
-            let dcols = Flex::float_matmul(grad.clone(), Flex::float_transpose(weight));
-            let dx = col2im(&values(&dcols), &g);
+            let dx = input_grad(&values(&grad), &values(&weight), &g);
             grads.register::<Flex>(node.id, flex_tensor(dx, vec![g.n, g.h, g.w, g.c]));
         }
         if let Some(node) = node_weight {
@@ -272,16 +422,14 @@ impl<C: CheckpointStrategy> Im2colMatmulBackend for Autodiff<Flex, C> {
         {
             OpsKind::Tracked(prep) => {
                 let g = geometry(x.primitive(), kernel, stride, padding, oh, ow);
-                let cols = flex_im2col(x.primitive(), &g);
                 let weight = weight.into_primitive();
-                let y = Flex::float_matmul(cols.clone(), weight.clone());
+                let c_out = weight.layout().shape()[1];
+                let (y, cols) =
+                    forward(&values(x.primitive()), &values(&weight), &g, weight_tracked);
+                let cols = weight_tracked.then(|| flex_tensor(cols, vec![g.rows(), g.cols()]));
                 prep.finish(
-                    (
-                        weight_tracked.then_some(cols),
-                        x_tracked.then_some(weight),
-                        g,
-                    ),
-                    y,
+                    (cols, x_tracked.then_some(weight), g),
+                    flex_tensor(y, vec![g.rows(), c_out]),
                 )
             }
             OpsKind::UnTracked(prep) => prep.finish(Flex::im2col_matmul(
@@ -327,6 +475,28 @@ pub(crate) fn im2col_matmul(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Chunks of whole samples within 64 Ki floats of im2col rows: 3 samples of the residual
+    /// block's 8×8 × 288 rows, 7 of the downsampling conv's 8×8 × 144, never fewer than one
+    /// (an IMPALA stage-1 sample alone is 64×64 × 27) nor more than the batch.
+    #[test]
+    fn chunks_hold_whole_samples_within_the_cache_budget() {
+        let g = |n, c, oh| Geometry {
+            n,
+            h: oh,
+            w: oh,
+            c,
+            kernel: 3,
+            stride: 1,
+            padding: 1,
+            oh,
+            ow: oh,
+        };
+        assert_eq!(samples_per_chunk(&g(32, 32, 8)), 3);
+        assert_eq!(samples_per_chunk(&g(32, 16, 8)), 7);
+        assert_eq!(samples_per_chunk(&g(32, 3, 64)), 1);
+        assert_eq!(samples_per_chunk(&g(2, 16, 8)), 2);
+    }
 
     /// One 2×2 single-channel image, 3×3 kernel, stride 1, padding 1 (the layout of
     /// `conv::tests::im2col_rows_of_a_padded_3x3_on_2x2`): rows by hand, and col2im of a matrix
