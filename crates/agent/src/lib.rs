@@ -34,7 +34,8 @@
 //! Modules, in the order a step of learning uses them:
 //! - [`config`]: the `[network]` and `[ppo]` tables, with validation.
 //! - [`init`]: orthogonal initialisation.
-//! - [`conv`]: channels-last convolution as im2col + matmul from tensor ops (fast on flex).
+//! - [`conv`]: channels-last convolution as im2col + matmul from tensor ops, and on the CPU
+//!   backend its gather and product as one op, bit-identical (`conv_host`).
 //! - [`network`]: residual CNN encoder, trunks, heads; FLOPs per frame.
 //! - [`distribution`]: the Gaussian policy, clipping or tanh squashing.
 //! - [`agent`]: [`Agent`], batched acting.
