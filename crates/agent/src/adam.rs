@@ -36,7 +36,15 @@ pub fn adam(epsilon: f32) -> ModuleOptimizer {
 impl HostAdam {
     /// Whether a parameter on `device` takes the one-pass host step.
     pub fn runs_on_host(device: &Device) -> bool {
-        *device == Device::flex()
+        #[cfg(feature = "flex")]
+        {
+            *device == Device::flex()
+        }
+        #[cfg(not(feature = "flex"))]
+        {
+            let _ = device;
+            false
+        }
     }
 
     /// `(β₂ᵗ bias correction)^½` and the factor on the first moment at step `time`, as burn

@@ -125,8 +125,17 @@ impl ConvNhwc {
             (Some(a), Some(b)) => (a, b),
             _ => panic!("ConvNhwc: kernel {k} does not fit a {h}×{w} input with padding {p}"),
         };
+        #[cfg(not(feature = "flex"))]
+        let _ = host; // the one-op path exists only on the CPU backend
+        #[cfg(feature = "flex")]
         if host && !self.is_patchify() {
-            let y = crate::conv_host::im2col_matmul(x, self.weight.val(), k, s, p, (oh, ow))
+            let window = crate::conv_host::Window {
+                kernel: k,
+                stride: s,
+                padding: p,
+                out: (oh, ow),
+            };
+            let y = crate::conv_host::im2col_matmul(x, self.weight.val(), window)
                 + self.bias.val().unsqueeze::<2>();
             return y.reshape([n, oh, ow, self.channels_out()]);
         }

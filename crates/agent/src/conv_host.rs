@@ -316,56 +316,46 @@ fn flex_tensor(values: Vec<f32>, shape: Vec<usize>) -> FlexTensor {
     )
 }
 
+/// A convolution's window: square kernel, stride and zero padding on both axes, and the
+/// output's `(oh, ow)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Window {
+    pub kernel: usize,
+    pub stride: usize,
+    pub padding: usize,
+    pub out: (usize, usize),
+}
+
 /// The op as a backend extension: implemented for the flex backend and its autodiff wrapper,
 /// the only devices [`im2col_matmul`] sends it to.
 #[backend_extension(Flex, Autodiff)]
 pub trait Im2colMatmulBackend: Backend {
     /// `im2col(x) · weight`: `x` `[n, h, w, c]`, `weight` `[k·k·c, c_out]` → `[n·oh·ow, c_out]`.
-    #[allow(clippy::too_many_arguments)]
     fn im2col_matmul(
         x: FloatTensor<Self>,
         weight: FloatTensor<Self>,
-        kernel: usize,
-        stride: usize,
-        padding: usize,
-        oh: usize,
-        ow: usize,
+        window: Window,
     ) -> FloatTensor<Self>;
 }
 
-fn geometry(
-    x: &FlexTensor,
-    kernel: usize,
-    stride: usize,
-    padding: usize,
-    oh: usize,
-    ow: usize,
-) -> Geometry {
+fn geometry(x: &FlexTensor, window: Window) -> Geometry {
     let s = x.layout().shape();
     Geometry {
         n: s[0],
         h: s[1],
         w: s[2],
         c: s[3],
-        kernel,
-        stride,
-        padding,
-        oh,
-        ow,
+        kernel: window.kernel,
+        stride: window.stride,
+        padding: window.padding,
+        oh: window.out.0,
+        ow: window.out.1,
     }
 }
 
 impl Im2colMatmulBackend for Flex {
-    fn im2col_matmul(
-        x: FlexTensor,
-        weight: FlexTensor,
-        kernel: usize,
-        stride: usize,
-        padding: usize,
-        oh: usize,
-        ow: usize,
-    ) -> FlexTensor {
-        let g = geometry(&x, kernel, stride, padding, oh, ow);
+    fn im2col_matmul(x: FlexTensor, weight: FlexTensor, window: Window) -> FlexTensor {
+        let g = geometry(&x, window);
         let c_out = weight.layout().shape()[1];
         let (y, _) = forward(&values(&x), &values(&weight), &g, false);
         flex_tensor(y, vec![g.rows(), c_out])
@@ -408,11 +398,7 @@ impl<C: CheckpointStrategy> Im2colMatmulBackend for Autodiff<Flex, C> {
     fn im2col_matmul(
         x: FloatTensor<Self>,
         weight: FloatTensor<Self>,
-        kernel: usize,
-        stride: usize,
-        padding: usize,
-        oh: usize,
-        ow: usize,
+        window: Window,
     ) -> FloatTensor<Self> {
         let (x_tracked, weight_tracked) = (x.is_tracked(), weight.is_tracked());
         match Im2colMatmulStep
@@ -421,7 +407,7 @@ impl<C: CheckpointStrategy> Im2colMatmulBackend for Autodiff<Flex, C> {
             .stateful()
         {
             OpsKind::Tracked(prep) => {
-                let g = geometry(x.primitive(), kernel, stride, padding, oh, ow);
+                let g = geometry(x.primitive(), window);
                 let weight = weight.into_primitive();
                 let c_out = weight.layout().shape()[1];
                 let (y, cols) =
@@ -435,11 +421,7 @@ impl<C: CheckpointStrategy> Im2colMatmulBackend for Autodiff<Flex, C> {
             OpsKind::UnTracked(prep) => prep.finish(Flex::im2col_matmul(
                 x.into_primitive(),
                 weight.into_primitive(),
-                kernel,
-                stride,
-                padding,
-                oh,
-                ow,
+                window,
             )),
         }
     }
@@ -453,22 +435,11 @@ pub(crate) fn runs_on_host(device: &Device) -> bool {
 
 /// `im2col(x) · weight` as one op: `x` `[n, h, w, c]` on a device where [`runs_on_host`],
 /// `weight` `[k·k·c, c_out]`, output `[n·oh·ow, c_out]`.
-pub(crate) fn im2col_matmul(
-    x: Tensor<4>,
-    weight: Tensor<2>,
-    kernel: usize,
-    stride: usize,
-    padding: usize,
-    (oh, ow): (usize, usize),
-) -> Tensor<2> {
+pub(crate) fn im2col_matmul(x: Tensor<4>, weight: Tensor<2>, window: Window) -> Tensor<2> {
     Tensor::from_dispatch(<Dispatch as Im2colMatmulBackend>::im2col_matmul(
         x.into_dispatch(),
         weight.into_dispatch(),
-        kernel,
-        stride,
-        padding,
-        oh,
-        ow,
+        window,
     ))
 }
 
