@@ -1,6 +1,7 @@
-//! Channels-last (NHWC) 2D convolution as im2col + one matrix multiply, built only from burn
-//! tensor ops, so it runs and differentiates on every backend (flex, cuda, wgpu) with no
-//! backend-specific code.
+//! Channels-last (NHWC) 2D convolution as im2col + one matrix multiply, built from burn tensor
+//! ops, so it runs and differentiates on every backend (flex, cuda, wgpu). On the flex CPU
+//! backend a gathered (non-patchify) convolution instead runs its gather and product as one op
+//! (`conv_host.rs`) with bit-identical outputs and gradients (tested here).
 //!
 //! Why: on burn 0.22.1's flex CPU backend the stock `Conv2d` backward goes through generic
 //! `conv_transpose2d` and a batch-as-channels weight-gradient convolution on NCHW tensors; a PPO

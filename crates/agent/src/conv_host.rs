@@ -86,8 +86,8 @@ impl Geometry {
 /// the tensor path's row gather.
 fn im2col_append(x: &[f32], g: &Geometry, samples: std::ops::Range<usize>, cols: &mut Vec<f32>) {
     let (c, k) = (g.c, g.kernel);
-    // Every value is written once, in order (no zero-fill pass first: the matrix is larger
-    // than the layer's input, and a fresh buffer's first touch is most of its cost).
+    // Every value is written once, in order: no zero-fill pass first, which would be one more
+    // pass over a matrix larger than the layer's input.
     let zeros = |cols: &mut Vec<f32>, len: usize| cols.extend(std::iter::repeat_n(0.0, len));
     for b in samples {
         for oy in 0..g.oh {
