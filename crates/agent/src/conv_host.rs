@@ -428,9 +428,14 @@ impl<C: CheckpointStrategy> Im2colMatmulBackend for Autodiff<Flex, C> {
 }
 
 /// Whether tensors on `device` take [`im2col_matmul`]: burn's flex CPU backend, with or without
-/// autodiff.
+/// autodiff, unless the environment variable `FICL_CONV_TENSOR_OPS` is set and not empty (it
+/// makes every convolution take the tensor path, so that both can be timed in one binary, as
+/// `benches/README.md` does; read once per process).
 pub(crate) fn runs_on_host(device: &Device) -> bool {
-    *device == Device::flex() || *device == Device::flex().autodiff()
+    static TENSOR_OPS: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let forced = *TENSOR_OPS
+        .get_or_init(|| std::env::var_os("FICL_CONV_TENSOR_OPS").is_some_and(|v| !v.is_empty()));
+    !forced && (*device == Device::flex() || *device == Device::flex().autodiff())
 }
 
 /// `im2col(x) · weight` as one op: `x` `[n, h, w, c]` on a device where [`runs_on_host`],
