@@ -193,6 +193,12 @@ unsafe fn gemm_rows(
     rhs: *const f32,
     (rhs_rs, rhs_cs): (usize, usize),
 ) {
+    if k == 0 {
+        // An empty sum (gemm would write nothing): zeros, as burn-flex's matmul returns.
+        // SAFETY: the caller's contract on `dst`.
+        unsafe { std::ptr::write_bytes(dst, 0, m * n) };
+        return;
+    }
     // SAFETY: the caller's contract.
     unsafe {
         gemm::gemm(
@@ -222,9 +228,14 @@ unsafe fn gemm_rows(
 /// `im2col(x) · weight` chunk by chunk (each chunk's im2col rows multiplied while they are in
 /// cache): the product `[n·oh·ow, c_out]` and, when `keep_cols`, the whole im2col matrix for
 /// the weight's gradient.
-fn forward(x: &[f32], weight: &[f32], g: &Geometry, keep_cols: bool) -> (Vec<f32>, Vec<f32>) {
+fn forward(
+    x: &[f32],
+    weight: &[f32],
+    c_out: usize,
+    g: &Geometry,
+    keep_cols: bool,
+) -> (Vec<f32>, Vec<f32>) {
     let (kkc, rows_per_sample) = (g.cols(), g.oh * g.ow);
-    let c_out = weight.len() / kkc;
     let per = samples_per_chunk(g);
     let mut cols = Vec::with_capacity(
         if keep_cols {
@@ -256,8 +267,8 @@ fn forward(x: &[f32], weight: &[f32], g: &Geometry, keep_cols: bool) -> (Vec<f32
             );
         }
     }
-    // SAFETY: the chunks have written every one of the n·oh·ow rows (gemm with k > 0 writes
-    // every output it is given).
+    // SAFETY: the chunks have written every one of the n·oh·ow rows (`gemm_rows` writes every
+    // output it is given).
     unsafe { y.set_len(g.rows() * c_out) };
     (y, cols)
 }
@@ -265,9 +276,8 @@ fn forward(x: &[f32], weight: &[f32], g: &Geometry, keep_cols: bool) -> (Vec<f32
 /// The input gradient `[n, h, w, c]` from the output gradient `[n·oh·ow, c_out]`: chunk by
 /// chunk, `grad · weightᵀ` (burn's operands and layouts: the weight read transposed in place)
 /// and at once its col2im, so the im2col-sized gradient never leaves the cache.
-fn input_grad(grad: &[f32], weight: &[f32], g: &Geometry) -> Vec<f32> {
+fn input_grad(grad: &[f32], weight: &[f32], c_out: usize, g: &Geometry) -> Vec<f32> {
     let (kkc, rows_per_sample) = (g.cols(), g.oh * g.ow);
-    let c_out = weight.len() / kkc;
     let per = samples_per_chunk(g);
     let pixels = g.h * g.w * g.c;
     let mut dx = vec![0.0f32; g.n * pixels];
@@ -357,7 +367,7 @@ impl Im2colMatmulBackend for Flex {
     fn im2col_matmul(x: FlexTensor, weight: FlexTensor, window: Window) -> FlexTensor {
         let g = geometry(&x, window);
         let c_out = weight.layout().shape()[1];
-        let (y, _) = forward(&values(&x), &values(&weight), &g, false);
+        let (y, _) = forward(&values(&x), &values(&weight), c_out, &g, false);
         flex_tensor(y, vec![g.rows(), c_out])
     }
 }
@@ -383,7 +393,8 @@ impl Backward<Flex, 2> for Im2colMatmulStep {
         // The order and the operands of burn's `Matmul` backward: the input side first.
         if let Some(node) = node_x {
             let weight = weight.expect("the weight is kept when the input is tracked");
-            let dx = input_grad(&values(&grad), &values(&weight), &g);
+            let c_out = weight.layout().shape()[1];
+            let dx = input_grad(&values(&grad), &values(&weight), c_out, &g);
             grads.register::<Flex>(node.id, flex_tensor(dx, vec![g.n, g.h, g.w, g.c]));
         }
         if let Some(node) = node_weight {
@@ -410,8 +421,13 @@ impl<C: CheckpointStrategy> Im2colMatmulBackend for Autodiff<Flex, C> {
                 let g = geometry(x.primitive(), window);
                 let weight = weight.into_primitive();
                 let c_out = weight.layout().shape()[1];
-                let (y, cols) =
-                    forward(&values(x.primitive()), &values(&weight), &g, weight_tracked);
+                let (y, cols) = forward(
+                    &values(x.primitive()),
+                    &values(&weight),
+                    c_out,
+                    &g,
+                    weight_tracked,
+                );
                 let cols = weight_tracked.then(|| flex_tensor(cols, vec![g.rows(), g.cols()]));
                 prep.finish(
                     (cols, x_tracked.then_some(weight), g),
@@ -472,6 +488,38 @@ mod tests {
         assert_eq!(samples_per_chunk(&g(32, 16, 8)), 7);
         assert_eq!(samples_per_chunk(&g(32, 3, 64)), 1);
         assert_eq!(samples_per_chunk(&g(2, 16, 8)), 2);
+    }
+
+    /// A 2×3 product by hand, and an empty sum (k = 0) that is zeros, not what the buffer held.
+    #[test]
+    fn gemm_rows_by_hand_and_with_an_empty_sum() {
+        let (lhs, rhs) = ([1.0f32, 2.0, 3.0, 4.0], [1.0f32, 0.0, -1.0, 2.0, 1.0, 0.5]);
+        let mut dst = vec![f32::NAN; 6];
+        // SAFETY: dst holds 2 × 3 values, lhs 2 × 2 and rhs 2 × 3, both row-major.
+        unsafe {
+            gemm_rows(
+                (2, 3, 2),
+                dst.as_mut_ptr(),
+                lhs.as_ptr(),
+                (2, 1),
+                rhs.as_ptr(),
+                (3, 1),
+            )
+        };
+        assert_eq!(dst, vec![5.0, 2.0, 0.0, 11.0, 4.0, -1.0]);
+        let mut dst = vec![f32::NAN; 6];
+        // SAFETY: k = 0 reads nothing; dst holds 2 × 3 values.
+        unsafe {
+            gemm_rows(
+                (2, 3, 0),
+                dst.as_mut_ptr(),
+                lhs.as_ptr(),
+                (0, 1),
+                rhs.as_ptr(),
+                (3, 1),
+            )
+        };
+        assert_eq!(dst, vec![0.0; 6]);
     }
 
     /// One 2×2 single-channel image, 3×3 kernel, stride 1, padding 1 (the layout of
