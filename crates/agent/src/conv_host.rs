@@ -494,32 +494,24 @@ mod tests {
     #[test]
     fn gemm_rows_by_hand_and_with_an_empty_sum() {
         let (lhs, rhs) = ([1.0f32, 2.0, 3.0, 4.0], [1.0f32, 0.0, -1.0, 2.0, 1.0, 0.5]);
-        let mut dst = vec![f32::NAN; 6];
-        // SAFETY: dst holds 2 × 3 values, lhs 2 × 2 and rhs 2 × 3, both row-major.
-        unsafe {
-            gemm_rows(
-                (2, 3, 2),
-                dst.as_mut_ptr(),
-                lhs.as_ptr(),
-                (2, 1),
-                rhs.as_ptr(),
-                (3, 1),
-            )
+        let product = |k: usize| {
+            let mut dst = vec![f32::NAN; 6];
+            // SAFETY: dst holds 2 × 3 values; lhs is 2 × 2 and rhs 2 × 3, row-major, and a
+            // k of 0 or 2 reads inside them.
+            unsafe {
+                gemm_rows(
+                    (2, 3, k),
+                    dst.as_mut_ptr(),
+                    lhs.as_ptr(),
+                    (2, 1),
+                    rhs.as_ptr(),
+                    (3, 1),
+                )
+            };
+            dst
         };
-        assert_eq!(dst, vec![5.0, 2.0, 0.0, 11.0, 4.0, -1.0]);
-        let mut dst = vec![f32::NAN; 6];
-        // SAFETY: k = 0 reads nothing; dst holds 2 × 3 values.
-        unsafe {
-            gemm_rows(
-                (2, 3, 0),
-                dst.as_mut_ptr(),
-                lhs.as_ptr(),
-                (0, 1),
-                rhs.as_ptr(),
-                (3, 1),
-            )
-        };
-        assert_eq!(dst, vec![0.0; 6]);
+        assert_eq!(product(2), vec![5.0, 2.0, 0.0, 11.0, 4.0, -1.0]);
+        assert_eq!(product(0), vec![0.0; 6]);
     }
 
     /// One 2×2 single-channel image, 3×3 kernel, stride 1, padding 1 (the layout of
