@@ -473,12 +473,22 @@ mod tests {
             |len: usize| -> Vec<f32> { (0..len).map(|_| rng.random_range(-1.0..1.0)).collect() };
         let (wt, x) = (f(9 * cin * cout), f(n * h * w * cin));
         let dev = Device::flex().autodiff();
-        for host in [true, false] {
+        let grad_weight_of_untracked_input = |host: bool| {
             let conv = ConvNhwc::from_oihw(&wt, &vec![0.0; cout], [cout, cin, 3], 1, 1, &dev);
             let xt = Tensor::<4>::from_data(TensorData::new(x.clone(), [n, h, w, cin]), &dev);
-            let grads = conv.forward_on(xt, host).sum().backward();
-            assert!(conv.weight.val().grad(&grads).is_some(), "host {host}");
-        }
+            let y = conv.forward_on(xt, host);
+            let grads = (y.clone() * y).sum().backward();
+            to_vec(
+                conv.weight
+                    .val()
+                    .grad(&grads)
+                    .expect("the weight has a gradient"),
+            )
+        };
+        assert_eq!(
+            grad_weight_of_untracked_input(true),
+            grad_weight_of_untracked_input(false)
+        );
         let grad_x_with_frozen_weight = |host: bool| {
             let conv = ConvNhwc::from_oihw(&wt, &vec![0.0; cout], [cout, cin, 3], 1, 1, &dev);
             let conv = ConvNhwc {

@@ -184,7 +184,6 @@ fn parallelism(m: usize, n: usize, k: usize) -> gemm::Parallelism {
 /// # Safety
 /// `dst` must be valid for `m·n` writes, `lhs` and `rhs` for reads at every offset their
 /// strides give inside `m × k` and `k × n`.
-#[allow(clippy::too_many_arguments)]
 unsafe fn gemm_rows(
     (m, n, k): (usize, usize, usize),
     dst: *mut f32,
