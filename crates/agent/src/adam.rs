@@ -9,12 +9,16 @@
 //! parameter when the caller moved the module in), updated element by element, and handed back.
 //! The arithmetic is burn's, operation for operation in the same order, with no
 //! fused multiply-adds, so every parameter and moment is bit-identical to `AdamConfig`'s
-//! optimiser (tested); the state is burn's own `AdamState`, so the optimiser's record, and with
+//! optimiser (tested); a large parameter's values are cut into one part per core, which no
+//! element's arithmetic depends on; the state is burn's own `AdamState`, so the optimiser's record, and with
 //! it the checkpoint format, is unchanged. On other devices (wgpu, cuda) the step is burn's
 //! tensor ops, as before.
 
 use burn::optim::{AdamState, AdaptiveMomentumState, LearningRate, ModuleOptimizer, Optimizer};
 use burn::prelude::*;
+use rayon::prelude::*;
+
+use crate::parts::{values, PARALLEL_MIN_VALUES};
 
 /// Adam without weight decay or AMSGrad, as PPO uses it (`torch.optim.Adam` defaults but ε).
 #[derive(Clone, Debug)]
@@ -67,11 +71,6 @@ impl HostAdam {
     ) -> (Tensor<D>, AdamState<D>) {
         let device = tensor.device();
         let shape = tensor.shape();
-        let values = |t: Tensor<D>| -> Vec<f32> {
-            t.into_data()
-                .try_into_vec::<f32>()
-                .expect("HostAdam: parameters are f32")
-        };
         let mut param = values(tensor);
         let g = values(grad);
         let (mut m1, mut m2, time) = match state {
@@ -81,21 +80,28 @@ impl HostAdam {
             }
             None => (vec![0.0; g.len()], vec![0.0; g.len()], 1),
         };
-        let (f1, f2) = (1.0 - self.beta_1, 1.0 - self.beta_2);
         let (bc2_sqrt, combined) = self.factors(time);
-        let eps = self.epsilon * bc2_sqrt;
-        let lr = lr as f32;
-        let first = time == 1;
-        for (((p, &g), m1), m2) in param.iter_mut().zip(&g).zip(&mut m1).zip(&mut m2) {
-            if first {
-                *m1 = g * f1;
-                *m2 = (g * g) * f2;
-            } else {
-                *m1 = *m1 * self.beta_1 + g * f1;
-                *m2 = *m2 * self.beta_2 + (g * g) * f2;
-            }
-            let update = (*m1 * combined) / (m2.sqrt() + eps);
-            *p -= update * lr;
+        let step = ElementStep {
+            beta_1: self.beta_1,
+            beta_2: self.beta_2,
+            f1: 1.0 - self.beta_1,
+            f2: 1.0 - self.beta_2,
+            combined,
+            eps: self.epsilon * bc2_sqrt,
+            lr: lr as f32,
+            first: time == 1,
+        };
+        // A large parameter's step is shared between the cores (see `crate::parts`).
+        if param.len() >= PARALLEL_MIN_VALUES {
+            let part = param.len().div_ceil(rayon::current_num_threads().max(1));
+            param
+                .par_chunks_mut(part)
+                .zip(g.par_chunks(part))
+                .zip(m1.par_chunks_mut(part))
+                .zip(m2.par_chunks_mut(part))
+                .for_each(|(((p, g), m1), m2)| step.apply(p, g, m1, m2));
+        } else {
+            step.apply(&mut param, &g, &mut m1, &mut m2);
         }
         let back = |v: Vec<f32>| Tensor::<D>::from_data(TensorData::new(v, shape.clone()), &device);
         let state = AdamState::new(AdaptiveMomentumState::new(time, back(m1), back(m2)));
@@ -134,6 +140,34 @@ impl HostAdam {
             .div(m2.clone().sqrt().add_scalar(self.epsilon * bc2_sqrt));
         let state = AdamState::new(AdaptiveMomentumState::new(time, m1, m2));
         (tensor - update.mul_scalar(lr), state)
+    }
+}
+
+/// One step's constants, applied element by element (burn's operations, in burn's order).
+struct ElementStep {
+    beta_1: f32,
+    beta_2: f32,
+    f1: f32,
+    f2: f32,
+    combined: f32,
+    eps: f32,
+    lr: f32,
+    first: bool,
+}
+
+impl ElementStep {
+    fn apply(&self, param: &mut [f32], grad: &[f32], m1: &mut [f32], m2: &mut [f32]) {
+        for (((p, &g), m1), m2) in param.iter_mut().zip(grad).zip(m1).zip(m2) {
+            if self.first {
+                *m1 = g * self.f1;
+                *m2 = (g * g) * self.f2;
+            } else {
+                *m1 = *m1 * self.beta_1 + g * self.f1;
+                *m2 = *m2 * self.beta_2 + (g * g) * self.f2;
+            }
+            let update = (*m1 * self.combined) / (m2.sqrt() + self.eps);
+            *p -= update * self.lr;
+        }
     }
 }
 
@@ -229,9 +263,17 @@ mod tests {
     }
 
     /// The host step and burn's tensor ops give the same bits, parameters and moments, over
-    /// steps with gradients from tiny to large (and zeros), on 1-D and 2-D parameters.
+    /// steps with gradients from tiny to large (and zeros): a small parameter stepped in one
+    /// part, and one large enough to be cut into a part per core (a ragged last part).
     #[test]
     fn host_step_is_bit_identical_to_the_tensor_ops() {
+        assert_same_steps_as_tensor_ops(97, 13);
+        let rows = PARALLEL_MIN_VALUES / 13 + 7;
+        assert!(rows * 13 >= PARALLEL_MIN_VALUES && (rows * 13) % 2 == 1);
+        assert_same_steps_as_tensor_ops(rows, 13);
+    }
+
+    fn assert_same_steps_as_tensor_ops(rows: usize, cols: usize) {
         let dev = Device::flex();
         let opt = HostAdam {
             beta_1: 0.9,
@@ -239,9 +281,9 @@ mod tests {
             epsilon: 1e-5,
         };
         let mut rng = rand::rngs::StdRng::seed_from_u64(11);
-        let n = 97 * 13;
+        let n = rows * cols;
         let init: Vec<f32> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let mut a = Tensor::<2>::from_data(TensorData::new(init.clone(), [97, 13]), &dev);
+        let mut a = Tensor::<2>::from_data(TensorData::new(init.clone(), [rows, cols]), &dev);
         let mut b = a.clone();
         let (mut sa, mut sb) = (None, None);
         for step in 0..25 {
@@ -255,13 +297,13 @@ mod tests {
                     }
                 })
                 .collect();
-            let g = Tensor::<2>::from_data(TensorData::new(g, [97, 13]), &dev);
+            let g = Tensor::<2>::from_data(TensorData::new(g, [rows, cols]), &dev);
             let lr = 3e-4 * (1.0 - step as f64 / 30.0);
             let (na, s) = opt.host_step(lr, a, g.clone(), sa);
             (a, sa) = (na, Some(s));
             let (nb, s) = opt.tensor_step(lr, b, g, sb);
             (b, sb) = (nb, Some(s));
-            assert_eq!(bits(a.clone()), bits(b.clone()), "parameters, step {step}");
+            assert_eq!(bits(a.clone()), bits(b.clone()), "{n} values, step {step}");
             let (ma, mb) = (
                 &sa.as_ref().unwrap().momentum,
                 &sb.as_ref().unwrap().momentum,

@@ -62,6 +62,13 @@ impl Agent {
     /// Afterwards the observation statistics absorb the rollout's vectors (used from the next
     /// `act` on). On error nothing changes: parameters, optimiser and statistics are as before.
     pub fn update(&mut self, rollout: &Rollout, progress: f64) -> Result<PpoMetrics, AgentError> {
+        // Run on a worker of the rayon pool: from any other thread every minibatch's shards
+        // would be handed to the pool and this thread parked until both were done, paying a
+        // wake-up of a worker and of this thread in each minibatch (benches/README.md, issue 24
+        // round 6). On a worker the first shard starts at once, on this thread.
+        if rayon::current_thread_index().is_none() {
+            return rayon::scope(|_| self.update(rollout, progress));
+        }
         self.check_rollout(rollout)?;
         let cfg = self.ppo.clone();
         let n = rollout.len();
