@@ -40,7 +40,7 @@ pub(crate) fn parts(a: &mut [f32], f: impl Fn(&mut [f32]) + Sync) {
     if part >= a.len() {
         f(a);
     } else {
-        a.par_chunks_mut(part).for_each(|a| f(a));
+        a.par_chunks_mut(part).for_each(&f);
     }
 }
 
