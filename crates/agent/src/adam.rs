@@ -18,8 +18,6 @@ use burn::optim::{AdamState, AdaptiveMomentumState, LearningRate, ModuleOptimize
 use burn::prelude::*;
 use rayon::prelude::*;
 
-use crate::parts::{values, PARALLEL_MIN_VALUES};
-
 /// Adam without weight decay or AMSGrad, as PPO uses it (`torch.optim.Adam` defaults but ε).
 #[derive(Clone, Debug)]
 pub struct HostAdam {
@@ -71,6 +69,11 @@ impl HostAdam {
     ) -> (Tensor<D>, AdamState<D>) {
         let device = tensor.device();
         let shape = tensor.shape();
+        let values = |t: Tensor<D>| -> Vec<f32> {
+            t.into_data()
+                .try_into_vec::<f32>()
+                .expect("HostAdam: parameters are f32")
+        };
         let mut param = values(tensor);
         let g = values(grad);
         let (mut m1, mut m2, time) = match state {
@@ -91,7 +94,9 @@ impl HostAdam {
             lr: lr as f32,
             first: time == 1,
         };
-        // A large parameter's step is shared between the cores (see `crate::parts`).
+        // Every element's step is independent of the others', so cutting the values into parts
+        // changes no bit: a large parameter's step is shared between the cores (the other one
+        // would wait otherwise), a small one is not worth the hand-off.
         if param.len() >= PARALLEL_MIN_VALUES {
             let part = param.len().div_ceil(rayon::current_num_threads().max(1));
             param
@@ -170,6 +175,9 @@ impl ElementStep {
         }
     }
 }
+
+/// Parameters with at least this many values have their step shared between the cores.
+const PARALLEL_MIN_VALUES: usize = 32 * 1024;
 
 impl Optimizer for HostAdam {
     type State<const D: usize> = AdamState<D>;

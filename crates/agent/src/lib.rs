@@ -72,8 +72,6 @@ pub mod init;
 mod loss;
 pub mod network;
 pub mod normalize;
-#[cfg_attr(not(feature = "flex"), allow(dead_code))]
-mod parts;
 pub mod ppo;
 #[cfg(test)]
 mod ppo_golden;
