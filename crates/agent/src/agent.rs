@@ -14,6 +14,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, OnceLock};
+
+use ficl_core::crew::Crew;
 use serde::{Deserialize, Serialize};
 
 use ficl_core::env::ObsSpec;
@@ -266,33 +270,70 @@ impl Agent {
     }
 
     /// Means (`n · action_dim`) and values (`n`) from the inference network. A batch runs as
-    /// chunks of [`infer_chunk_rows`] on the rayon pool. Why: flex hands large products to
-    /// gemm's internal threading, which scales badly on our skinny conv shapes, while
-    /// independent chunks keep every core busy (figures in benches/README.md). A row's result
-    /// does not depend on the rows beside it (tested bit for bit), and the chunking depends on
-    /// `n` only.
+    /// chunks of [`infer_chunk_rows`] on a crew of threads, one per core (the rayon pool while
+    /// another thread holds the crew). Why chunks: flex hands large products to gemm's internal
+    /// threading, which scales badly on our skinny conv shapes, while independent chunks keep
+    /// every core busy. Why a crew: a rollout's inference comes between environment steps, when
+    /// the rayon workers have fallen asleep; waking one took ~0.13 ms of a ~0.5 ms call, a
+    /// crew's worker ~0.02 (benches/README.md, issue 24 round 6). A row's result does not depend
+    /// on the rows beside it or on the thread that computes it (tested bit for bit), and the
+    /// chunking depends on `n` only.
     pub(crate) fn forward_infer(
         &self,
         vectors: &[f32],
         images: &[u8],
         n: usize,
     ) -> (Vec<f32>, Vec<f32>) {
+        let crew = infer_crew();
+        self.forward_infer_on(vectors, images, n, crew.as_deref())
+    }
+
+    /// [`Self::forward_infer`] with its chunks on `crew`, or on the rayon pool for `None`.
+    fn forward_infer_on(
+        &self,
+        vectors: &[f32],
+        images: &[u8],
+        n: usize,
+        crew: Option<&Crew>,
+    ) -> (Vec<f32>, Vec<f32>) {
         let rows = infer_chunk_rows(n);
         if rows >= n {
             return self.forward_infer_one(vectors, images, n);
         }
         let (vl, il) = (self.spec.vector_len, self.spec.image_len());
-        let chunks: Vec<(Vec<f32>, Vec<f32>)> = (0..n.div_ceil(rows))
-            .into_par_iter()
-            .map(|c| {
-                let (lo, hi) = (c * rows, ((c + 1) * rows).min(n));
-                self.forward_infer_one(
-                    &vectors[lo * vl..hi * vl],
-                    &images[lo * il..hi * il],
-                    hi - lo,
-                )
-            })
-            .collect();
+        let count = n.div_ceil(rows);
+        let chunk = |c: usize| {
+            let (lo, hi) = (c * rows, ((c + 1) * rows).min(n));
+            self.forward_infer_one(
+                &vectors[lo * vl..hi * vl],
+                &images[lo * il..hi * il],
+                hi - lo,
+            )
+        };
+        let chunks: Vec<(Vec<f32>, Vec<f32>)> = match crew {
+            Some(crew) => {
+                let next = AtomicUsize::new(0);
+                let slots: Vec<Mutex<Option<(Vec<f32>, Vec<f32>)>>> =
+                    (0..count).map(|_| Mutex::new(None)).collect();
+                crew.run(&|_part| loop {
+                    let c = next.fetch_add(1, Ordering::Relaxed);
+                    if c >= count {
+                        break;
+                    }
+                    let out = chunk(c);
+                    *slots[c].lock().unwrap_or_else(|e| e.into_inner()) = Some(out);
+                });
+                slots
+                    .into_iter()
+                    .map(|s| {
+                        s.into_inner()
+                            .unwrap_or_else(|e| e.into_inner())
+                            .expect("every chunk ran")
+                    })
+                    .collect()
+            }
+            _ => (0..count).into_par_iter().map(chunk).collect(),
+        };
         let mut means = Vec::with_capacity(n * self.action_dim);
         let mut values = Vec::with_capacity(n);
         for (m, v) in chunks {
@@ -387,6 +428,19 @@ pub(crate) fn model_inputs(
     (img, vec)
 }
 
+/// The crew that runs inference chunks, held by one caller at a time (`None` while another
+/// thread holds it, or where the OS refused its thread: the chunks then go to the rayon pool).
+fn infer_crew() -> Option<std::sync::MutexGuard<'static, Crew>> {
+    static CREW: OnceLock<Option<Mutex<Crew>>> = OnceLock::new();
+    CREW.get_or_init(|| {
+        let workers = rayon::current_num_threads().saturating_sub(1);
+        Crew::new(workers, "ficl-infer").ok().map(Mutex::new)
+    })
+    .as_ref()?
+    .try_lock()
+    .ok()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -407,8 +461,9 @@ mod tests {
         }
     }
 
-    /// Chunked inference gives every row the bits one pass gives it: the default and the IMPALA
-    /// encoder at the project's 64×64, the rollout's batch of 8 and a ragged 19.
+    /// Chunked inference gives every row the bits one pass gives it, on a crew or on the rayon
+    /// pool: the default and the IMPALA encoder at the project's 64×64, the rollout's batch of 8
+    /// and a ragged 19.
     #[test]
     fn chunked_inference_equals_one_pass_bit_for_bit() {
         let spec = ObsSpec {
@@ -426,12 +481,22 @@ mod tests {
                 let images: Vec<u8> = (0..n * spec.image_len())
                     .map(|i| (i * 31 % 251) as u8)
                     .collect();
-                let (m_chunked, v_chunked) = agent.forward_infer(&vectors, &images, n);
                 let (m_one, v_one) = agent.forward_infer_one(&vectors, &images, n);
-                assert_eq!((m_chunked.len(), v_chunked.len()), (n * 2, n));
                 let bits = |x: &[f32]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&m_chunked), bits(&m_one), "means, n = {n}");
-                assert_eq!(bits(&v_chunked), bits(&v_one), "values, n = {n}");
+                // On a crew with a worker, on the rayon pool, and as the caller takes it.
+                let crew = Crew::new(1, "test-infer").expect("crew");
+                for (path, (m, v)) in [
+                    (
+                        "crew",
+                        agent.forward_infer_on(&vectors, &images, n, Some(&crew)),
+                    ),
+                    ("rayon", agent.forward_infer_on(&vectors, &images, n, None)),
+                    ("default", agent.forward_infer(&vectors, &images, n)),
+                ] {
+                    assert_eq!((m.len(), v.len()), (n * 2, n), "{path}");
+                    assert_eq!(bits(&m), bits(&m_one), "means, n = {n}, {path}");
+                    assert_eq!(bits(&v), bits(&v_one), "values, n = {n}, {path}");
+                }
                 // The rows really differ, so a chunk mix-up would show.
                 assert!(
                     v_one.windows(2).any(|w| (w[0] - w[1]).abs() > 1e-4),
