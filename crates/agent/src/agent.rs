@@ -310,10 +310,10 @@ impl Agent {
                 hi - lo,
             )
         };
-        let chunks: Vec<(Vec<f32>, Vec<f32>)> = match crew {
+        let chunks: Vec<Inferred> = match crew {
             Some(crew) => {
                 let next = AtomicUsize::new(0);
-                let slots: Vec<Mutex<Option<(Vec<f32>, Vec<f32>)>>> =
+                let slots: Vec<Mutex<Option<Inferred>>> =
                     (0..count).map(|_| Mutex::new(None)).collect();
                 crew.run(&|_part| loop {
                     let c = next.fetch_add(1, Ordering::Relaxed);
@@ -427,6 +427,9 @@ pub(crate) fn model_inputs(
         .then(|| Tensor::from_data(TensorData::new(norm_vectors, [n, spec.vector_len]), device));
     (img, vec)
 }
+
+/// One chunk's inferred means and values.
+type Inferred = (Vec<f32>, Vec<f32>);
 
 /// The crew that runs inference chunks, held by one caller at a time (`None` while another
 /// thread holds it, or where the OS refused its thread: the chunks then go to the rayon pool).
