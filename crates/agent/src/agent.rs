@@ -14,12 +14,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 use ficl_core::crew::Crew;
-use serde::{Deserialize, Serialize};
-
 use ficl_core::env::ObsSpec;
 
 use crate::config::{NetworkConfig, PpoConfig};
@@ -332,7 +331,7 @@ impl Agent {
                     })
                     .collect()
             }
-            _ => (0..count).into_par_iter().map(chunk).collect(),
+            None => (0..count).into_par_iter().map(chunk).collect(),
         };
         let mut means = Vec::with_capacity(n * self.action_dim);
         let mut values = Vec::with_capacity(n);
