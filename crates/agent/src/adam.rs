@@ -10,9 +10,9 @@
 //! The arithmetic is burn's, operation for operation in the same order, with no
 //! fused multiply-adds, so every parameter and moment is bit-identical to `AdamConfig`'s
 //! optimiser (tested); a large parameter's values are cut into one part per core, which no
-//! element's arithmetic depends on; the state is burn's own `AdamState`, so the optimiser's record, and with
-//! it the checkpoint format, is unchanged. On other devices (wgpu, cuda) the step is burn's
-//! tensor ops, as before.
+//! element's arithmetic depends on. The state is burn's own `AdamState`, so the optimiser's
+//! record, and with it the checkpoint format, is unchanged. On other devices (wgpu, cuda) the
+//! step is burn's tensor ops, as before.
 
 use burn::optim::{AdamState, AdaptiveMomentumState, LearningRate, ModuleOptimizer, Optimizer};
 use burn::prelude::*;
@@ -87,8 +87,6 @@ impl HostAdam {
         let step = ElementStep {
             beta_1: self.beta_1,
             beta_2: self.beta_2,
-            f1: 1.0 - self.beta_1,
-            f2: 1.0 - self.beta_2,
             combined,
             eps: self.epsilon * bc2_sqrt,
             lr: lr as f32,
@@ -152,8 +150,6 @@ impl HostAdam {
 struct ElementStep {
     beta_1: f32,
     beta_2: f32,
-    f1: f32,
-    f2: f32,
     combined: f32,
     eps: f32,
     lr: f32,
@@ -162,13 +158,14 @@ struct ElementStep {
 
 impl ElementStep {
     fn apply(&self, param: &mut [f32], grad: &[f32], m1: &mut [f32], m2: &mut [f32]) {
+        let (f1, f2) = (1.0 - self.beta_1, 1.0 - self.beta_2);
         for (((p, &g), m1), m2) in param.iter_mut().zip(grad).zip(m1).zip(m2) {
             if self.first {
-                *m1 = g * self.f1;
-                *m2 = (g * g) * self.f2;
+                *m1 = g * f1;
+                *m2 = (g * g) * f2;
             } else {
-                *m1 = *m1 * self.beta_1 + g * self.f1;
-                *m2 = *m2 * self.beta_2 + (g * g) * self.f2;
+                *m1 = *m1 * self.beta_1 + g * f1;
+                *m2 = *m2 * self.beta_2 + (g * g) * f2;
             }
             let update = (*m1 * self.combined) / (m2.sqrt() + self.eps);
             *p -= update * self.lr;

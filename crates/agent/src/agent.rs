@@ -273,10 +273,10 @@ impl Agent {
     /// another thread holds the crew). Why chunks: flex hands large products to gemm's internal
     /// threading, which scales badly on our skinny conv shapes, while independent chunks keep
     /// every core busy. Why a crew: a rollout's inference comes between environment steps, when
-    /// the rayon workers have fallen asleep; waking one took ~0.13 ms of a ~0.5 ms call, a
-    /// crew's worker ~0.02 (benches/README.md, issue 24 round 6). A row's result does not depend
-    /// on the rows beside it or on the thread that computes it (tested bit for bit), and the
-    /// chunking depends on `n` only.
+    /// the rayon workers have fallen asleep, and a crew's parked worker wakes sooner than they
+    /// do (benches/README.md, issue 24 round 6). A row's result does not depend on the rows
+    /// beside it or on the thread that computes it (tested bit for bit), and the chunking
+    /// depends on `n` only.
     pub(crate) fn forward_infer(
         &self,
         vectors: &[f32],
@@ -311,24 +311,19 @@ impl Agent {
         };
         let chunks: Vec<Inferred> = match crew {
             Some(crew) => {
+                // Each thread takes the next chunk not yet taken.
                 let next = AtomicUsize::new(0);
-                let slots: Vec<Mutex<Option<Inferred>>> =
-                    (0..count).map(|_| Mutex::new(None)).collect();
+                let slots: Vec<OnceLock<Inferred>> = (0..count).map(|_| OnceLock::new()).collect();
                 crew.run(&|_part| loop {
                     let c = next.fetch_add(1, Ordering::Relaxed);
                     if c >= count {
                         break;
                     }
-                    let out = chunk(c);
-                    *slots[c].lock().unwrap_or_else(|e| e.into_inner()) = Some(out);
+                    let _ = slots[c].set(chunk(c));
                 });
                 slots
                     .into_iter()
-                    .map(|s| {
-                        s.into_inner()
-                            .unwrap_or_else(|e| e.into_inner())
-                            .expect("every chunk ran")
-                    })
+                    .map(|s| s.into_inner().expect("every chunk ran"))
                     .collect()
             }
             None => (0..count).into_par_iter().map(chunk).collect(),
