@@ -118,7 +118,9 @@ impl Renderer {
             basis.up,
             profile.max_detail,
             profile.draw_distance,
-            (iw * 2).max(4),
+            // Wide bins: a ray tests its bin's entries several at a time, so a longer list
+            // costs less than the duplicates that narrower bins add to the build.
+            (iw / 2).max(4),
         );
         let mut far = f32::INFINITY;
         if profile.shadows && profile.shading == Shading::Lit {

@@ -19,6 +19,9 @@ const BUCKETS_PER_UNIT: f32 = 2.0;
 /// Number of distance buckets; farther entries share the last one.
 const BUCKETS: usize = 1024;
 
+/// Entries a ray tests together: a bin's list is stored in chunks of this many.
+const LANES: usize = 8;
+
 /// One primitive in a bin, relative to the camera.
 #[derive(Clone, Copy, Debug, Default)]
 struct Entry {
@@ -32,6 +35,44 @@ struct Entry {
     /// Lower bound of the 2D distance from the camera to the circle (its sort key).
     near: f32,
     index: u32,
+}
+
+/// [`LANES`] consecutive entries of one bin, field by field, so that a ray's rejection tests
+/// run on all of them at once (the compiler turns the lane loops into vector instructions).
+/// A bin's last chunk is padded with [`Chunk::PAD`] entries, which every ray rejects.
+#[derive(Clone, Copy, Debug)]
+struct Chunk {
+    ox: [f32; LANES],
+    oy: [f32; LANES],
+    cc: [f32; LANES],
+    zmin: [f32; LANES],
+    zmax: [f32; LANES],
+    near: [f32; LANES],
+    index: [u32; LANES],
+}
+
+impl Chunk {
+    /// Padding: `cc = +∞` makes the discriminant −∞ for every ray with a horizontal
+    /// component (the only rays that are binned), and `near = +∞` ends the ray's walk.
+    const PAD: Chunk = Chunk {
+        ox: [0.0; LANES],
+        oy: [0.0; LANES],
+        cc: [f32::INFINITY; LANES],
+        zmin: [f32::INFINITY; LANES],
+        zmax: [f32::NEG_INFINITY; LANES],
+        near: [f32::INFINITY; LANES],
+        index: [0; LANES],
+    };
+
+    fn set(&mut self, lane: usize, e: &Entry) {
+        self.ox[lane] = e.ox;
+        self.oy[lane] = e.oy;
+        self.cc[lane] = e.cc;
+        self.zmin[lane] = e.zmin;
+        self.zmax[lane] = e.zmax;
+        self.near[lane] = e.near;
+        self.index[lane] = e.index;
+    }
 }
 
 /// A visible primitive before distribution into bins.
@@ -57,8 +98,9 @@ pub(crate) struct ViewBins {
     /// Length of the camera's (horizontal) right vector.
     right_len: f32,
     bins: usize,
+    /// Bin `b`'s chunks are `chunks[start[b]..start[b + 1]]`.
     start: Vec<u32>,
-    entries: Vec<Entry>,
+    chunks: Vec<Chunk>,
     visible: Vec<Visible>,
     sorted: Vec<u32>,
     counts: Vec<u32>,
@@ -177,27 +219,29 @@ impl ViewBins {
             self.sorted[*c as usize] = i as u32;
             *c += 1;
         }
-        // Distribute into bins (CSR), near to far within each bin.
-        self.start.clear();
-        self.start.resize(bins + 1, 0);
+        // Distribute into bins (CSR over chunks), near to far within each bin.
+        self.counts.clear();
+        self.counts.resize(bins, 0);
         for v in &self.visible {
             for b in v.b0..=v.b1 {
-                self.start[b as usize + 1] += 1;
+                self.counts[b as usize] += 1;
             }
         }
+        self.start.clear();
+        self.start.resize(bins + 1, 0);
         for b in 0..bins {
-            self.start[b + 1] += self.start[b];
+            self.start[b + 1] = self.start[b] + self.counts[b].div_ceil(LANES as u32);
         }
-        self.entries.clear();
-        self.entries
-            .resize(self.start[bins] as usize, Entry::default());
-        self.counts.clear();
-        self.counts.extend_from_slice(&self.start[..bins]);
+        self.chunks.clear();
+        self.chunks.resize(self.start[bins] as usize, Chunk::PAD);
+        // Next free entry per bin, counted in entries from the bin's first chunk.
+        self.counts.iter_mut().for_each(|c| *c = 0);
         for &i in &self.sorted {
             let v = self.visible[i as usize];
             for b in v.b0..=v.b1 {
                 let c = &mut self.counts[b as usize];
-                self.entries[*c as usize] = v.entry;
+                let at = *c as usize;
+                self.chunks[self.start[b as usize] as usize + at / LANES].set(at % LANES, &v.entry);
                 *c += 1;
             }
         }
@@ -257,33 +301,53 @@ impl ViewBins {
         let mut best: Option<Hit> = None;
         let (s0, s1) = (self.start[b] as usize, self.start[b + 1] as usize);
         let prims = scene.primitives();
-        for e in &self.entries[s0..s1] {
-            if e.near > best_t * len {
+        for ch in &self.chunks[s0..s1] {
+            if ch.near[0] > best_t * len {
                 break;
             }
-            let bb = e.ox * d.x + e.oy * d.y;
-            let disc = bb * bb - a * e.cc;
-            if disc < 0.0 {
-                continue;
+            // Every test below but `ta > best_t` and the walk's end is independent of the
+            // nearest hit so far, so the chunk's lanes are tested at once against the hit
+            // known at its start (a superset of what the entry-by-entry walk keeps), and each
+            // survivor is tested again, in order, against the hit as it stands then: the same
+            // float operations on the same values, so the same hit.
+            let mut ta = [0.0f32; LANES];
+            let mut keep = 0u32;
+            for (l, ta) in ta.iter_mut().enumerate() {
+                let bb = ch.ox[l] * d.x + ch.oy[l] * d.y;
+                let disc = bb * bb - a * ch.cc[l];
+                let sq = disc.sqrt();
+                let tb = (-bb + sq) * inv_a;
+                *ta = fmax((-bb - sq) * inv_a, 0.0);
+                let (z0, z1) = (o.z + d.z * *ta, o.z + d.z * tb);
+                let rejected = (disc < 0.0)
+                    | (tb < 0.0)
+                    | (*ta > best_t)
+                    | (fmax(z0, z1) < ch.zmin[l])
+                    | (fmin(z0, z1) > ch.zmax[l]);
+                keep |= (!rejected as u32) << l;
             }
-            let sq = disc.sqrt();
-            let tb = (-bb + sq) * inv_a;
-            let ta = fmax((-bb - sq) * inv_a, 0.0);
-            if tb < 0.0 || ta > best_t {
-                continue;
+            while keep != 0 {
+                let l = keep.trailing_zeros() as usize;
+                keep &= keep - 1;
+                // Entries are sorted near to far: the first beyond the nearest hit ends the walk.
+                if ch.near[l] > best_t * len {
+                    return best;
+                }
+                if ta[l] > best_t {
+                    continue;
+                }
+                let index = ch.index[l];
+                if let Some((t, part)) = intersect(&prims[index as usize].shape, o, d, best_t) {
+                    best_t = t;
+                    best = Some(Hit {
+                        t,
+                        primitive: index,
+                        part,
+                    });
+                }
             }
-            let (z0, z1) = (o.z + d.z * ta, o.z + d.z * tb);
-            if fmax(z0, z1) < e.zmin || fmin(z0, z1) > e.zmax {
-                continue;
-            }
-            let p = &prims[e.index as usize];
-            if let Some((t, part)) = intersect(&p.shape, o, d, best_t) {
-                best_t = t;
-                best = Some(Hit {
-                    t,
-                    primitive: e.index,
-                    part,
-                });
+            if ch.near[LANES - 1] > best_t * len {
+                break;
             }
         }
         best
@@ -351,6 +415,117 @@ mod tests {
             }
         }
         assert!(checked > 1000, "too few hits to compare ({checked})");
+    }
+
+    /// The walk before entries were tested in chunks: one entry at a time, in order.
+    fn trace_bin_entry_by_entry(
+        bins: &ViewBins,
+        scene: &Scene,
+        d: V3,
+        t_max: f32,
+        b: usize,
+    ) -> Option<Hit> {
+        let o = bins.origin;
+        let (zlo, zhi) = scene.z_range();
+        let mut limit = t_max;
+        if d.z > 1e-9 {
+            limit = fmin(limit, (zhi - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
+        } else if d.z < -1e-9 {
+            limit = fmin(limit, (zlo - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
+        }
+        if limit.is_nan() || limit <= 0.0 {
+            return None;
+        }
+        let a = d.x * d.x + d.y * d.y;
+        let inv_a = 1.0 / a;
+        let len = a.sqrt();
+        let mut best_t = limit;
+        let mut best: Option<Hit> = None;
+        let chunks = &bins.chunks[bins.start[b] as usize..bins.start[b + 1] as usize];
+        for (ch, l) in chunks.iter().flat_map(|c| (0..LANES).map(move |l| (c, l))) {
+            if ch.near[l] > best_t * len {
+                break;
+            }
+            let bb = ch.ox[l] * d.x + ch.oy[l] * d.y;
+            let disc = bb * bb - a * ch.cc[l];
+            if disc < 0.0 {
+                continue;
+            }
+            let sq = disc.sqrt();
+            let tb = (-bb + sq) * inv_a;
+            let ta = fmax((-bb - sq) * inv_a, 0.0);
+            if tb < 0.0 || ta > best_t {
+                continue;
+            }
+            let (z0, z1) = (o.z + d.z * ta, o.z + d.z * tb);
+            if fmax(z0, z1) < ch.zmin[l] || fmin(z0, z1) > ch.zmax[l] {
+                continue;
+            }
+            let p = &scene.primitives()[ch.index[l] as usize];
+            if let Some((t, part)) = intersect(&p.shape, o, d, best_t) {
+                best_t = t;
+                best = Some(Hit {
+                    t,
+                    primitive: ch.index[l],
+                    part,
+                });
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn testing_a_chunk_of_entries_at_once_finds_the_hit_of_the_entry_by_entry_walk() {
+        let s = scene();
+        let mut bins = ViewBins::default();
+        let (mut hits, mut padded) = (0, 0);
+        for c in 0..40u32 {
+            let h = hash32(c + 7);
+            let cam = Pinhole {
+                position: [
+                    (h % 1000) as f32 * 0.2 - 100.0,
+                    ((h >> 10) % 1000) as f32 * 0.2 - 100.0,
+                    ((h >> 20) % 60) as f32 * 0.1 - 1.0,
+                ],
+                yaw: c as f32 * 0.9,
+                pitch: ((c % 7) as f32 - 3.0) * 0.35,
+                fov_x_deg: 70.0,
+            };
+            let b = cam.basis(32, 32);
+            bins.build(&s, b.origin, b.forward, b.right, b.up, 2, 300.0, 64);
+            let Some(_) = bins.row(b.forward, b.up, 0.0) else {
+                continue;
+            };
+            padded += bins
+                .chunks
+                .iter()
+                .flat_map(|c| c.near)
+                .filter(|n| n.is_infinite())
+                .count();
+            for i in 0..32 {
+                let v = 1.0 - 2.0 * (i as f32 + 0.5) / 32.0;
+                let Some(k) = bins.row(b.forward, b.up, v) else {
+                    continue;
+                };
+                for j in 0..32 {
+                    let u = 2.0 * (j as f32 + 0.5) / 32.0 - 1.0;
+                    let d = (b.forward + b.up * v + b.right * u).normalized();
+                    let bin = bins.bin(u, k);
+                    let chunked = bins.trace_bin(&s, d, 300.0, bin);
+                    let one_by_one = trace_bin_entry_by_entry(&bins, &s, d, 300.0, bin);
+                    assert_eq!(
+                        chunked.map(|h| (h.t.to_bits(), h.primitive, h.part)),
+                        one_by_one.map(|h| (h.t.to_bits(), h.primitive, h.part)),
+                        "camera {c}, pixel ({i}, {j})"
+                    );
+                    hits += chunked.is_some() as usize;
+                }
+            }
+        }
+        assert!(
+            hits > 1000 && padded > 0,
+            "{hits} hits, {padded} padding entries"
+        );
     }
 
     #[test]
