@@ -35,6 +35,8 @@ pub struct Renderer {
     bins: ViewBins,
     /// Image u coordinate per internal column.
     us: Vec<f32>,
+    /// The current row's primary ray directions.
+    rays: RowRays,
     /// Lazily traced sun visibility of the ground, kept while the scene is unchanged.
     shadows: GroundShadows,
 }
@@ -134,38 +136,40 @@ impl Renderer {
         let bins = &self.bins;
         let shadows = &mut self.shadows;
         let full = (ih, iw) == (height, width);
-        if !full {
-            self.internal.clear();
-            self.internal.reserve(ih * iw);
-        }
+        self.internal.clear();
+        self.internal.reserve(ih * iw);
         // Image coordinates per column, computed once per frame.
         self.us.clear();
         self.us
             .extend((0..iw).map(|j| 2.0 * (j as f32 + 0.5) / iw as f32 - 1.0));
         for i in 0..ih {
             let v = 1.0 - 2.0 * (i as f32 + 0.5) / ih as f32;
-            let row = basis.forward + basis.up * v;
-            let k = bins.row(basis.forward, basis.up, v);
-            for (j, &u) in self.us.iter().enumerate() {
-                let c = if ss == 1 {
-                    let d = (row + basis.right * u).normalized();
+            let row_start = self.internal.len();
+            if ss == 1 {
+                let row = basis.forward + basis.up * v;
+                let k = bins.row(basis.forward, basis.up, v);
+                self.rays.directions(row, basis.right, &self.us);
+                for (j, &u) in self.us.iter().enumerate() {
                     let bin = k.map(|k| bins.bin(u, k));
-                    shade_with(
+                    self.internal.push(shade_with(
                         scene,
                         profile,
                         basis.origin,
-                        d,
+                        self.rays.get(j),
                         Some((bins, bin, far, &mut *shadows)),
-                    )
-                } else {
-                    supersampled(scene, profile, bins, far, shadows, &basis, i, j, ih, iw, ss)
-                };
-                if full {
-                    let o = (i * iw + j) * 3;
-                    out[o..o + 3].copy_from_slice(&quantize(c));
-                } else {
-                    self.internal.push(c);
+                    ));
                 }
+            } else {
+                for j in 0..iw {
+                    self.internal.push(supersampled(
+                        scene, profile, bins, far, shadows, &basis, i, j, ih, iw, ss,
+                    ));
+                }
+            }
+            if full {
+                let colours = self.internal[row_start..].as_flattened();
+                quantize_into(colours, &mut out[i * iw * 3..(i + 1) * iw * 3]);
+                self.internal.truncate(row_start);
             }
         }
         if full {
@@ -234,14 +238,65 @@ fn cpu_has_avx2_variant_features() -> bool {
 /// Linear [0, 1] colour to u8; non-finite channels (which shading never produces) become 0.
 #[inline(always)]
 fn quantize(c: [f32; 3]) -> [u8; 3] {
-    let q = |v: f32| {
-        if v.is_finite() {
-            (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
-        } else {
-            0
-        }
+    [
+        quantize_channel(c[0]),
+        quantize_channel(c[1]),
+        quantize_channel(c[2]),
+    ]
+}
+
+#[inline(always)]
+fn quantize_channel(v: f32) -> u8 {
+    // A select rather than a branch, so that a row's channels quantize in vector registers.
+    let scaled = if v.is_finite() {
+        v.clamp(0.0, 1.0) * 255.0 + 0.5
+    } else {
+        0.0
     };
-    [q(c[0]), q(c[1]), q(c[2])]
+    scaled as u8
+}
+
+/// [`quantize`] over a row of channels (`out.len() == colours.len()`).
+#[inline(always)]
+fn quantize_into(colours: &[f32], out: &mut [u8]) {
+    for (o, &c) in out.iter_mut().zip(colours) {
+        *o = quantize_channel(c);
+    }
+}
+
+/// One image row's primary ray directions, component by component, so that they are made
+/// and normalised in vector registers (the same operations as [`V3::normalized`], lane by lane).
+#[derive(Clone, Debug, Default)]
+struct RowRays {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+}
+
+impl RowRays {
+    /// The unit directions of `row + right · u` for every `u` of `us`.
+    #[inline(always)]
+    fn directions(&mut self, row: V3, right: V3, us: &[f32]) {
+        let n = us.len();
+        for c in [&mut self.x, &mut self.y, &mut self.z] {
+            c.resize(n, 0.0);
+        }
+        let (x, y, z) = (&mut self.x[..n], &mut self.y[..n], &mut self.z[..n]);
+        for (j, &u) in us.iter().enumerate() {
+            let d = row + right * u;
+            let l2 = d.dot(d);
+            let s = 1.0 / l2.sqrt();
+            let unit = l2 > 1e-30 && l2.is_finite();
+            x[j] = if unit { d.x * s } else { 1.0 };
+            y[j] = if unit { d.y * s } else { 0.0 };
+            z[j] = if unit { d.z * s } else { 0.0 };
+        }
+    }
+
+    #[inline(always)]
+    fn get(&self, j: usize) -> V3 {
+        V3::new(self.x[j], self.y[j], self.z[j])
+    }
 }
 
 /// Colour of internal pixel (i, j), averaging `ss × ss` sub-pixel rays.
