@@ -6,7 +6,8 @@
 //! per primitive) gives, per bin, the short list of primitives a ray through that bin can hit,
 //! sorted near to far by their 2D distance. A ray then tests its bin's list until the next entry
 //! lies beyond its nearest hit, instead of walking grid cells. Entries carry the camera-relative
-//! circle terms, so the rejection test costs a few multiplies. The lists are a superset of what
+//! circle terms, so the rejection test costs a few multiplies, and are stored field by field in
+//! chunks of eight, so that it runs on eight of them at once. The lists are a superset of what
 //! the grid would test, so the nearest hit is the same. Frames looking nearly straight up or
 //! down (no usable forward direction) fall back to the grid.
 
@@ -283,17 +284,7 @@ impl ViewBins {
     #[inline(always)]
     pub(crate) fn trace_bin(&self, scene: &Scene, d: V3, t_max: f32, b: usize) -> Option<Hit> {
         let o = self.origin;
-        // Nothing lies above or below the primitives' height range.
-        let (zlo, zhi) = scene.z_range();
-        let mut limit = t_max;
-        if d.z > 1e-9 {
-            limit = fmin(limit, (zhi - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
-        } else if d.z < -1e-9 {
-            limit = fmin(limit, (zlo - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
-        }
-        if limit.is_nan() || limit <= 0.0 {
-            return None;
-        }
+        let limit = walk_limit(scene, o, d, t_max)?;
         let a = d.x * d.x + d.y * d.y;
         let inv_a = 1.0 / a;
         let len = a.sqrt();
@@ -354,6 +345,20 @@ impl ViewBins {
     }
 }
 
+/// How far along `o + t d` (at most `t_max`) a primitive can lie: nothing lies above or below
+/// the primitives' height range. `None` when nothing can be hit.
+#[inline(always)]
+fn walk_limit(scene: &Scene, o: V3, d: V3, t_max: f32) -> Option<f32> {
+    let (zlo, zhi) = scene.z_range();
+    let mut limit = t_max;
+    if d.z > 1e-9 {
+        limit = fmin(limit, (zhi - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
+    } else if d.z < -1e-9 {
+        limit = fmin(limit, (zlo - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
+    }
+    (!limit.is_nan() && limit > 0.0).then_some(limit)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -370,27 +375,43 @@ mod tests {
         s
     }
 
+    /// A camera somewhere over the scene (from the hash `h`), 1 m below to 5 m above the ground.
+    fn camera(h: u32, yaw: f32, pitch: f32, fov_x_deg: f32) -> Pinhole {
+        Pinhole {
+            position: [
+                (h % 1000) as f32 * 0.2 - 100.0,
+                ((h >> 10) % 1000) as f32 * 0.2 - 100.0,
+                ((h >> 20) % 60) as f32 * 0.1 - 1.0,
+            ],
+            yaw,
+            pitch,
+            fov_x_deg,
+        }
+    }
+
     #[test]
     fn binned_primary_rays_find_the_same_nearest_hit_as_the_grid() {
         let s = scene();
         let mut bins = ViewBins::default();
-        let mut checked = 0;
+        let (mut checked, mut binned, mut padded) = (0, 0, 0);
         for c in 0..40u32 {
-            let h = hash32(c + 99);
-            let cam = Pinhole {
-                position: [
-                    (h % 1000) as f32 * 0.2 - 100.0,
-                    ((h >> 10) % 1000) as f32 * 0.2 - 100.0,
-                    ((h >> 20) % 60) as f32 * 0.1 - 1.0,
-                ],
-                yaw: c as f32 * 0.7,
-                pitch: ((c % 9) as f32 - 4.0) * 0.3, // up to ±1.2 rad
-                fov_x_deg: 60.0,
-            };
+            // Pitch up to ±1.2 rad.
+            let cam = camera(
+                hash32(c + 99),
+                c as f32 * 0.7,
+                ((c % 9) as f32 - 4.0) * 0.3,
+                60.0,
+            );
             let b = cam.basis(24, 24);
             let detail = (c % 3) as u8;
             let reach = 40.0 + (c % 5) as f32 * 60.0;
             bins.build(&s, b.origin, b.forward, b.right, b.up, detail, reach, 12);
+            padded += bins
+                .chunks
+                .iter()
+                .flat_map(|c| c.near)
+                .filter(|n| n.is_infinite())
+                .count();
             for i in 0..24 {
                 let v = 1.0 - 2.0 * (i as f32 + 0.5) / 24.0;
                 let k = bins.row(b.forward, b.up, v);
@@ -399,7 +420,18 @@ mod tests {
                     let d = (b.forward + b.up * v + b.right * u).normalized();
                     let grid = s.trace(b.origin, d, reach, detail, false);
                     let via = match k {
-                        Some(k) => bins.trace_bin(&s, d, reach, bins.bin(u, k)),
+                        Some(k) => {
+                            let bin = bins.bin(u, k);
+                            let chunked = bins.trace_bin(&s, d, reach, bin);
+                            let one_by_one = trace_bin_entry_by_entry(&bins, &s, d, reach, bin);
+                            assert_eq!(
+                                chunked.map(|h| (h.t.to_bits(), h.primitive, h.part)),
+                                one_by_one.map(|h| (h.t.to_bits(), h.primitive, h.part)),
+                                "camera {c}, pixel ({i}, {j}): chunked walk"
+                            );
+                            binned += chunked.is_some() as usize;
+                            chunked
+                        }
                         None => bins.trace(&s, d, reach, detail),
                     };
                     assert_eq!(
@@ -415,6 +447,10 @@ mod tests {
             }
         }
         assert!(checked > 1000, "too few hits to compare ({checked})");
+        assert!(
+            binned > 1000 && padded > 0,
+            "{binned} binned hits, {padded} padding entries"
+        );
     }
 
     /// The walk before entries were tested in chunks: one entry at a time, in order.
@@ -426,16 +462,7 @@ mod tests {
         b: usize,
     ) -> Option<Hit> {
         let o = bins.origin;
-        let (zlo, zhi) = scene.z_range();
-        let mut limit = t_max;
-        if d.z > 1e-9 {
-            limit = fmin(limit, (zhi - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
-        } else if d.z < -1e-9 {
-            limit = fmin(limit, (zlo - o.z) / d.z * (1.0 + 1e-4) + 1e-3);
-        }
-        if limit.is_nan() || limit <= 0.0 {
-            return None;
-        }
+        let limit = walk_limit(scene, o, d, t_max)?;
         let a = d.x * d.x + d.y * d.y;
         let inv_a = 1.0 / a;
         let len = a.sqrt();
@@ -472,60 +499,6 @@ mod tests {
             }
         }
         best
-    }
-
-    #[test]
-    fn testing_a_chunk_of_entries_at_once_finds_the_hit_of_the_entry_by_entry_walk() {
-        let s = scene();
-        let mut bins = ViewBins::default();
-        let (mut hits, mut padded) = (0, 0);
-        for c in 0..40u32 {
-            let h = hash32(c + 7);
-            let cam = Pinhole {
-                position: [
-                    (h % 1000) as f32 * 0.2 - 100.0,
-                    ((h >> 10) % 1000) as f32 * 0.2 - 100.0,
-                    ((h >> 20) % 60) as f32 * 0.1 - 1.0,
-                ],
-                yaw: c as f32 * 0.9,
-                pitch: ((c % 7) as f32 - 3.0) * 0.35,
-                fov_x_deg: 70.0,
-            };
-            let b = cam.basis(32, 32);
-            bins.build(&s, b.origin, b.forward, b.right, b.up, 2, 300.0, 64);
-            let Some(_) = bins.row(b.forward, b.up, 0.0) else {
-                continue;
-            };
-            padded += bins
-                .chunks
-                .iter()
-                .flat_map(|c| c.near)
-                .filter(|n| n.is_infinite())
-                .count();
-            for i in 0..32 {
-                let v = 1.0 - 2.0 * (i as f32 + 0.5) / 32.0;
-                let Some(k) = bins.row(b.forward, b.up, v) else {
-                    continue;
-                };
-                for j in 0..32 {
-                    let u = 2.0 * (j as f32 + 0.5) / 32.0 - 1.0;
-                    let d = (b.forward + b.up * v + b.right * u).normalized();
-                    let bin = bins.bin(u, k);
-                    let chunked = bins.trace_bin(&s, d, 300.0, bin);
-                    let one_by_one = trace_bin_entry_by_entry(&bins, &s, d, 300.0, bin);
-                    assert_eq!(
-                        chunked.map(|h| (h.t.to_bits(), h.primitive, h.part)),
-                        one_by_one.map(|h| (h.t.to_bits(), h.primitive, h.part)),
-                        "camera {c}, pixel ({i}, {j})"
-                    );
-                    hits += chunked.is_some() as usize;
-                }
-            }
-        }
-        assert!(
-            hits > 1000 && padded > 0,
-            "{hits} hits, {padded} padding entries"
-        );
     }
 
     #[test]
