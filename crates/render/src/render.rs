@@ -28,6 +28,8 @@ const SHADOW_BIAS: f32 = 0.02;
 /// Scratch state for rendering frames; cheap to create, reusable across scenes and sizes.
 #[derive(Clone, Debug, Default)]
 pub struct Renderer {
+    /// Colours at the internal resolution: the whole frame when it is upsampled, else the row
+    /// being rendered (quantised into the output when it is done).
     internal: Vec<[f32; 3]>,
     /// Per output column: source columns and weight of the second (nearest: weight 0).
     columns: Vec<(u32, u32, f32)>,
@@ -265,7 +267,7 @@ fn quantize_into(colours: &[f32], out: &mut [u8]) {
 }
 
 /// One image row's primary ray directions, component by component, so that they are made
-/// and normalised in vector registers (the same operations as [`V3::normalized`], lane by lane).
+/// and normalised in vector registers.
 #[derive(Clone, Debug, Default)]
 struct RowRays {
     x: Vec<f32>,
@@ -283,13 +285,8 @@ impl RowRays {
         }
         let (x, y, z) = (&mut self.x[..n], &mut self.y[..n], &mut self.z[..n]);
         for (j, &u) in us.iter().enumerate() {
-            let d = row + right * u;
-            let l2 = d.dot(d);
-            let s = 1.0 / l2.sqrt();
-            let unit = l2 > 1e-30 && l2.is_finite();
-            x[j] = if unit { d.x * s } else { 1.0 };
-            y[j] = if unit { d.y * s } else { 0.0 };
-            z[j] = if unit { d.z * s } else { 0.0 };
+            let d = (row + right * u).normalized();
+            (x[j], y[j], z[j]) = (d.x, d.y, d.z);
         }
     }
 

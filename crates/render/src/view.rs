@@ -337,9 +337,6 @@ impl ViewBins {
                     });
                 }
             }
-            if ch.near[LANES - 1] > best_t * len {
-                break;
-            }
         }
         best
     }
