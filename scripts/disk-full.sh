@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# A real full disk (issue 28): a fixed-cost smoke training (configs/smoke.toml's ficl, bit-
+# A real full disk: a fixed-cost smoke training (configs/smoke.toml's ficl, bit-
 # identical runs) whose run directory is on a size-limited tmpfs that fills mid-run. It must stop
 # with an error that says the disk is full, keep its last checkpoint and the CSV rows up to it,
 # and, after the tmpfs is enlarged, `--resume` must finish with the same CSV logs as an
 # uninterrupted run on an ordinary disk. Needs root (mount); CI's injected ENOSPC tests
-# (crates/cli/tests/reliability.rs) cover the same write points without it.
+# (crates/faults/tests/reliability.rs) cover the same write points without it.
 #   bash scripts/disk-full.sh [SIZE]   # tmpfs size, default 420k
 set -euo pipefail
 cd "$(dirname "$0")/.."

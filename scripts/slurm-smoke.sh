@@ -124,7 +124,7 @@ if grep -q "## Completeness" "$report"; then
 fi
 echo "slurm-smoke: ok — 6 array tasks and the report job finished in $(( $(date +%s) - start )) s; report: $report"
 
-# Cancelled mid-run and resubmitted (issue 28): longer runs, the whole array cancelled as soon as
+# Cancelled mid-run and resubmitted: longer runs, the whole array cancelled as soon as
 # one cell has a checkpoint, then the same command again; every cell must finish exactly once.
 start=$(date +%s)
 out2="$work/out2"

@@ -20,7 +20,7 @@ from ficl._tasks import TaskSpec, TaskTable
 
 
 class Teacher:
-    """A curriculum teacher (window/online/naive/sampling/uniform/fixed; FICL when
+    """A curriculum teacher (window/online/naive/sampling/uniform/fixed/gated; FICL when
     ``cost_aware``). ``seed`` seeds the RNG that :meth:`sample` draws with."""
 
     def __init__(self, core: _ficl.Teacher):
@@ -68,6 +68,18 @@ class Teacher:
         its sampling cost in seconds per environment step (> 0). Raises ``ValueError`` on a task
         out of range or a non-finite number."""
         self._core.observe(self.tasks.id(task), int(iteration), float(mean_return), float(cost))
+
+    def gate_task(self) -> int | None:
+        """The task whose evaluated success a ``gated`` teacher moves on by (its current stage),
+        or None for the other kinds: evaluate it periodically and pass the success rate to
+        :meth:`observe_gate`."""
+        return self._core.gate_task()
+
+    def observe_gate(self, task: TaskSpec, success: float, decisions: int) -> None:
+        """An evaluation of :meth:`gate_task`: its success rate in [0, 1] and the decisions
+        (environment steps) trained so far. Raises ``ValueError`` on a task out of range or a
+        rate outside [0, 1]; the other kinds ignore it."""
+        self._core.observe_gate(self.tasks.id(task), float(success), int(decisions))
 
     def probabilities(self) -> list[float]:
         """The distribution the next :meth:`sample` draws from, by task id."""

@@ -1,4 +1,4 @@
-"""Fuzzed arguments of the package's entry points (issue 28), with hypothesis: every call either
+"""Fuzzed arguments of the package's entry points, with hypothesis: every call either
 works or raises an ordinary Python exception (``Exception``); a Rust panic surfaces as pyo3's
 ``PanicException``, a ``BaseException``, which these tests do not catch, so it fails them. What
 comes back from a call that works is finite.

@@ -83,4 +83,24 @@ def test_bad_configs_name_the_field():
         ficl.Teacher.from_toml(CURRICULUM_ONLY)
 
 
+def test_a_gated_teacher_moves_along_its_chain_on_evaluated_success():
+    toml = (
+        '[curriculum]\ndifficulties = ["near", "mid", "far"]\nfidelities = ["LF1", "LF2", "HF"]\n'
+        '[teacher]\nkind = "gated"\nstages = [0, 6, 8]\ngate_success = 0.8\ngate_window = 2\n'
+        "stage_cap = 100000\n"
+    )
+    t = ficl.Teacher.from_toml(toml)
+    assert t.kind == "gated" and t.gate_task() == 0 and t.sample() == 0
+    t.observe_gate("near/LF1", 0.7, 1000)
+    t.observe_gate("near/LF1", 0.9, 2000)  # (0.7 + 0.9) / 2 = 0.8
+    assert t.gate_task() == 6 and t.probabilities()[6] == 1.0
+    t.observe_gate("near/HF", 0.0, 102000)  # 100k decisions in the stage: the cap
+    assert t.gate_task() == 8
+    with pytest.raises(ValueError, match="success must be a rate"):
+        t.observe_gate(8, 1.5, 0)
+    assert ficl.Teacher.from_toml(CASES["uniform"]).gate_task() is None
+    with pytest.raises(ValueError, match="teacher.stages must list"):
+        ficl.Teacher.from_toml(toml.replace("stages = [0, 6, 8]\n", ""))
+
+
 CURRICULUM_ONLY = '[curriculum]\ndifficulties = ["a"]\nfidelities = ["b"]\n'

@@ -3,7 +3,7 @@
 //!
 //! Why: burn's `Adam` runs a parameter's step as about a dozen tensor ops (two moment updates,
 //! a square, a square root, a division, scalings), each a pass over memory and a dispatch, which
-//! for our small parameters costs more than the arithmetic (benches/README.md, issue 24 round 4).
+//! for our small parameters costs more than the arithmetic (benches/README.md, training-speed round 4).
 //! Here the CPU backend's values are read once (without a copy where the tensor alone owns its
 //! buffer, as burn's CPU tensors hand it over: the gradient and the moments always, the
 //! parameter when the caller moved the module in), updated element by element, and handed back.

@@ -274,7 +274,7 @@ impl Agent {
     /// threading, which scales badly on our skinny conv shapes, while independent chunks keep
     /// every core busy. Why a crew: a rollout's inference comes between environment steps, when
     /// the rayon workers have fallen asleep, and a crew's parked worker wakes sooner than they
-    /// do (benches/README.md, issue 24 round 6). A row's result does not depend on the rows
+    /// do (benches/README.md, training-speed round 6). A row's result does not depend on the rows
     /// beside it or on the thread that computes it (tested bit for bit), and the chunking
     /// depends on `n` only.
     pub(crate) fn forward_infer(

@@ -1,6 +1,6 @@
 //! Checkpoints as bytes: parameters, optimiser state, normaliser statistics and the RNG.
 //!
-//! Only ficl-experiment and the cli touch the filesystem (DESIGN.md), so the agent round-trips
+//! Only ficl-experiment and the cli touch the filesystem (ARCHITECTURE.md), so the agent round-trips
 //! through `Vec<u8>`; the caller writes it atomically (temp file + rename). Layout: the magic
 //! `FICLAGT1`, then length-prefixed sections — a TOML header (format version, observation and
 //! action shapes, update count, the `[network]` and `[ppo]` tables), the parameter shape table

@@ -5,7 +5,7 @@
 //! row, an index tensor of n·oh·ow·k·k rows built on the host every pass, a row gather that
 //! copies each c-float row by itself, and in the backward pass a zero-filled buffer, a row
 //! scatter-add and a slice — several passes over buffers larger than the layer's input, and a
-//! node each in the autodiff graph (benches/README.md, issue 24 round 5, has the profile). Here
+//! node each in the autodiff graph (benches/README.md, its training-speed round 5, has the profile). Here
 //! a chunk of whole samples at a time, small enough to stay in the core's L2 cache, has its
 //! im2col rows written straight from the NHWC input (each tap row of k·c contiguous floats in
 //! one copy) and multiplied at once; the backward pass multiplies the output gradient's chunk

@@ -1,5 +1,5 @@
 //! ficl-agent: the student — an actor-critic with a residual CNN image encoder trained from
-//! scratch, optimised by PPO (SPEC §6). The only crate that depends on the tensor library
+//! scratch, optimised by PPO (docs/method.md §6). The only crate that depends on the tensor library
 //! (burn, pinned `=0.22.1`; its pure-Rust `flex` CPU backend by default, `cuda`/`wgpu` behind
 //! cargo features). It knows observation *shapes* ([`ObsSpec`]) only — no drone, no renderer —
 //! and does no IO: checkpoints are bytes.

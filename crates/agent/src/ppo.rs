@@ -64,7 +64,7 @@ impl Agent {
     pub fn update(&mut self, rollout: &Rollout, progress: f64) -> Result<PpoMetrics, AgentError> {
         // Run on a worker of the rayon pool: from any other thread every minibatch's shards
         // would be handed to the pool and this thread parked until both were done, paying a
-        // wake-up of a worker and of this thread in each minibatch (benches/README.md, issue 24
+        // wake-up of a worker and of this thread in each minibatch (benches/README.md, training-speed
         // round 6). On a worker the first shard starts at once, on this thread.
         if rayon::current_thread_index().is_none() {
             return rayon::scope(|_| self.update(rollout, progress));

@@ -1,6 +1,6 @@
 //! Rollout storage: what the runner collected for one PPO update.
 //!
-//! An outer iteration holds whole episodes (DESIGN.md), so environments contribute different
+//! An outer iteration holds whole episodes (ARCHITECTURE.md), so environments contribute different
 //! numbers of steps. Steps are pushed per environment; each environment's consecutive steps form
 //! a *segment* (possibly spanning several episodes). Two observations are kept beside the steps
 //! so that [`crate::Agent::update`] can bootstrap values, batched, with the current network:

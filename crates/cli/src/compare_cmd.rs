@@ -35,9 +35,15 @@ pub struct CompareArgs {
     /// Override a value in every method's config, e.g. --set run.budget.train_seconds=60.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
-    /// Continue an existing comparison folder: finished runs are kept, others continue.
+    /// Continue an existing comparison folder: finished runs are kept, others continue, each
+    /// under its own config.toml (a started cell the files now resolve differently stops,
+    /// naming the keys).
     #[arg(long)]
     resume: bool,
+    /// With --resume (or --job): continue started cells under the compare config's new values
+    /// where they differ from the cell's own config.toml (recorded in its settings.csv).
+    #[arg(long)]
+    accept_config_changes: bool,
     /// Run only these methods (comma-separated labels); the report still covers every method.
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
@@ -90,6 +96,7 @@ pub fn run_cmd(args: CompareArgs) -> anyhow::Result<()> {
         jobs: args.jobs,
         sets,
         resume: args.resume,
+        accept_config_changes: args.accept_config_changes,
         only: args.only,
         job: args.job,
         confirm: args.confirm,

@@ -1,8 +1,8 @@
 //! `ficl eval`: a run's checkpoint on every difficulty × fidelity — the generalisation matrix,
 //! written to the run's `generalisation.csv` and printed as a table; with `--blank-camera`, the
-//! vision reliance of its best and final policies instead (SPEC §8.5, `vision.csv`); with
+//! vision reliance of its best and final policies instead (docs/method.md §8.5, `vision.csv`); with
 //! `--heldout`, checkpoints on held-out episodes of the target task with the camera on, blanked
-//! and with the worker removed (`heldout.csv`, issue 21); with `--video FILE.gif`, the
+//! and with the worker removed (`heldout.csv`); with `--video FILE.gif`, the
 //! checkpoint filmed on the target difficulty at every fidelity.
 
 use std::path::PathBuf;

@@ -1,4 +1,4 @@
-//! `ficl reference`: the scripted references (SPEC §9.1) — blind search and oracle detector,
+//! `ficl reference`: the scripted references (docs/method.md §9.1) — blind search and oracle detector,
 //! no learning — on one task, several, or `--all` nine, printed as a table and, with `--out`,
 //! written to `DIR/references.csv` (where `ficl report DIR` picks it up). The work is
 //! ficl-experiment's `references`; this file parses arguments and prints.

@@ -2,7 +2,7 @@
 //!
 //! - `replay` feeds a run's teacher log (JSON lines of outcomes) to a teacher built from a
 //!   config and prints the teacher's Q-values and probabilities after each event, so a run's
-//!   teacher can be audited against SPEC §3 by hand.
+//!   teacher can be audited against docs/method.md §3 by hand.
 //! - `sim` drives a teacher against a synthetic student (`ficl_teacher_lab::synthetic`) and
 //!   writes a CSV per iteration, to tune α, β, τ and the window without training an agent.
 //! - `bench` runs every teacher of a bench config over many seeds of a synthetic student on the

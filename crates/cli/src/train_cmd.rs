@@ -11,10 +11,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{bail, Context};
-use ficl_experiment::load::{load_compare, load_experiment, load_resolved};
-use ficl_experiment::lock::RunLock;
-use ficl_experiment::run_dir::write_atomic;
-use ficl_experiment::run_logs::record_settings;
+use ficl_experiment::load::{load_compare, load_experiment};
+use ficl_experiment::resume::{resume_config, ResumeRequest};
 use ficl_experiment::runner::{config_name, run, RunOptions, Start};
 use ficl_experiment::scenario::build_run;
 
@@ -33,8 +31,9 @@ pub struct TrainArgs {
     #[arg(long, default_value = "runs")]
     out: PathBuf,
     /// Override a config value, e.g. --set ppo.learning_rate=1e-4 (repeatable). With --resume
-    /// only run.budget.*, run.progress and ppo.learning_rate may change (a lower learning rate
-    /// is the usual way on after a NaN); each change is recorded in the run's settings.csv.
+    /// only run.budget.*, ppo.learning_rate, run.threads and run.progress may change (a lower
+    /// learning rate is the usual way on after a NaN); each change that can change results is
+    /// recorded in the run's settings.csv.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
     /// Continue the interrupted run in this directory from its last checkpoint.
@@ -83,25 +82,13 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
     };
     let options_stop = options.stop.clone();
     let outcome = if let Some(dir) = &args.resume {
-        for s in &args.sets {
-            let key = s.split('=').next().unwrap_or_default().trim();
-            if !(key.starts_with("run.budget.")
-                || key == "run.progress"
-                || key == "ppo.learning_rate")
-            {
-                bail!("--resume accepts --set only for run.budget.*, run.progress and ppo.learning_rate (got {key:?}): other changes would make the run inconsistent");
-            }
-        }
-        let cfg_path = dir.join("config.toml");
-        let config = load_resolved(&cfg_path, &sets)
-            .with_context(|| format!("while loading the run's config ({})", cfg_path.display()))?;
-        if !args.sets.is_empty() {
-            // Under the run's lock, so a live writer's config is never rewritten; released
-            // again for `run`, which takes it for the whole run.
-            let _lock = RunLock::acquire(dir, args.break_lock)?;
-            write_atomic(&cfg_path, config.resolved_toml()?.as_bytes())?;
-            record_settings(dir, &args.sets)?;
-        }
+        let config = resume_config(ResumeRequest {
+            dir,
+            sets: &sets,
+            expected: None,
+            accept_changes: false,
+            break_lock: args.break_lock,
+        })?;
         let setup = build_run(config, &dir_config_name(dir))?;
         eprintln!("resuming {}", dir.display());
         run(setup, Start::Resume(dir.clone()), options)?

@@ -877,7 +877,7 @@ fn ficl_report_reproduces_the_committed_pilot_report() {
 
 #[test]
 fn ficl_report_reproduces_the_committed_campaign_report() {
-    // The campaign of issue 13 (docs/results/2026-12-15/README.md), committed part by part.
+    // The 2026-12-15 campaign (docs/results/2026-12-15/README.md), committed part by part.
     assert_report_reproduces("docs/results/2026-12-15/campaign");
 }
 
@@ -963,7 +963,7 @@ fn slurm_dry_run_writes_an_array_covering_every_cell_and_a_task_runs_one_cell() 
     assert!(err.contains("--job 6 is out of range"), "{err}");
 }
 
-/// Issue 21: a new run writes `heldout.csv` (best_return and last × camera on, blanked, worker
+/// A new run writes `heldout.csv` (best_return and last × camera on, blanked, worker
 /// removed, on the held-out stream); `ficl eval --heldout` re-runs one checkpoint and replaces
 /// only its rows; `ficl reference` writes `references.csv`; `ficl report` shows both tables.
 #[test]

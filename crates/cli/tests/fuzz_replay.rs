@@ -1,4 +1,4 @@
-//! Fuzzed teacher event files for `ficl teacher replay` (issue 28): random event lines — every
+//! Fuzzed teacher event files for `ficl teacher replay`: random event lines — every
 //! field at ordinary, extreme, negative, missing or mistyped values, and lines that are no JSON
 //! at all — give either a clean replay or an error naming the line; never a panic, a hang, or a
 //! non-finite number in the Q values and probabilities it prints.

@@ -1,5 +1,5 @@
 //! Integration tests of `ficl teacher replay`, `sim` and `bench`: replay output against
-//! SPEC §3's formulas recomputed independently, the shipped example configs, and the error
+//! docs/method.md §3's formulas recomputed independently, the shipped example configs, and the error
 //! messages for bad configs and bad event lines.
 
 use std::path::PathBuf;
@@ -119,7 +119,7 @@ fn replay_equals_hand_computed_formulas() {
     assert_eq!(floats(&out[4]["costs"]), vec![1.0, 1.5, 2.0, 1.5]);
 }
 
-/// An independent implementation of SPEC §3 for every event (plain formulas, no shared code).
+/// An independent implementation of docs/method.md §3 for every event (plain formulas, no shared code).
 #[test]
 fn replay_equals_spec_formulas_on_every_event() {
     let (alpha, beta, tau, k) = (0.5, 2.0, 0.5, 3usize);

@@ -65,7 +65,7 @@ fn names(list: &[&str]) -> Vec<String> {
 }
 
 impl CurriculumConfig {
-    /// FICL (SPEC §4): {near, mid, far} × {LF1, LF2, HF}, 9 tasks, target far/HF = id 8.
+    /// FICL (docs/method.md §4): {near, mid, far} × {LF1, LF2, HF}, 9 tasks, target far/HF = id 8.
     pub fn ficl() -> Self {
         Self {
             difficulties: names(&["near", "mid", "far"]),
@@ -74,7 +74,7 @@ impl CurriculumConfig {
         }
     }
 
-    /// HF TSCL (SPEC §4): {near, mid, far} × {HF}, 3 tasks, target far/HF = id 2.
+    /// HF TSCL (docs/method.md §4): {near, mid, far} × {HF}, 3 tasks, target far/HF = id 2.
     pub fn hf_tscl() -> Self {
         Self {
             difficulties: names(&["near", "mid", "far"]),
@@ -83,7 +83,7 @@ impl CurriculumConfig {
         }
     }
 
-    /// HF non-CL (SPEC §4): {far} × {HF}, one task whose id *within this curriculum* is 0.
+    /// HF non-CL (docs/method.md §4): {far} × {HF}, one task whose id *within this curriculum* is 0.
     pub fn hf_noncl() -> Self {
         Self {
             difficulties: names(&["far"]),

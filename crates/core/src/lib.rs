@@ -10,7 +10,7 @@
 //!   teachers, cost-aware meta-rewards (FICL), Boltzmann / ε-greedy policies with an exploration
 //!   floor and a unit-free temperature. The tools that study them without an agent (synthetic
 //!   students, the teacher bench) are the ficl-teacher-lab crate.
-//! - [`schedule`]: the two ways an outer iteration is made (SPEC §8.1) and the defaults of
+//! - [`schedule`]: the two ways an outer iteration is made (docs/method.md §8.1) and the defaults of
 //!   their knobs, shared by the runner and the teacher lab.
 //! - [`cost`]: per-task sampling-cost tracking (measured moving average or a fixed table).
 //! - [`env`]: the allocation-free `Env` contract.

@@ -1,4 +1,4 @@
-//! How an outer iteration is made (SPEC §8.1): the two schedules and the defaults of their
+//! How an outer iteration is made (docs/method.md §8.1): the two schedules and the defaults of their
 //! parameters, defined once for the run config's `[run]` table (ficl-experiment's runner) and the
 //! teacher bench's `[schedule]` table (ficl-teacher-lab's model of the runner), so that the
 //! bench cannot drift from what a run does.
@@ -24,11 +24,11 @@ pub const DEFAULT_ROLLOUT_STEPS: u64 = 128;
 #[serde(rename_all = "snake_case")]
 pub enum Schedule {
     /// One task per outer iteration, drawn by the teacher; the iteration holds whole episodes
-    /// of it (thesis §3.3, SPEC §3). The run config's default.
+    /// of it (thesis §3.3, docs/method.md §3). The run config's default.
     #[default]
     Iteration,
     /// Every environment draws its own task at each reset; an iteration is a fixed number of
-    /// steps, episodes run on across iterations (SPEC §8.1).
+    /// steps, episodes run on across iterations (docs/method.md §8.1).
     Episode,
 }
 

@@ -31,7 +31,6 @@
 //! environments simulate.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 use std::time::Instant;
 
 use rand::SeedableRng;
@@ -189,8 +188,16 @@ pub struct VecEnv<E: Env> {
     /// The order in which a crew's threads take environments in `step`: the slowest to step
     /// last time first, so that the last ones taken are short and both threads end together.
     step_order: Vec<usize>,
-    /// Wall seconds of each environment's last step (for `step_order`).
+    /// Wall seconds of each environment's last step (for `step_order`), kept while chunks are
+    /// single environments.
     step_cost: Vec<f64>,
+    /// Environments per take of the crew's threads in the next step (see `chunk_len`).
+    chunk: usize,
+    /// Per chunk of the current step, how it went (kept between steps: no allocation).
+    outcomes: Vec<ChunkOutcome>,
+    /// Per crew thread, the next chunk of its share not yet taken (chunks of several
+    /// environments: thread `t`'s share is chunks `t·c/T .. (t+1)·c/T` of `c`).
+    cursors: Vec<Cursor>,
 }
 
 impl<E: Env> VecEnv<E> {
@@ -272,6 +279,9 @@ impl<E: Env> VecEnv<E> {
             steps: 0,
             step_order: (0..n).collect(),
             step_cost: vec![0.0; n],
+            chunk: 1,
+            outcomes: Vec::new(),
+            cursors: (0..threads).map(|_| Cursor::default()).collect(),
         })
     }
 
@@ -528,11 +538,16 @@ impl<E: Env> VecEnv<E> {
                 got: actions.len(),
             });
         }
-        // `active` mirrors every slot's flag between calls; reading it, not the slots, keeps the
-        // slots in the cache of the thread that steps them.
-        for (i, (&active, a)) in self.active.iter().zip(actions.chunks(al)).enumerate() {
-            if active {
-                check_action(a, al).map_err(|source| VecEnvError::Env { env: i, source })?;
+        // Every value finite (one pass the compiler vectorises) is the usual case; otherwise the
+        // first active environment with a bad action is named. `active` mirrors every slot's
+        // flag between calls; reading it, not the slots, keeps the slots in the cache of the
+        // thread that steps them.
+        let all_finite = actions.iter().fold(true, |ok, a| ok & a.is_finite());
+        if !all_finite {
+            for (i, (&active, a)) in self.active.iter().zip(actions.chunks(al)).enumerate() {
+                if active {
+                    check_action(a, al).map_err(|source| VecEnvError::Env { env: i, source })?;
+                }
             }
         }
         let auto = self.auto_reset == AutoReset::On;
@@ -547,113 +562,118 @@ impl<E: Env> VecEnv<E> {
     }
 
     /// Steps every environment (see [`VecEnv::step`]): with one thread all on the calling
-    /// thread, else on the crew, each thread taking the next environment not yet taken until
-    /// none is left, the slowest of the last step first. Taking them one at a time, rather than
-    /// a fixed share each, keeps both threads busy when environments differ in cost (frames of
-    /// different views, episodes that ended in an evaluation); the slowest first, so that the
-    /// last ones taken are short. Each environment's part also writes its rewards, flags and
-    /// finished episode, so a slot stays with the thread that steps it. Which thread steps an
-    /// environment never changes what it computes, and finished episodes are appended in index
-    /// order, so results do not depend on the thread count or on the order threads took them.
+    /// thread, else on the crew, each thread taking the next chunk of environments not yet taken
+    /// until none is left. A chunk is sized from the last step's cost so that a take is a few
+    /// microseconds of work ([`chunk_len`]): physics-only environments go in chunks of tens, so
+    /// the take's atomic add is shared by many steps and no clock is read per environment;
+    /// rendering environments go one at a time, the slowest of the last step first, which keeps
+    /// both threads busy when frames differ in cost and lets the last ones taken be short. A
+    /// chunk's environments write their own rewards, flags and final observations, so a slot
+    /// stays with the thread that steps it; finished episodes are collected afterwards from the
+    /// slots, in index order. Which thread steps an environment never changes what it computes,
+    /// so results do not depend on the thread count or on the order chunks were taken.
     fn step_parts(&mut self, actions: &[f32], auto: bool, timing: bool) -> Result<(), VecEnvError> {
-        let (al, vl, il) = (self.action_len, self.spec.vector_len, self.spec.image_len());
-        let order = &self.step_order;
-        // One part per environment when a crew shares them out, one part in all without one.
-        let part_per_env = self.crew.is_some();
-        let per = if part_per_env {
-            1
-        } else {
-            self.slots.len().max(1)
+        let n = self.slots.len();
+        let Some(crew) = self.crew.take() else {
+            // One thread: every environment in order on the caller, no clock, no chunks.
+            let outcome = {
+                let buffers = StepBuffers::new(self, actions);
+                // SAFETY: one thread, one call covering every environment once.
+                unsafe { buffers.step_range(0..n, auto, timing) }
+            };
+            self.collect_finished(0..n, outcome.finished);
+            return outcome.error.map_or(Ok(()), Err);
         };
-        let mut parts: Vec<Mutex<Part<'_, E>>> = Vec::with_capacity(self.slots.len() / per + 1);
-        let (mut slots, mut a) = (&mut self.slots[..], actions);
-        let (mut v, mut fv) = (&mut self.vectors[..], &mut self.final_vectors[..]);
-        let (mut im, mut fim) = (&mut self.images[..], &mut self.final_images[..]);
-        let (mut rw, mut te) = (&mut self.rewards[..], &mut self.terminated[..]);
-        let (mut tr, mut ac) = (&mut self.truncated[..], &mut self.active[..]);
-        while !slots.is_empty() {
-            let m = per.min(slots.len());
-            let first = parts.len() * per;
-            let (s0, s1) = std::mem::take(&mut slots).split_at_mut(m);
-            let (a0, a1) = a.split_at(m * al);
-            let (v0, v1) = std::mem::take(&mut v).split_at_mut(m * vl);
-            let (fv0, fv1) = std::mem::take(&mut fv).split_at_mut(m * vl);
-            let (im0, im1) = std::mem::take(&mut im).split_at_mut(m * il);
-            let (fim0, fim1) = std::mem::take(&mut fim).split_at_mut(m * il);
-            let (rw0, rw1) = std::mem::take(&mut rw).split_at_mut(m);
-            let (te0, te1) = std::mem::take(&mut te).split_at_mut(m);
-            let (tr0, tr1) = std::mem::take(&mut tr).split_at_mut(m);
-            let (ac0, ac1) = std::mem::take(&mut ac).split_at_mut(m);
-            (slots, a, v, fv, im, fim) = (s1, a1, v1, fv1, im1, fim1);
-            (rw, te, tr, ac) = (rw1, te1, tr1, ac1);
-            parts.push(Mutex::new(Part {
-                first,
-                slots: s0,
-                actions: a0,
-                vectors: v0,
-                final_vectors: fv0,
-                images: im0,
-                final_images: fim0,
-                rewards: rw0,
-                terminated: te0,
-                truncated: tr0,
-                active: ac0,
-                finished: Vec::new(),
-                result: Ok(()),
-                seconds: 0.0,
-            }));
+        let m = self.chunk;
+        let n_chunks = n.div_ceil(m);
+        // Moved out for the step (no allocation) and back in below.
+        let mut outcomes = std::mem::take(&mut self.outcomes);
+        if outcomes.len() != n_chunks {
+            outcomes.resize_with(n_chunks, ChunkOutcome::default);
         }
-        let next = AtomicUsize::new(0);
-        let step_part = |p: usize| {
-            let Some(part) = parts.get(p) else { return };
-            let mut guard = part.lock().unwrap_or_else(|e| e.into_inner());
-            let part = &mut *guard;
-            let start = Instant::now();
-            part.result = part.slots.iter_mut().enumerate().try_for_each(|(k, slot)| {
-                let buffers = SlotBuffers {
-                    action: &part.actions[k * al..(k + 1) * al],
-                    vector: &mut part.vectors[k * vl..(k + 1) * vl],
-                    image: &mut part.images[k * il..(k + 1) * il],
-                    final_vector: &mut part.final_vectors[k * vl..(k + 1) * vl],
-                    final_image: &mut part.final_images[k * il..(k + 1) * il],
-                };
-                let r = step_slot(part.first + k, slot, buffers, auto, timing);
-                part.rewards[k] = slot.reward;
-                part.terminated[k] = slot.terminated;
-                part.truncated[k] = slot.truncated;
-                part.active[k] = slot.active;
-                if let Some(ep) = slot.just_finished.take() {
-                    part.finished.push(ep);
-                }
-                r
-            });
-            part.seconds = start.elapsed().as_secs_f64();
-        };
-        let take_parts = |_thread: usize| {
-            while let Some(&p) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
-                step_part(p);
+        let one_at_a_time = m == 1;
+        let order = std::mem::take(&mut self.step_order);
+        let cursors = std::mem::take(&mut self.cursors);
+        let threads = crew.parts();
+        if !one_at_a_time {
+            for (t, cursor) in cursors.iter().enumerate() {
+                cursor.0.store(t * n_chunks / threads, Ordering::Relaxed);
             }
-        };
-        match &self.crew {
-            Some(crew) => crew.run(&take_parts),
-            None => step_part(0),
         }
+        let started = Instant::now();
+        {
+            let buffers = StepBuffers::new(self, actions);
+            let shared_outcomes = SharedSlice::new(&mut outcomes);
+            let next = AtomicUsize::new(0);
+            let step_chunk = |c: usize| {
+                let range = c * m..((c + 1) * m).min(n);
+                let t0 = one_at_a_time.then(Instant::now);
+                // SAFETY: each chunk index is handed to exactly one thread (one fetch_add
+                // returns it), and chunks are disjoint ranges of environments; outcome `c` is
+                // written by that thread alone.
+                let mut outcome = unsafe { buffers.step_range(range, auto, timing) };
+                outcome.seconds = t0.map_or(0.0, |t| t.elapsed().as_secs_f64());
+                unsafe { shared_outcomes.range(c..c + 1)[0] = outcome };
+            };
+            let cursors = &cursors;
+            let take_chunks = |thread: usize| {
+                if one_at_a_time {
+                    while let Some(&c) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                        step_chunk(c);
+                    }
+                    return;
+                }
+                // Its own share first, then what is left of the others' (the same share each
+                // step keeps an environment's memory in one core's cache).
+                for u in (0..threads).map(|k| (thread + k) % threads) {
+                    let end = (u + 1) * n_chunks / threads;
+                    loop {
+                        let c = cursors[u].0.fetch_add(1, Ordering::Relaxed);
+                        if c >= end {
+                            break;
+                        }
+                        step_chunk(c);
+                    }
+                }
+            };
+            crew.run(&take_chunks);
+        }
+        self.step_order = order;
+        self.cursors = cursors;
+        let wall = started.elapsed().as_secs_f64();
         // In index order; the first error in that order is the one reported.
         let mut result = Ok(());
-        for (i, part) in parts.into_iter().enumerate() {
-            let part = part.into_inner().unwrap_or_else(|e| e.into_inner());
-            self.episodes.extend(part.finished);
-            if part_per_env {
-                self.step_cost[i] = part.seconds;
+        for (c, slot) in outcomes.iter_mut().enumerate() {
+            let outcome = std::mem::take(slot);
+            let range = c * m..((c + 1) * m).min(n);
+            if one_at_a_time {
+                self.step_cost[c] = outcome.seconds;
             }
+            self.collect_finished(range, outcome.finished);
             if result.is_ok() {
-                result = part.result;
+                if let Some(e) = outcome.error {
+                    result = Err(e);
+                }
             }
         }
-        if part_per_env {
+        if one_at_a_time {
             sort_costliest_first(&mut self.step_order, &self.step_cost);
         }
+        self.chunk = chunk_len(wall, n, crew.parts());
+        self.outcomes = outcomes;
+        self.crew = Some(crew);
         result
+    }
+
+    /// Moves the episodes that environments `range` finished in this step into `episodes`, in
+    /// index order (`any`: whether one did).
+    fn collect_finished(&mut self, range: std::ops::Range<usize>, any: bool) {
+        if any {
+            let finished = self.slots[range]
+                .iter_mut()
+                .filter_map(|s| s.just_finished.take());
+            self.episodes.extend(finished);
+        }
     }
 
     /// Observation vectors, `n · vector_len`, row-major.
@@ -749,25 +769,173 @@ impl<E: Env> VecEnv<E> {
     }
 }
 
-/// One thread's contiguous share of a parallel step: environments `first..first + slots.len()`
-/// with their slices of the buffers, and how stepping them went.
-struct Part<'a, E: Env> {
-    first: usize,
-    slots: &'a mut [Slot<E>],
-    actions: &'a [f32],
-    vectors: &'a mut [f32],
-    final_vectors: &'a mut [f32],
-    images: &'a mut [u8],
-    final_images: &'a mut [u8],
-    rewards: &'a mut [f32],
-    terminated: &'a mut [bool],
-    truncated: &'a mut [bool],
-    active: &'a mut [bool],
-    /// Episodes that ended in this step, in index order.
-    finished: Vec<EpisodeStats>,
-    result: Result<(), VecEnvError>,
-    /// Wall seconds this part took.
+/// How a chunk of environments' step went, written by the thread that stepped it; aligned to
+/// a cache line so that two threads never write the same line.
+#[derive(Default)]
+#[repr(align(64))]
+struct ChunkOutcome {
+    /// The chunk's first failing environment's error (its later environments are not stepped).
+    error: Option<VecEnvError>,
+    /// Whether an episode ended in the chunk.
+    finished: bool,
+    /// Wall seconds the chunk took (measured only when chunks are single environments).
     seconds: f64,
+}
+
+/// The next chunk of one thread's share not yet taken, on a cache line of its own (the
+/// threads of a step add to each other's once their own share is done).
+#[derive(Default)]
+#[repr(align(64))]
+struct Cursor(AtomicUsize);
+
+/// Wall seconds of work one take of a chunk should hold: enough that the take's shared atomic
+/// add and the cache lines its writes share with the next chunk are a small part of it.
+const TAKE_S: f64 = 5e-6;
+/// Chunks each thread should get at least, so that threads still even out their loads.
+const TAKES_PER_THREAD: usize = 4;
+
+/// Environments per chunk for the next step: enough for [`TAKE_S`] of work at the cost per
+/// environment the last step showed (`wall` seconds for `n` environments on `threads`), at most
+/// what leaves every thread [`TAKES_PER_THREAD`] chunks, at least 1.
+fn chunk_len(wall: f64, n: usize, threads: usize) -> usize {
+    let per_env = wall * threads as f64 / n.max(1) as f64;
+    let wanted = if per_env > 0.0 {
+        (TAKE_S / per_env).ceil().min(n as f64) as usize
+    } else {
+        n
+    };
+    let most = (n / (threads * TAKES_PER_THREAD)).max(1);
+    wanted.clamp(1, most)
+}
+
+/// A mutable slice whose disjoint ranges several threads take at once (borrowed for `'a`).
+struct SharedSlice<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _borrow: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: only disjoint ranges are ever handed out at the same time (each user's contract), and
+// the elements are `Send`, so each range is used by one thread as if it owned it.
+unsafe impl<T: Send> Sync for SharedSlice<'_, T> {}
+
+impl<'a, T> SharedSlice<'a, T> {
+    fn new(slice: &'a mut [T]) -> Self {
+        SharedSlice {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+            _borrow: std::marker::PhantomData,
+        }
+    }
+
+    /// The elements in `range`.
+    ///
+    /// # Safety
+    /// No other reference into `range` may be alive while the returned one is.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn range(&self, range: std::ops::Range<usize>) -> &mut [T] {
+        assert!(range.start <= range.end && range.end <= self.len);
+        // SAFETY: in bounds (checked above); exclusive by the caller's contract.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.len()) }
+    }
+}
+
+/// Every buffer a step writes, shared by the threads of one step; each take steps its own
+/// range of environments in them.
+struct StepBuffers<'a, E> {
+    slots: SharedSlice<'a, Slot<E>>,
+    actions: &'a [f32],
+    vectors: SharedSlice<'a, f32>,
+    final_vectors: SharedSlice<'a, f32>,
+    images: SharedSlice<'a, u8>,
+    final_images: SharedSlice<'a, u8>,
+    rewards: SharedSlice<'a, f32>,
+    terminated: SharedSlice<'a, bool>,
+    truncated: SharedSlice<'a, bool>,
+    active: SharedSlice<'a, bool>,
+    al: usize,
+    vl: usize,
+    il: usize,
+}
+
+impl<'a, E: Env> StepBuffers<'a, E> {
+    fn new(v: &'a mut VecEnv<E>, actions: &'a [f32]) -> Self {
+        let (al, vl, il) = (v.action_len, v.spec.vector_len, v.spec.image_len());
+        StepBuffers {
+            slots: SharedSlice::new(&mut v.slots),
+            actions,
+            vectors: SharedSlice::new(&mut v.vectors),
+            final_vectors: SharedSlice::new(&mut v.final_vectors),
+            images: SharedSlice::new(&mut v.images),
+            final_images: SharedSlice::new(&mut v.final_images),
+            rewards: SharedSlice::new(&mut v.rewards),
+            terminated: SharedSlice::new(&mut v.terminated),
+            truncated: SharedSlice::new(&mut v.truncated),
+            active: SharedSlice::new(&mut v.active),
+            al,
+            vl,
+            il,
+        }
+    }
+
+    /// Steps environments `range` in order, stopping at the first that fails.
+    ///
+    /// # Safety
+    /// No other call with an overlapping range may run at the same time.
+    unsafe fn step_range(
+        &self,
+        range: std::ops::Range<usize>,
+        auto: bool,
+        timing: bool,
+    ) -> ChunkOutcome {
+        let (al, vl, il) = (self.al, self.vl, self.il);
+        let (a, b) = (range.start, range.end);
+        // SAFETY: every buffer's part for environments `a..b`, exclusive by the contract.
+        let (
+            slots,
+            vectors,
+            final_vectors,
+            images,
+            final_images,
+            rewards,
+            terminated,
+            truncated,
+            active,
+        ) = unsafe {
+            (
+                self.slots.range(a..b),
+                self.vectors.range(a * vl..b * vl),
+                self.final_vectors.range(a * vl..b * vl),
+                self.images.range(a * il..b * il),
+                self.final_images.range(a * il..b * il),
+                self.rewards.range(a..b),
+                self.terminated.range(a..b),
+                self.truncated.range(a..b),
+                self.active.range(a..b),
+            )
+        };
+        let mut outcome = ChunkOutcome::default();
+        for (k, slot) in slots.iter_mut().enumerate() {
+            let buffers = SlotBuffers {
+                action: &self.actions[(a + k) * al..(a + k + 1) * al],
+                vector: &mut vectors[k * vl..(k + 1) * vl],
+                image: &mut images[k * il..(k + 1) * il],
+                final_vector: &mut final_vectors[k * vl..(k + 1) * vl],
+                final_image: &mut final_images[k * il..(k + 1) * il],
+            };
+            let r = step_slot(a + k, slot, buffers, auto, timing);
+            rewards[k] = slot.reward;
+            terminated[k] = slot.terminated;
+            truncated[k] = slot.truncated;
+            active[k] = slot.active;
+            outcome.finished |= slot.just_finished.is_some();
+            if let Err(e) = r {
+                outcome.error = Some(e);
+                break;
+            }
+        }
+        outcome
+    }
 }
 
 /// Orders environment indices by `cost` (seconds), the costliest first; ties by index.

@@ -2,7 +2,7 @@
 //!
 //! Grouped by meaning (dynamics, reward, episode, difficulty levels, image) so that the experiment
 //! crate can embed it as a `[drone]` TOML table; unknown fields are errors. Each field documents
-//! its unit, default and source (SPEC §7: thesis eq. 4.1–4.14, tables 4.1–4.4; "(ours)" marks
+//! its unit, default and source (docs/method.md §7: thesis eq. 4.1–4.14, tables 4.1–4.4; "(ours)" marks
 //! choices the thesis leaves open). [`DroneConfig::validate`] checks ranges and names the field by
 //! its table path. This file holds data only; the physics lives in `dynamics`.
 

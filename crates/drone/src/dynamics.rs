@@ -4,7 +4,7 @@
 //! Pure functions over plain data: [`Dynamics`] holds constants derived once from the config,
 //! [`DroneState`] the state. No gravity (low-level controllers hold altitude); pitch only turns the
 //! camera, never the thrust frame. The step uses the yaw at the start of the step for the thrust
-//! rotation, updates velocity before position, and the orientation last (SPEC §7). The caller
+//! rotation, updates velocity before position, and the orientation last (docs/method.md §7). The caller
 //! caches `cos`/`sin` of the yaw (see [`DroneState::yaw_cos_sin`]) so that no trigonometry runs
 //! when the yaw does not change. Reward, goals and observations are elsewhere.
 
@@ -246,7 +246,7 @@ mod tests {
 
     #[test]
     fn terminal_speed_under_full_forward_thrust() {
-        // SPEC's derived check: √(30 / (½·1.204·0.8·0.04)) ≈ 39.46 m/s.
+        // The method's derived check (docs/method.md §7): √(30 / (½·1.204·0.8·0.04)) ≈ 39.46 m/s.
         let d = thesis();
         let expected = (30.0f64 / (0.5 * 1.204 * 0.8 * 0.04)).sqrt();
         assert!((d.terminal_speed() - expected).abs() < 1e-12);

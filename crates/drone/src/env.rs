@@ -1,4 +1,4 @@
-//! `DroneEnv`: the drone scenario as a [`ficl_core::env::Env`] (SPEC §7).
+//! `DroneEnv`: the drone scenario as a [`ficl_core::env::Env`] (docs/method.md §7).
 //!
 //! Glues the parts together: a task table (TaskId → difficulty, fidelity), episode sampling
 //! (`episode`), the dynamics (`dynamics`), the reward r_t = γ_d·(d_{t−1} − d_t) + γ_g·[d_t ≤ ε_g]

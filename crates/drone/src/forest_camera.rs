@@ -78,7 +78,7 @@ impl TryFrom<RenderToml> for RenderConfig {
     }
 }
 
-/// The one colour of a blanked camera (SPEC §8.5): the sky's horizon colour, as the renderer
+/// The one colour of a blanked camera (docs/method.md §8.5): the sky's horizon colour, as the renderer
 /// quantises it, so a blank image looks like an empty view rather than a black screen.
 pub fn blank_sky_rgb() -> [u8; 3] {
     ficl_render::Environment::default()

@@ -1,4 +1,4 @@
-//! ficl-drone: the drone scenario of the thesis (SPEC §7) as a `ficl_core::env::Env`.
+//! ficl-drone: the drone scenario of the thesis (docs/method.md §7) as a `ficl_core::env::Env`.
 //!
 //! A cargo quadcopter starts at the origin and must fly within `ε_g` of a goal it only knows
 //! approximately (the observation is relative to goal + a random offset). This crate is the only
@@ -24,7 +24,7 @@
 //! offsets, Tmax per episode), [`dynamics`] (eq. 4.3–4.11), [`camera`] (the image seam), [`env`]
 //! (reward, termination, observation: the `Env` impl); then [`forest_camera`], [`levels`] and [`scene`]
 //! (the camera ficl-render draws, its fidelity levels as data), [`scenario`] (a curriculum's environments with those cameras); [`vest`] (which pixels show the worker's vest) and [`reference`]
-//! (the scripted blind-search and oracle-detector policies of SPEC §9.1).
+//! (the scripted blind-search and oracle-detector policies of docs/method.md §9.1).
 
 pub mod camera;
 pub mod config;

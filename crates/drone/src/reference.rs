@@ -1,4 +1,4 @@
-//! Scripted references (SPEC §9.1): two policies that learn nothing and bound what a blind and
+//! Scripted references (docs/method.md §9.1): two policies that learn nothing and bound what a blind and
 //! a perfectly seeing agent can do on each task.
 //!
 //! - [`BlindSearch`] reads the observation vector only (the drone relative to the *told* target,

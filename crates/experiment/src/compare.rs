@@ -14,7 +14,9 @@
 //! another — the only setting under which measured costs compare fairly, since parallel runs
 //! share the cores; `jobs > 1` runs that many at once. With `resume`, a run whose summary says
 //! its budget was reached is kept if its post-run files are there or its checkpoints can make
-//! them; an interrupted one continues from `last`; one that can do neither (an unfinished run
+//! them; an interrupted one continues from `last` under its own `config.toml` (`crate::resume`:
+//! a cell the compare config now resolves differently stops, naming the keys, unless
+//! `accept_config_changes`); one that can do neither (an unfinished run
 //! committed without checkpoints) is removed and starts again; missing ones start. `only`
 //! restricts the runs to some methods (the rest wait for another call).
 
@@ -27,11 +29,12 @@ use indicatif::MultiProgress;
 
 use crate::config::{CostRegime, ExperimentConfig, ReportSection, SlurmSection};
 use crate::eval::{generalisation, vision_reliance, TaskSelection};
-use crate::load::load_compare;
+use crate::load::{load_compare, load_resolved};
 use crate::lock::RunLock;
 use crate::machine::Machine;
 use crate::recost::{cost_blind, recost};
 use crate::report::build_report;
+use crate::resume::{config_differences, resume_config, ResumeRequest};
 use crate::run_dir::{
     write_atomic, CompareManifest, RunDir, CHECKPOINTS, CONFIG_FILE, GENERALISATION_FILE,
     HELDOUT_FILE, TRAJECTORIES_FILE, VISION_FILE,
@@ -53,6 +56,9 @@ pub struct CompareOptions {
     pub sets: Vec<String>,
     /// Continue an existing comparison folder.
     pub resume: bool,
+    /// On resume, continue started cells whose config the compare config now resolves
+    /// differently (`crate::resume`); otherwise such a cell stops, naming the keys.
+    pub accept_config_changes: bool,
     /// Run only these methods (labels); empty: all. The report still covers every method.
     pub only: Vec<String>,
     /// Run only this cell (an index into the seed-major cells after `only`), resuming or
@@ -145,6 +151,7 @@ pub fn plan(path: &Path, options: &CompareOptions) -> Result<ComparePlan> {
     }
     let post = PostRun {
         generalisation_episodes: setup.config.compare.generalisation_episodes as usize,
+        generalisation_checkpoint: setup.config.compare.generalisation_checkpoint.clone(),
         vision_episodes: setup.config.compare.vision_episodes as usize,
         recost: setup.config.compare.recost.clone(),
     };
@@ -316,6 +323,7 @@ pub fn compare(path: &Path, options: &CompareOptions) -> Result<PathBuf> {
         let mut run_options = options.run.clone();
         run_options.multi = multi.clone();
         let (method, seed, t0) = (job.method.clone(), job.seed, std::time::Instant::now());
+        let resume = resume.then_some(options.accept_config_changes);
         let outcome = run_one(&runs_dir, &name, job, &run_options, resume, &post);
         // A cell kept whole cost nothing now; its wall time is already in wall.csv.
         if !matches!(outcome, Ok(CellWork::Kept)) {
@@ -414,6 +422,8 @@ fn remove_unstarted(runs_dir: &Path, method: &str, name: &str, seed: u64) -> Res
 #[derive(Clone)]
 pub(crate) struct PostRun {
     generalisation_episodes: usize,
+    /// The checkpoint the matrix evaluates (`best_return` or `last`).
+    generalisation_checkpoint: String,
     vision_episodes: usize,
     /// Cost regimes to re-cost every cost-blind run under (`compare.recost`).
     recost: Vec<CostRegime>,
@@ -428,28 +438,46 @@ enum CellWork {
     Worked,
 }
 
+/// Runs, resumes or keeps one cell. `resume` is `None` for a fresh comparison, or whether
+/// config changes are accepted for a started cell (see `crate::resume`): a started cell runs
+/// on, and is post-evaluated, under its own `config.toml`.
 fn run_one(
     runs_dir: &Path,
     name: &str,
-    job: Job,
+    mut job: Job,
     options: &RunOptions,
-    resume: bool,
+    resume: Option<bool>,
     post: &PostRun,
 ) -> Result<CellWork> {
     let mut start = Start::Fresh(runs_dir.to_path_buf());
-    if resume {
+    if let Some(accept_changes) = resume {
         remove_unstarted(runs_dir, &job.method, name, job.seed)?;
         if let Some(dir) = existing_run(runs_dir, &job.method, name, job.seed) {
             let trained = Summary::read(&dir.join("summary.json"))
                 .is_ok_and(|s| s.stop_reason.starts_with("budget"));
             let rd = RunDir::open(&dir)?;
             let checkpoints = CHECKPOINTS.iter().all(|c| rd.checkpoint(c).is_file());
+            let label = format!("{} seed {}", job.method, job.seed);
+            if trained {
+                // Kept as trained; its post-run evaluations follow its own config.
+                let stored = load_resolved(&dir.join(CONFIG_FILE), &[])
+                    .with_context(|| format!("{label}: {}", dir.display()))?;
+                let differing = config_differences(&stored, &job.config)?;
+                if !differing.is_empty() && !accept_changes {
+                    let keys: Vec<&str> = differing.iter().map(|d| d.key.as_str()).collect();
+                    bail!(
+                        "{label}: {} was trained under another config than the comparison's files resolve to now (differing: {}); restore them, or pass --accept-config-changes to keep it as trained",
+                        dir.display(),
+                        keys.join(", ")
+                    );
+                }
+                let threads = job.config.run.threads;
+                job.config = stored;
+                job.config.run.threads = threads;
+            }
             let complete = post.complete(&dir, job.config.run.heldout_episodes);
             if trained && (complete || checkpoints) {
-                eprintln!(
-                    "compare {name}: {} seed {} already trained; kept",
-                    job.method, job.seed
-                );
+                eprintln!("compare {name}: {label} already trained; kept");
                 after_training(&dir, runs_dir, name, &job, post, options)?;
                 return Ok(if complete {
                     CellWork::Kept
@@ -458,14 +486,20 @@ fn run_one(
                 });
             }
             if !trained && rd.checkpoint("last").is_file() {
+                job.config = resume_config(ResumeRequest {
+                    dir: &dir,
+                    sets: &[],
+                    expected: Some(&job.config),
+                    accept_changes,
+                    break_lock: options.break_lock,
+                })
+                .with_context(|| label.clone())?;
                 start = Start::Resume(dir);
             } else {
                 // Unfinished and not resumable (e.g. committed without checkpoints): it starts
                 // again, and its directory goes so that the seed is not counted twice.
                 eprintln!(
-                    "compare {name}: {} seed {}: {} is unfinished (training or its post-run evaluations) and has no checkpoints to finish it; removed, starting again",
-                    job.method,
-                    job.seed,
+                    "compare {name}: {label}: {} is unfinished (training or its post-run evaluations) and has no checkpoints to finish it; removed, starting again",
                     dir.display()
                 );
                 std::fs::remove_dir_all(&dir)
@@ -507,7 +541,7 @@ fn after_training(
     if post.generalisation_episodes > 0 && !dir.join(GENERALISATION_FILE).is_file() {
         generalisation(
             dir,
-            "best_return",
+            &post.generalisation_checkpoint,
             &TaskSelection::All,
             post.generalisation_episodes,
             &options.stop,

@@ -123,7 +123,7 @@ pub struct RunConfig {
     /// When the run stops: the first limit reached. At least one must be set.
     #[serde(default)]
     pub budget: Budget,
-    /// Evaluate on the target task every this many outer iterations (SPEC §5 `E`), plus once
+    /// Evaluate on the target task every this many outer iterations (docs/method.md §5 `E`), plus once
     /// before training (iteration 0) and once at the end. Default 5.
     #[serde(default = "default_eval_every")]
     pub eval_every: i64,
@@ -136,15 +136,15 @@ pub struct RunConfig {
     /// the same under every cost regime, so a run can be re-costed). Default: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eval_every_env_steps: Option<i64>,
-    /// Deterministic evaluation episodes on the target task (SPEC §5 `W`). Default 10.
+    /// Deterministic evaluation episodes on the target task (docs/method.md §5 `W`). Default 10.
     #[serde(default = "default_eval_episodes")]
     pub eval_episodes: i64,
     /// After training, evaluate the `best_return` and `last` checkpoints on this many held-out
     /// episodes of the target task, each in three conditions (camera on, blanked, worker
-    /// removed; `heldout.csv`, issue 21); 0 skips it. Default 100.
+    /// removed; `heldout.csv`); 0 skips it. Default 100.
     #[serde(default = "default_heldout_episodes")]
     pub heldout_episodes: i64,
-    /// The blind-trained control (SPEC §9.3): training and the periodic evaluations see every
+    /// The blind-trained control (docs/method.md §9.3): training and the periodic evaluations see every
     /// image blanked to the sky's colour, so the student can only learn from the vector
     /// observation; the held-out evaluation still plays all three conditions. Default false.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
@@ -161,7 +161,7 @@ pub struct RunConfig {
     /// Parallel environments of the VecEnv (also used for evaluation). Default 8.
     #[serde(default = "default_num_envs")]
     pub num_envs: i64,
-    /// How an outer iteration is made (SPEC §8.1): `iteration` (the thesis schedule: one task per
+    /// How an outer iteration is made (docs/method.md §8.1): `iteration` (the thesis schedule: one task per
     /// iteration, whole episodes) or `episode` (every environment draws its own task at each
     /// reset; an iteration is `rollout_steps` steps of every environment). Default `iteration`.
     #[serde(default)]
@@ -181,7 +181,7 @@ pub struct RunConfig {
     /// Worker threads for stepping/rendering environments; 0 = one per core. Default 0.
     #[serde(default)]
     pub threads: i64,
-    /// What a sampled step and an update cost (SPEC §8.3), the one fixed-cost mechanism:
+    /// What a sampled step and an update cost (docs/method.md §8.3), the one fixed-cost mechanism:
     /// `"measured"` (the wall clock, the default), `"thesis"` (the thesis' sampling costs per
     /// fidelity and this project's stated update cost, [`FixedCost::thesis`]), or a table
     /// `{ sample_s_per_step = { LF1 = …, HF = … }, update_s_per_step = … }` (another modelled
@@ -302,6 +302,10 @@ pub struct Budget {
     /// held-out evaluation after training, not this one, says how good the run is.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eval_success: Option<f64>,
+    /// With `eval_success`: the success rate compared with it is the mean over the last this
+    /// many periodic evaluations (none before there are that many). Default 1: the last one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_success_window: Option<i64>,
 }
 
 /// How much of a run's budget is spent.
@@ -337,13 +341,15 @@ impl Budget {
         }
     }
 
-    /// `"budget: eval_success"` when the last periodic evaluation's success rate
-    /// (`last_eval_success`) reached [`Self::eval_success`], else `None`.
-    pub fn success_reached(&self, last_eval_success: Option<f64>) -> Option<&'static str> {
-        match (self.eval_success, last_eval_success) {
-            (Some(goal), Some(rate)) if rate >= goal => Some("budget: eval_success"),
-            _ => None,
-        }
+    /// `"budget: eval_success"` when the mean success rate of the last
+    /// [`Self::eval_success_window`] periodic evaluations (`eval_successes`, oldest first)
+    /// reached [`Self::eval_success`], else `None`.
+    pub fn success_reached(&self, eval_successes: &[f64]) -> Option<&'static str> {
+        let goal = self.eval_success?;
+        let window = self.eval_success_window.unwrap_or(1).max(1) as usize;
+        let last = eval_successes.get(eval_successes.len().checked_sub(window)?..)?;
+        let mean = last.iter().sum::<f64>() / window as f64;
+        (mean >= goal).then_some("budget: eval_success")
     }
 
     /// Fraction of the budget spent, in `[0, 1]`: that of the limit nearest to being reached.
@@ -392,7 +398,7 @@ pub struct FixedCost {
 
 impl FixedCost {
     /// The `thesis` cost regime: the thesis' sampling costs per step (LF1 0.007, LF2 0.015,
-    /// HF 0.035 s, SPEC §7) and an update cost of 1.25 ms per trained sample (the thesis states
+    /// HF 0.035 s, docs/method.md §7) and an update cost of 1.25 ms per trained sample (the thesis states
     /// no learner cost; docs/cost-regimes.md gives the measurement behind the figure). Sampling
     /// then dominates, as it did in the thesis and as it does not with this fast renderer.
     pub fn thesis() -> FixedCost {
@@ -505,6 +511,12 @@ impl RunConfig {
                 bail!("run.budget.eval_success must be a success rate in (0, 1] (got {v})");
             }
         }
+        if let Some(w) = b.eval_success_window {
+            positive_int("run.budget.eval_success_window", w)?;
+            if b.eval_success.is_none() {
+                bail!("run.budget.eval_success_window needs run.budget.eval_success");
+            }
+        }
         positive_int("run.eval_every", self.eval_every)?;
         if let Some(t) = self.eval_every_train_s {
             if !(t.is_finite() && t > 0.0) {
@@ -596,7 +608,7 @@ pub struct CompareConfig {
     pub sweep: crate::sweep::SweepSection,
 }
 
-/// `[report]`: the thresholds of the report's headline (SPEC §9.5), cost to the first
+/// `[report]`: the thresholds of the report's headline (docs/method.md §9.5), cost to the first
 /// evaluation whose trailing 3-evaluation average reaches each.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -681,9 +693,13 @@ pub struct CompareSection {
     /// Default 0.
     #[serde(default)]
     pub generalisation_episodes: i64,
+    /// The checkpoint the generalisation matrix evaluates: `"best_return"` (default) or
+    /// `"last"` (the final policy, not one selected by a periodic evaluation).
+    #[serde(default = "default_generalisation_checkpoint")]
+    pub generalisation_checkpoint: String,
     /// After training, evaluate each run's best_return and final policies on the target task
-    /// with the camera and with it blanked, this many episodes each (vision reliance, SPEC
-    /// §8.5, `vision.csv`); 0 skips it. Default 0.
+    /// with the camera and with it blanked, this many episodes each (vision reliance,
+    /// docs/method.md §8.5, `vision.csv`); 0 skips it. Default 0.
     #[serde(default)]
     pub vision_episodes: i64,
     /// Cost regimes under which every cost-blind run (HF TSCL, HF non-CL on steps budgets) is
@@ -691,6 +707,10 @@ pub struct CompareSection {
     /// suffix replaced), instead of being run again. Default none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub recost: Vec<CostRegime>,
+}
+
+fn default_generalisation_checkpoint() -> String {
+    "best_return".into()
 }
 
 fn default_seeds() -> Vec<u64> {
@@ -720,6 +740,12 @@ impl CompareSection {
             bail!(
                 "compare.vision_episodes must be >= 0 (got {})",
                 self.vision_episodes
+            );
+        }
+        if !["best_return", "last"].contains(&self.generalisation_checkpoint.as_str()) {
+            bail!(
+                "compare.generalisation_checkpoint must be one of best_return, last (got {:?})",
+                self.generalisation_checkpoint
             );
         }
         if self.generalisation_episodes < 0 {
@@ -807,6 +833,7 @@ mod tests {
             env_steps: Some(1000),
             train_seconds: None,
             eval_success: None,
+            eval_success_window: None,
         };
         let spent = |iterations, env_steps| Spent {
             iterations,
@@ -830,13 +857,24 @@ mod tests {
             eval_success: Some(0.9),
             ..t
         };
-        assert_eq!(goal.success_reached(None), None, "no evaluation yet");
-        assert_eq!(goal.success_reached(Some(0.875)), None);
+        assert_eq!(goal.success_reached(&[]), None, "no evaluation yet");
+        assert_eq!(goal.success_reached(&[1.0, 0.875]), None);
         assert_eq!(
-            goal.success_reached(Some(0.90625)),
+            goal.success_reached(&[0.90625]),
             Some("budget: eval_success")
         );
-        assert_eq!(Budget::default().success_reached(Some(1.0)), None);
+        assert_eq!(Budget::default().success_reached(&[1.0]), None);
+        // A trailing window of 3: (0.8 + 1.0 + 0.9) / 3 = 0.9 reaches 0.9; two are too few.
+        let trailing = Budget {
+            eval_success_window: Some(3),
+            ..goal.clone()
+        };
+        assert_eq!(trailing.success_reached(&[1.0, 1.0]), None);
+        assert_eq!(trailing.success_reached(&[0.0, 0.8, 0.875, 0.9]), None);
+        assert_eq!(
+            trailing.success_reached(&[0.0, 0.8, 1.0, 0.9]),
+            Some("budget: eval_success")
+        );
     }
 
     #[test]

@@ -8,9 +8,10 @@
 //!   target and fsyncs the folder: a reader, a crash or a power loss sees the old file or the
 //!   new one, never a mix, and once it returns the new one stays.
 //!
-//! Every write passes the test-only hooks of `faults` (write points), which is how the tests
-//! kill a run inside a CSV append or a checkpoint write, drop unsynced bytes, or fill the disk.
-//! Errors name the file and say when the disk is full.
+//! Every write passes the seams of `write_hooks` (write points), which is how the reliability
+//! tests' harness kills a run inside a CSV append or a checkpoint write, drops unsynced bytes,
+//! or fills the disk; without installed hooks they do nothing. Errors name the file and say
+//! when the disk is full.
 
 use std::fs::{File, OpenOptions};
 use std::io::{self, Write};
@@ -18,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
-use crate::faults::{self, Point};
+use crate::write_hooks::{self as hooks, Point};
 
 /// An append-only file.
 pub struct AppendFile {
@@ -68,14 +69,18 @@ impl AppendFile {
         Ok(me)
     }
 
-    /// Appends `bytes` (one whole CSV row, say) with one `write_all` per half, so a kill leaves
-    /// at most one torn row at the end (which readers and resume drop).
+    /// Appends `bytes` (one whole CSV row, say). A kill leaves at most one torn row at the end
+    /// (which readers and resume drop); with hooks installed the row is written in two halves
+    /// with a write point between them, so that the tests can make that torn row.
     pub fn append(&mut self, bytes: &[u8]) -> Result<()> {
-        let (a, b) = bytes.split_at(bytes.len() / 2);
         (|| -> io::Result<()> {
-            faults::point(Point::CsvBefore, &self.path)?;
+            if hooks::installed().is_none() {
+                return self.file.write_all(bytes);
+            }
+            let (a, b) = bytes.split_at(bytes.len() / 2);
+            hooks::point(Point::CsvBefore, &self.path)?;
             self.file.write_all(a)?;
-            faults::point(Point::CsvHalf, &self.path)?;
+            hooks::point(Point::CsvHalf, &self.path)?;
             self.file.write_all(b)
         })()
         .map_err(|e| io_error(e, "while appending to", &self.path))?;
@@ -97,7 +102,7 @@ impl AppendFile {
     }
 
     fn mark_synced(&mut self) {
-        faults::synced(&self.path, self.len);
+        hooks::synced(&self.path, self.len);
     }
 }
 
@@ -111,23 +116,27 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    faults::pending(&tmp, false);
+    hooks::pending(&tmp, false);
     let result = (|| -> io::Result<()> {
         let mut f = File::create(&tmp)?;
-        let (a, b) = bytes.split_at(bytes.len() / 2);
-        f.write_all(a)?;
-        faults::point(Point::AtomicHalf, path)?;
-        f.write_all(b)?;
+        if hooks::installed().is_none() {
+            f.write_all(bytes)?;
+        } else {
+            let (a, b) = bytes.split_at(bytes.len() / 2);
+            f.write_all(a)?;
+            hooks::point(Point::AtomicHalf, path)?;
+            f.write_all(b)?;
+        }
         f.sync_all()?;
-        faults::point(Point::AtomicSynced, path)?;
+        hooks::point(Point::AtomicSynced, path)?;
         std::fs::rename(&tmp, path)?;
-        faults::pending(&tmp, true);
-        faults::point(Point::AtomicRenamed, path)?;
+        hooks::pending(&tmp, true);
+        hooks::point(Point::AtomicRenamed, path)?;
         sync_parent(path)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        faults::pending(&tmp, true);
+        hooks::pending(&tmp, true);
     }
     result.map_err(|e| io_error(e, "while writing", path))
 }
@@ -149,10 +158,10 @@ pub fn remove_temp_files(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The test-only write point before a run's logs are fsynced (one per [`AppendFile::sync`]
-/// group, so that a kill or a full disk can land there).
+/// The write point before a run's logs are fsynced (one per [`AppendFile::sync`] group, so
+/// that a harness's kill or full disk can land there).
 pub fn before_sync(dir: &Path) -> Result<()> {
-    faults::point(Point::Sync, dir).map_err(|e| io_error(e, "while syncing the logs in", dir))
+    hooks::point(Point::Sync, dir).map_err(|e| io_error(e, "while syncing the logs in", dir))
 }
 
 /// fsyncs `path`'s folder, so that a file created or renamed in it stays after a power loss.

@@ -164,7 +164,7 @@ pub(crate) fn load_checkpoint(
     Ok((rd, config, student))
 }
 
-/// Vision reliance (SPEC §8.5) of the run in `dir`: its `best_return` and final (`last`)
+/// Vision reliance (docs/method.md §8.5) of the run in `dir`: its `best_return` and final (`last`)
 /// policies on the target task, `episodes` deterministic episodes with the camera and as many
 /// with it blanked (every image one sky colour, [`ficl_drone::blank_sky_rgb`]), on the same
 /// episodes (the same seed). Writes `vision.csv`, rows in that order, and the trajectories of

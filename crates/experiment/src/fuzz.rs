@@ -1,4 +1,4 @@
-//! Property-based fuzzing of what a run reads (issue 28): run and compare configs (random TOML,
+//! Property-based fuzzing of what a run reads: run and compare configs (random TOML,
 //! and the committed configs with one field set to an odd value), the CSV files `ficl report`
 //! and resume read, and checkpoint bytes (truncated, bit-flipped, random). Each input must give
 //! a result or an error, never a panic: proptest fails a case that panics and shrinks it.

@@ -1,4 +1,4 @@
-//! The held-out evaluation (issue 21, SPEC §9.3): a run's checkpoints measured again on
+//! The held-out evaluation (docs/method.md §9.3): a run's checkpoints measured again on
 //! episodes that selected nothing, written to the run's `heldout.csv`.
 //!
 //! `best_return` is the checkpoint of the periodic evaluation with the highest mean return, so
@@ -8,7 +8,7 @@
 //! training and periodic streams), in three conditions, on the same episodes:
 //!
 //! - `camera_on`: the scenario as trained;
-//! - `camera_blank`: every image one sky colour (SPEC §8.5);
+//! - `camera_blank`: every image one sky colour (docs/method.md §8.5);
 //! - `no_worker`: the worker is removed from the render (`ficl_drone::Worker::Removed`), so no
 //!   frame shows the vest while the rest of the forest is unchanged: what the policy does with
 //!   a camera but nothing to find.

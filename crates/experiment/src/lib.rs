@@ -1,6 +1,6 @@
 //! ficl-experiment: everything between the command line and the learning parts — the outer
 //! loop, evaluation, run directories, metrics files, comparisons across methods × seeds and
-//! the report. With the CLI, the only crate that touches the filesystem (DESIGN.md).
+//! the report. With the CLI, the only crate that touches the filesystem (ARCHITECTURE.md).
 //!
 //! A run, as `ficl train` drives it:
 //!
@@ -47,9 +47,11 @@
 //!   episodes; [`clock`]: measured or modelled times.
 //! - [`run_logs`]: the run directory's files as the loop writes them; [`run_dir`]: directory
 //!   layout; [`durable`]: fsynced appends and atomic writes; [`lock`]: one writer per
-//!   directory; [`checkpoint`]: run checkpoints; [`faults`]: the tests' injected faults.
+//!   directory; [`checkpoint`]: run checkpoints; [`write_hooks`]: the seam the
+//!   reliability tests' fault injector (the `ficl-faults` crate) plugs into.
 //! - [`metrics`]: `iterations.csv`, `teacher.csv`, `eval.csv`, `generalisation.csv` columns.
-//! - [`summary`]: convergence points (SPEC §5) → `summary.json`.
+//! - [`summary`]: convergence points (docs/method.md §5) → `summary.json`; [`legs`]: `legs.csv`, each
+//!   leg's wall time and a speed figure of the machine it ran on.
 //! - [`eval`]: the generalisation matrix (`ficl eval`) and vision reliance; [`trajectory`]: the
 //!   evaluation episodes' paths (`trajectories.csv`) the report draws; [`top_down`]: those
 //!   paths as maps; [`video`]: `ficl eval --video`, episodes as an animated GIF;
@@ -73,10 +75,10 @@ pub mod compare;
 pub mod config;
 pub mod durable;
 pub mod eval;
-pub mod faults;
 #[cfg(test)]
 mod fuzz;
 pub mod heldout;
+pub mod legs;
 pub mod load;
 pub mod lock;
 pub mod machine;
@@ -86,6 +88,7 @@ pub mod ppo_student;
 pub mod recost;
 pub mod references;
 pub mod report;
+pub mod resume;
 pub mod rollout;
 pub mod run_dir;
 pub mod run_logs;
@@ -102,6 +105,7 @@ pub(crate) mod test_support;
 pub mod top_down;
 pub mod trajectory;
 pub mod video;
+pub mod write_hooks;
 
 pub use config::{CompareConfig, ExperimentConfig, RunConfig};
 pub use runner::{run, RunOptions, RunOutcome, RunSetup, Start};

@@ -656,6 +656,7 @@ mod tests {
                 env_steps: Some(100),
                 train_seconds: None,
                 eval_success: None,
+                eval_success_window: None,
             }
         );
         assert_eq!(

@@ -1,6 +1,6 @@
 //! What machine produced a result: host name, core count, CPU model — stamped on every figure.
 //!
-//! Read from `/proc` and `/etc` on Linux; elsewhere the fields fall back to `unknown`. SPEC §5:
+//! Read from `/proc` and `/etc` on Linux; elsewhere the fields fall back to `unknown`. docs/method.md §5:
 //! costs compare only on equal hardware, so every report says which hardware it is.
 
 use serde::{Deserialize, Serialize};

@@ -4,7 +4,7 @@
 //! Column names follow CleanRL's where one exists (`policy_loss`, `value_loss`, `entropy`,
 //! `approx_kl`, `clipfrac`, `explained_variance`, `learning_rate`, `old_approx_kl`,
 //! `steps_per_s` ≈ SPS).
-//! Times are seconds. `cum_train_s = cum_sample_s + cum_update_s`: the training cost of SPEC §5;
+//! Times are seconds. `cum_train_s = cum_sample_s + cum_update_s`: the training cost of docs/method.md §5;
 //! evaluation time is never part of it.
 //!
 //! `iterations.csv`, one row per outer iteration (iterations count from 1):
@@ -31,7 +31,7 @@
 //!
 //! `eval.csv`, one row per evaluation (iteration 0 = before training):
 //! `iteration, cum_train_s, cum_sample_s, cum_steps, episodes, mean_return, std_return,
-//! mean_frac_tmax, success_rate, mean_length, eval_s`, where `mean_frac_tmax` is SPEC §5's
+//! mean_frac_tmax, success_rate, mean_length, eval_s`, where `mean_frac_tmax` is docs/method.md §5's
 //! `Σ (T_w / Tmax_w) / W` (lower is better).
 //!
 //! **Durability.** Rows are appended whole and handed to the OS at once (a killed process keeps
@@ -182,6 +182,42 @@ pub struct EvalRow {
     pub mean_length: f64,
     #[serde(serialize_with = "display_float")]
     pub eval_s: f64,
+}
+
+/// One row of `gate.csv`: a periodic evaluation of the task a gated teacher decides by
+/// (`Teacher::gate_task`), on its own seed stream, beside the target's in `eval.csv`. Its
+/// columns, [`GATE_COLUMNS`], are the field names.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GateRow {
+    pub iteration: u64,
+    pub task: usize,
+    /// Decisions trained when it was evaluated.
+    pub cum_steps: u64,
+    pub episodes: u64,
+    #[serde(serialize_with = "display_float")]
+    pub success_rate: f64,
+    #[serde(serialize_with = "display_float")]
+    pub mean_return: f64,
+}
+
+/// The columns of `gate.csv`, in order.
+pub const GATE_COLUMNS: [&str; 6] = [
+    "iteration",
+    "task",
+    "cum_steps",
+    "episodes",
+    "success_rate",
+    "mean_return",
+];
+
+/// [`GATE_COLUMNS`] as owned strings (a `CsvSink` header).
+pub fn gate_columns() -> Vec<String> {
+    GATE_COLUMNS.iter().map(|s| s.to_string()).collect()
+}
+
+/// The rows of a `gate.csv`.
+pub fn read_gates(path: &Path) -> Result<Vec<GateRow>> {
+    read_derived(path)
 }
 
 const ITER_FIXED: [&str; 28] = [
@@ -611,6 +647,10 @@ impl CsvSink {
         self.write(row)
     }
 
+    pub fn write_gate(&mut self, row: &GateRow) -> Result<()> {
+        self.write(row)
+    }
+
     /// Makes every row written so far durable (fsync).
     pub fn sync(&mut self) -> Result<()> {
         self.file.sync()
@@ -730,7 +770,7 @@ pub fn read_generalisation(path: &Path) -> Result<Vec<GenRow>> {
     read_derived(path)
 }
 
-/// One row of `vision.csv` (SPEC §8.5): a checkpoint on the target task with the camera `on`
+/// One row of `vision.csv` (docs/method.md §8.5): a checkpoint on the target task with the camera `on`
 /// or `blank`. Columns are the field names, in order (serde).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VisionRow {

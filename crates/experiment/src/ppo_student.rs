@@ -69,9 +69,9 @@ impl Student for PpoStudent {
     }
 
     fn record(&mut self, env: usize, s: &StepRecord) -> Result<()> {
-        // Test-only (`FICL_FAULT=nan@I`, see `faults`): the first step of the I-th update gets
-        // a NaN reward, as a diverged environment or reward would give.
-        if self.rollout.is_empty() && crate::faults::nan_at_update(self.agent.updates() + 1) {
+        // A harness's injected NaN (`write_hooks`): the first step of the I-th update gets a
+        // NaN reward, as a diverged environment or reward would give.
+        if self.rollout.is_empty() && crate::write_hooks::nan_at_update(self.agent.updates() + 1) {
             let poisoned = StepRecord {
                 reward: f32::NAN,
                 ..*s

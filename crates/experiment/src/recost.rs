@@ -1,4 +1,4 @@
-//! Re-costing: a finished run as if it had been made under another cost regime (SPEC §8.3).
+//! Re-costing: a finished run as if it had been made under another cost regime (docs/method.md §8.3).
 //!
 //! The decisions of a method whose teacher ignores costs (HF TSCL, HF non-CL) do not depend on
 //! the regime, so it is run once and its logs are recomputed from their step counts under each
@@ -139,7 +139,12 @@ pub fn cost_blind(config: &ExperimentConfig) -> bool {
 fn why_not_cost_blind(config: &ExperimentConfig) -> Option<&'static str> {
     let t = &config.teacher;
     let rc = &config.run;
-    if t.cost_aware && !matches!(t.kind, TeacherKind::Fixed | TeacherKind::Uniform) {
+    if t.cost_aware
+        && !matches!(
+            t.kind,
+            TeacherKind::Fixed | TeacherKind::Uniform | TeacherKind::Gated
+        )
+    {
         Some("its teacher is cost-aware, so its decisions depend on the costs: run it under each regime instead")
     } else if rc.budget.train_seconds.is_some() {
         Some("its budget is in training seconds (run.budget.train_seconds), which follow the clock; use env_steps or iterations")

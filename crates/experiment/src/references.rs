@@ -1,4 +1,4 @@
-//! `ficl reference`: the scripted references of SPEC §9.1 (ficl-drone's `reference`: blind
+//! `ficl reference`: the scripted references of docs/method.md §9.1 (ficl-drone's `reference`: blind
 //! search and oracle detector) played on many episodes of each task, as `references.csv` and a
 //! table of success with its Wilson 95% interval, mean return and mean length.
 //!
@@ -80,7 +80,7 @@ pub struct ReferenceOptions {
     pub patterns: Vec<Pattern>,
     /// Leg spacings the oracle's own search is tuned over (per task, on the tuning stream, each
     /// pattern of `patterns`, the blind search's extent, the fastest tuning speed); empty: the
-    /// oracle flies the blind search's (SPEC §9.1's reference). A camera that sees far makes
+    /// oracle flies the blind search's (docs/method.md §9.1's reference). A camera that sees far makes
     /// legs of 2 ε_g apart a waste of its sight.
     pub oracle_spacings: Vec<f64>,
     /// The camera pitch both policies hold during the search, degrees (> 0 looks up). It

@@ -4,7 +4,7 @@
 //!   environment starts an episode of the one task the teacher picked; they run, auto-resetting,
 //!   until `min_steps` steps are collected, then no new episode starts and the rollout ends when
 //!   the last running one does, so it holds only whole episodes, at least one per environment.
-//! - [`collect_steps`] (`run.schedule = "episode"`, SPEC §8.1): every environment takes `steps`
+//! - [`collect_steps`] (`run.schedule = "episode"`, docs/method.md §8.1): every environment takes `steps`
 //!   steps; whenever an episode ends the teacher draws the environment's next task (on this
 //!   thread, in environment order, so the draws do not depend on the thread count) and the
 //!   environment starts it. Episodes run on across rollouts; each rollout ends with a cut that
@@ -233,7 +233,7 @@ pub struct EvalStats {
 }
 
 impl EvalStats {
-    /// Aggregates finished episodes (SPEC §5: mean return, mean `T/Tmax`); zeros for none.
+    /// Aggregates finished episodes (docs/method.md §5: mean return, mean `T/Tmax`); zeros for none.
     pub fn of(episodes: &[EpisodeStats]) -> EvalStats {
         let n = episodes.len().max(1) as f64;
         let mean_return = episodes.iter().map(|e| e.episode_return).sum::<f64>() / n;
@@ -256,7 +256,7 @@ impl EvalStats {
 
 /// What one evaluation runs: `episodes` deterministic episodes of `task`, at most `num_envs`
 /// environments at a time on `threads` threads, environments seeded with `seed`; with
-/// `blank_camera`, the policy sees every image as this one RGB colour (SPEC §8.5).
+/// `blank_camera`, the policy sees every image as this one RGB colour (docs/method.md §8.5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct EvalPlan {
     pub task: TaskId,

@@ -11,7 +11,7 @@
 //!   heldout.csv        best_return and last on held-out episodes, three camera conditions
 //! ```
 //! The timestamp is UTC, `YYYYMMDDTHHMMSSZ`; a name already taken gets `-2`, `-3`, … appended.
-//! Only this crate and the CLI touch the filesystem (DESIGN.md).
+//! Only this crate and the CLI touch the filesystem (ARCHITECTURE.md).
 
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -26,6 +26,8 @@ use crate::machine::Machine;
 pub const CONFIG_FILE: &str = "config.toml";
 pub const ITERATIONS_FILE: &str = "iterations.csv";
 pub const EVAL_FILE: &str = "eval.csv";
+/// A gated teacher's evaluations of its current stage (`metrics::GateRow`).
+pub const GATE_FILE: &str = "gate.csv";
 pub const TEACHER_FILE: &str = "teacher.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 pub const GENERALISATION_FILE: &str = "generalisation.csv";

@@ -22,7 +22,7 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use ficl_core::curriculum::Curriculum;
-use ficl_core::teacher::Outcome;
+use ficl_core::teacher::{GateObservation, Outcome};
 use ficl_core::TaskId;
 use ficl_tensorboard::EventWriter;
 
@@ -30,10 +30,10 @@ use crate::checkpoint::{self, RunnerState};
 use crate::config::ExperimentConfig;
 use crate::lock::RunLock;
 use crate::metrics::{
-    eval_columns, iteration_columns, read_evals, read_iterations, read_teacher, teacher_columns,
-    CsvSink, EvalRow, IterationRow, TeacherRow,
+    eval_columns, gate_columns, iteration_columns, read_evals, read_gates, read_iterations,
+    read_teacher, teacher_columns, CsvSink, EvalRow, GateRow, IterationRow, TeacherRow,
 };
-use crate::run_dir::{write_atomic, RunDir};
+use crate::run_dir::{write_atomic, RunDir, GATE_FILE};
 use crate::student::Student;
 use crate::summary::Summary;
 
@@ -45,6 +45,8 @@ pub struct RunLogs {
     iteration_sink: CsvSink,
     teacher_sink: CsvSink,
     eval_sink: CsvSink,
+    /// `gate.csv`, opened at the first row of a run whose teacher asks for gate evaluations.
+    gate_sink: Option<CsvSink>,
     tensorboard: EventWriter,
     /// `difficulty_fidelity` of each task id, for the teacher's TensorBoard tags.
     task_tags: Vec<String>,
@@ -59,6 +61,8 @@ pub struct Resumed {
     pub student: Vec<u8>,
     /// Every outcome the teacher observed, in order.
     pub teacher_outcomes: Vec<Outcome>,
+    /// Every gate evaluation the teacher observed (`gate.csv`), in order.
+    pub gate_observations: Vec<GateObservation>,
 }
 
 impl RunLogs {
@@ -79,6 +83,7 @@ impl RunLogs {
             iteration_sink: CsvSink::create(&dir.iterations(), &iteration_columns(n_tasks))?,
             teacher_sink: CsvSink::create(&dir.teacher(), &teacher_columns(n_tasks))?,
             eval_sink: CsvSink::create(&dir.eval(), &eval_columns())?,
+            gate_sink: None,
             tensorboard: open_tensorboard(&dir)?,
             task_tags: task_tags(curriculum),
             dir,
@@ -119,6 +124,23 @@ impl RunLogs {
         let iteration_sink = CsvSink::resume(&dir.iterations(), &iteration_columns(n_tasks), kept)?;
         let teacher_sink = CsvSink::resume(&dir.teacher(), &teacher_columns(n_tasks), kept)?;
         let eval_sink = CsvSink::resume(&dir.eval(), &eval_columns(), kept)?;
+        let gate_path = dir.root().join(GATE_FILE);
+        let gate_sink = gate_path
+            .is_file()
+            .then(|| CsvSink::resume(&gate_path, &gate_columns(), kept))
+            .transpose()?;
+        let gate_observations = if gate_sink.is_some() {
+            read_gates(&gate_path)?
+                .iter()
+                .map(|r| GateObservation {
+                    task: TaskId(r.task),
+                    success: r.success_rate,
+                    decisions: r.cum_steps,
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         let iterations = read_iterations(&dir.iterations())?;
         if iterations.len() as u64 != kept {
             bail!(
@@ -140,6 +162,7 @@ impl RunLogs {
             iteration_sink,
             teacher_sink,
             eval_sink,
+            gate_sink,
             tensorboard: open_tensorboard(&dir)?,
             task_tags: task_tags(curriculum),
             evals: read_evals(&dir.eval())?,
@@ -151,6 +174,7 @@ impl RunLogs {
             state,
             student,
             teacher_outcomes,
+            gate_observations,
         };
         Ok((logs, resumed))
     }
@@ -205,6 +229,18 @@ impl RunLogs {
         self.teacher_sink.write_teacher(row)
     }
 
+    /// Appends a gate evaluation to `gate.csv` (created with the run's first).
+    pub fn write_gate(&mut self, row: &GateRow) -> Result<()> {
+        if self.gate_sink.is_none() {
+            let path = self.dir.root().join(GATE_FILE);
+            self.gate_sink = Some(CsvSink::create(&path, &gate_columns())?);
+        }
+        match &mut self.gate_sink {
+            Some(sink) => sink.write_gate(row),
+            None => unreachable!("created above"),
+        }
+    }
+
     pub fn write_eval(&mut self, row: EvalRow) -> Result<()> {
         self.eval_sink.write_eval(&row)?;
         let scalars = [
@@ -226,11 +262,14 @@ impl RunLogs {
         self.iteration_sink.sync()?;
         self.teacher_sink.sync()?;
         self.eval_sink.sync()?;
+        if let Some(sink) = &mut self.gate_sink {
+            sink.sync()?;
+        }
         let path = self.tensorboard.path().to_path_buf();
         self.tensorboard
             .sync()
             .and_then(|()| std::fs::metadata(&path))
-            .map(|m| crate::faults::synced(&path, m.len()))
+            .map(|m| crate::write_hooks::synced(&path, m.len()))
             .map_err(|e| crate::durable::io_error(e, "while syncing", &path))
     }
 

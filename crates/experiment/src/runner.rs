@@ -5,7 +5,7 @@
 //!
 //! 1. **collect** (`rollout`): with `run.schedule = "iteration"` (the thesis schedule) the
 //!    teacher samples one task and every environment runs whole episodes of it, at least one each
-//!    and at least `run.min_steps_per_iteration` steps in all; with `"episode"` (SPEC §8.1) every
+//!    and at least `run.min_steps_per_iteration` steps in all; with `"episode"` (docs/method.md §8.1) every
 //!    environment takes `run.rollout_steps` steps and draws its own task from the teacher at each
 //!    reset, its episodes running on across iterations. Rollout seconds include simulation,
 //!    rendering and policy inference, and are measured for every method, also those that ignore
@@ -50,7 +50,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use ficl_core::curriculum::Curriculum;
 use ficl_core::env::Env;
-use ficl_core::teacher::{Outcome, Teacher};
+use ficl_core::teacher::{GateObservation, Outcome, Teacher};
 use ficl_core::vec_env::VecEnv;
 use ficl_core::TaskId;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -61,7 +61,7 @@ use crate::checkpoint::RunnerState;
 use crate::clock::Clock;
 use crate::config::{ExperimentConfig, Schedule, Spent, TeacherCost};
 use crate::machine::Machine;
-use crate::metrics::{EvalRow, IterationRow, TeacherRow};
+use crate::metrics::{EvalRow, GateRow, IterationRow, TeacherRow};
 use crate::rollout::{
     collect_steps, collect_whole_episodes, evaluate, Collected, EvalPlan, EvalStats,
 };
@@ -134,6 +134,7 @@ const STREAM_TRAIN_ENVS: u64 = 2;
 const STREAM_EVAL_ENVS: u64 = 3;
 const STREAM_PERIODIC_EVAL: u64 = 4;
 const STREAM_HELDOUT: u64 = 5;
+const STREAM_GATE_EVAL: u64 = 6;
 
 /// Seed of the teacher-sampling RNG of a run.
 pub fn teacher_seed(seed: u64) -> u64 {
@@ -148,10 +149,16 @@ pub fn eval_seed(seed: u64) -> u64 {
 
 /// Seed of the periodic evaluation made after iteration `iteration` (0: before training): a
 /// fresh set of episodes at every evaluation, so that the best of many evaluations is not
-/// selected on one fixed set (issue 21), and a function of the run seed and the iteration alone,
+/// selected on one fixed set, and a function of the run seed and the iteration alone,
 /// so a resumed or re-costed run draws the same ones.
 pub fn periodic_eval_seed(seed: u64, iteration: u64) -> u64 {
     derive_seed(seed, STREAM_PERIODIC_EVAL, iteration)
+}
+
+/// Seed of the gate evaluation at `iteration` (a gated teacher's current stage), a stream of
+/// its own so that the target's evaluations are those of a run without a gate.
+fn gate_eval_seed(seed: u64, iteration: u64) -> u64 {
+    derive_seed(seed, STREAM_GATE_EVAL, iteration)
 }
 
 /// Seed of the held-out evaluation of a run's checkpoints (`heldout.csv`): its own stream,
@@ -188,6 +195,7 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
         mut student,
         make_envs,
     } = setup;
+    let leg = crate::legs::Leg::begin();
     let (mut logs, state) = match &start {
         Start::Fresh(out) => {
             if let Some(path) = &config.run.init_checkpoint {
@@ -206,6 +214,9 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
             // The teacher is deterministic given its outcomes: replay them.
             for outcome in &resumed.teacher_outcomes {
                 teacher.observe(outcome);
+            }
+            for gate in &resumed.gate_observations {
+                teacher.observe_gate(gate);
             }
             (logs, resumed.state)
         }
@@ -236,7 +247,9 @@ pub fn run<E: Env>(setup: RunSetup<E>, start: Start, options: RunOptions) -> Res
         &logs.iterations,
         &logs.evals,
     );
-    let summary_written = logs.write_summary(&summary);
+    let summary_written = logs
+        .write_summary(&summary)
+        .and_then(|()| leg.end(logs.root(), &stop_reason, rc.threads));
     let root = logs.root().display();
     if let Err(e) = ended {
         // The run's own error comes first (a full disk fails the summary too).
@@ -324,17 +337,19 @@ impl<'a, E: Env> OuterLoop<'a, E> {
         let config = self.config;
         let rc = &config.run;
         if matches!(start, Start::Fresh(_)) {
-            if self.evaluate(logs, student)?.is_none() {
+            if self.evaluate(logs, student)?.is_none()
+                || self.evaluate_gate(logs, teacher, student)?.is_none()
+            {
                 return Ok(Ended::Interrupted);
             }
             self.checkpoint(logs, student)?;
         }
         for i in self.state.iteration + 1.. {
-            let last_success = logs.evals.last().map(|e| e.success_rate);
+            let successes: Vec<f64> = logs.evals.iter().map(|e| e.success_rate).collect();
             if let Some(reason) = rc
                 .budget
                 .exhausted(&spent(&self.state))
-                .or_else(|| rc.budget.success_reached(last_success))
+                .or_else(|| rc.budget.success_reached(&successes))
             {
                 return Ok(Ended::Budget(reason));
             }
@@ -374,7 +389,10 @@ impl<'a, E: Env> OuterLoop<'a, E> {
             ));
 
             // 5. Evaluate (a Ctrl-C here skips only the evaluation: the iteration is complete).
-            if self.evaluation_due(logs) && self.evaluate(logs, student)?.is_none() {
+            if self.evaluation_due(logs)
+                && (self.evaluate(logs, student)?.is_none()
+                    || self.evaluate_gate(logs, teacher, student)?.is_none())
+            {
                 self.checkpoint(logs, student)?;
                 return Ok(Ended::Interrupted);
             }
@@ -591,6 +609,47 @@ impl<'a, E: Env> OuterLoop<'a, E> {
         Ok(Some(()))
     }
 
+    /// The gate evaluation beside a periodic one, for a teacher that decides by one task's
+    /// success (`gated`): that task on `run.eval_episodes` fresh episodes of its own stream,
+    /// into `gate.csv` and the teacher. Nothing for other teachers; `None` when interrupted.
+    fn evaluate_gate(
+        &mut self,
+        logs: &mut RunLogs,
+        teacher: &mut dyn Teacher,
+        student: &mut dyn Student,
+    ) -> Result<Option<()>> {
+        let Some(task) = teacher.gate_task() else {
+            return Ok(Some(()));
+        };
+        let rc = &self.config.run;
+        let plan = EvalPlan {
+            task,
+            episodes: rc.eval_episodes as usize,
+            num_envs: rc.num_envs as usize,
+            threads: rc.threads as usize,
+            seed: gate_eval_seed(rc.seed, self.state.iteration),
+            blank_camera: None,
+        };
+        let Some(ev) = evaluate(student, self.make_envs, &plan, &self.stop)? else {
+            return Ok(None);
+        };
+        let row = GateRow {
+            iteration: self.state.iteration,
+            task: task.0,
+            cum_steps: self.state.cum_steps,
+            episodes: ev.episodes,
+            success_rate: ev.success_rate,
+            mean_return: ev.mean_return,
+        };
+        logs.write_gate(&row)?;
+        teacher.observe_gate(&GateObservation {
+            task,
+            success: row.success_rate,
+            decisions: row.cum_steps,
+        });
+        Ok(Some(()))
+    }
+
     /// Rewrites `last`: the runner state, the teacher RNG's position, the episodes in progress.
     fn checkpoint(&mut self, logs: &mut RunLogs, student: &dyn Student) -> Result<()> {
         self.state.rng_word_pos = self.rng.get_word_pos().to_string();
@@ -723,6 +782,7 @@ mod tests {
     use crate::metrics::{read_evals, read_iterations, read_teacher};
     use crate::run_dir::RunDir;
     use crate::test_support::{config, setup, LineEnv, NudgeStudent};
+    use ficl_core::teacher::TeacherConfig;
 
     fn iterations(n: i64) -> Budget {
         Budget {
@@ -1067,6 +1127,85 @@ mod tests {
         )
         .unwrap();
         for f in ["teacher.csv", "iterations.csv", "eval.csv"] {
+            let a = std::fs::read_to_string(full.dir.join(f)).unwrap();
+            let b = std::fs::read_to_string(resumed.dir.join(f)).unwrap();
+            assert_eq!(a, b, "{f}");
+        }
+    }
+
+    /// A gated chain near/LF1 → far/LF1 → far/HF on the toy, each stage ending after one
+    /// evaluation at success ≥ 0.5 or 40 decisions in it.
+    fn gated_config() -> ExperimentConfig {
+        let mut cfg = config(iterations(12), true);
+        cfg.teacher = TeacherConfig {
+            kind: ficl_core::teacher::TeacherKind::Gated,
+            cost_aware: false,
+            stages: vec![0, 1, 3],
+            gate_success: Some(0.5),
+            gate_window: Some(1),
+            stage_cap: Some(40),
+            ..TeacherConfig::default()
+        };
+        cfg
+    }
+
+    #[test]
+    fn a_gated_teacher_trains_its_chain_in_order_logs_its_gate_and_resumes_exactly() {
+        let whole = tempfile::tempdir().unwrap();
+        let full = run(
+            setup(gated_config(), NudgeStudent::new(1)),
+            Start::Fresh(whole.path().into()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        let gates = crate::metrics::read_gates(&full.dir.join("gate.csv")).unwrap();
+        // One gate row per periodic evaluation (the one before training included).
+        let evals = read_evals(&full.dir.join("eval.csv")).unwrap();
+        assert_eq!(gates.len(), evals.len());
+        let its = read_iterations(&full.dir.join("iterations.csv")).unwrap();
+        let trained: Vec<usize> = its.iter().map(|r| r.task.unwrap()).collect();
+        // The tasks trained follow the chain: never back, each stage before the next.
+        assert!(
+            trained
+                .windows(2)
+                .all(|w| [0, 1, 3].iter().position(|&t| t == w[0])
+                    <= [0, 1, 3].iter().position(|&t| t == w[1])),
+            "{trained:?}"
+        );
+        assert_eq!(trained.first(), Some(&0));
+        assert_eq!(trained.last(), Some(&3), "{trained:?}");
+        // Each gate row evaluates the stage being trained; the next iteration trains it again
+        // or, when the row ended it, the next stage.
+        let stage = |t: usize| [0, 1, 3].iter().position(|&s| s == t).unwrap();
+        for g in &gates {
+            if let Some(next) = its.iter().find(|r| r.iteration == g.iteration + 1) {
+                let step = stage(next.task.unwrap()) - stage(g.task);
+                assert!(step <= 1, "{g:?} then {:?}", next.task);
+            }
+        }
+        assert!(
+            gates.iter().any(|g| g.task == 1),
+            "the middle stage is evaluated"
+        );
+        let parts = tempfile::tempdir().unwrap();
+        let opts = RunOptions::default();
+        let mut student = NudgeStudent::new(1);
+        // Stopped after iteration 3, where no evaluation is due (every 2 iterations).
+        student.stop_after = Some((3, opts.stop.clone()));
+        let first = run(
+            setup(gated_config(), student),
+            Start::Fresh(parts.path().into()),
+            opts,
+        )
+        .unwrap();
+        assert!(first.interrupted);
+        let resumed = run(
+            setup(gated_config(), NudgeStudent::new(1)),
+            Start::Resume(first.dir.clone()),
+            RunOptions::default(),
+        )
+        .unwrap();
+        for f in ["teacher.csv", "iterations.csv", "eval.csv", "gate.csv"] {
             let a = std::fs::read_to_string(full.dir.join(f)).unwrap();
             let b = std::fs::read_to_string(resumed.dir.join(f)).unwrap();
             assert_eq!(a, b, "{f}");

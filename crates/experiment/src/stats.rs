@@ -4,13 +4,13 @@
 //!   interval is `mean ± t(0.975, n−1) · s / √n`, `s` the sample standard deviation. One seed has
 //!   no interval (`half_width = None`); the report then prints the value alone and says `n = 1`.
 //! - The robust estimates of Agarwal et al. 2021 ("Deep RL at the edge of the statistical
-//!   precipice", the `rliable` library), SPEC §8.4: the interquartile mean ([`iqm`]), percentile
+//!   precipice", the `rliable` library), docs/method.md §8.4: the interquartile mean ([`iqm`]), percentile
 //!   intervals from a stratified bootstrap ([`bootstrap_ci`]: runs are resampled with
 //!   replacement within each task), and the probability of improvement
 //!   `P(X > Y) = mean over pairs of [x > y] + ½[x = y]` ([`probability_of_improvement`], with its
 //!   own bootstrap interval). Resampling draws from a seeded ChaCha8 stream, so a report is
 //!   reproducible.
-//! - Costs to a threshold (SPEC §9.5): [`first_reaching`] finds the first evaluation whose
+//! - Costs to a threshold (docs/method.md §9.5): [`first_reaching`] finds the first evaluation whose
 //!   value (raw, or the trailing mean of the last [`SMOOTHING`] evaluations) reaches τ; a run
 //!   that never does is *censored* and costs `+∞`. [`iqm`] and the bootstrap take `∞` as a value
 //!   like any other: it sorts last, so the IQM is finite while the censored seeds stay in the
@@ -197,7 +197,7 @@ pub fn percentile(v: &[f64], q: f64) -> f64 {
     }
 }
 
-/// Evaluations averaged by the smoothed threshold crossing (SPEC §9.5's 3-point average).
+/// Evaluations averaged by the smoothed threshold crossing (docs/method.md §9.5's 3-point average).
 pub const SMOOTHING: usize = 3;
 
 /// Index of the first value that reaches `tau` (`values[k] >= tau`), or with `smooth` the first
@@ -507,7 +507,7 @@ mod tests {
         // 0 of 10: centre = half-width = 0.1920729 / 1.3841459 = 0.138766 → [0, 0.277533].
         let (lo, hi) = wilson(0, 10, Z_95);
         assert!(lo == 0.0 && (hi - 0.277533).abs() < 1e-6, "{hi}");
-        // 40 of 40 (the blind search of issue 21): [0.912378, 1].
+        // 40 of 40 (the blind search on the thesis task): [0.912378, 1].
         let (lo, hi) = wilson(40, 40, Z_95);
         assert!((lo - 0.912378).abs() < 1e-6 && hi == 1.0, "{lo} {hi}");
         // 24 of 40: [0.445959, 0.736517].

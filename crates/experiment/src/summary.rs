@@ -1,4 +1,4 @@
-//! `summary.json`: a run's convergence points (SPEC §5) and totals, computed from its CSV rows.
+//! `summary.json`: a run's convergence points (docs/method.md §5) and totals, computed from its CSV rows.
 //!
 //! The convergence points are the evaluation with the **maximum mean return** and the one with
 //! the **minimum mean fraction of Tmax**; ties go to the earliest (the cheaper to reach). Each

@@ -76,10 +76,18 @@ pub fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &MapPa
         .y_label_area_size(40)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
+    // Whole metres, and few enough ticks that each label has ~55 px: plotters' default of ten
+    // one-decimal labels ran into each other on a quarter-width panel.
+    let ticks = |px: u32| (px / 55).clamp(2, 10) as usize;
+    let metres = |v: &f64| format!("{v:.0}");
     chart
         .configure_mesh()
         .x_desc("x, m")
         .y_desc("y, m")
+        .x_labels(ticks(w.saturating_sub(60)))
+        .y_labels(ticks(h.saturating_sub(70)))
+        .x_label_formatter(&metres)
+        .y_label_formatter(&metres)
         .label_style((FONT, 11))
         .axis_desc_style((FONT, 12))
         .light_line_style(WHITE.mix(0.0))

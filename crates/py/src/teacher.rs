@@ -8,6 +8,7 @@
 
 use std::sync::Mutex;
 
+use ficl_core::teacher::GateObservation;
 use ficl_core::{build_teacher, Curriculum, CurriculumConfig, Outcome, TaskId, TeacherConfig};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -115,6 +116,35 @@ impl Teacher {
             .validate(self.curriculum.len())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         self.state()?.teacher.observe(&outcome);
+        Ok(())
+    }
+
+    /// The task whose periodic success the teacher decides by (a `gated` teacher's current
+    /// stage), or None: evaluate it and pass the result to `observe_gate`.
+    fn gate_task(&self) -> PyResult<Option<usize>> {
+        Ok(self.state()?.teacher.gate_task().map(|t| t.0))
+    }
+
+    /// Folds in an evaluation of `gate_task()`: its success rate in [0, 1] and the decisions
+    /// (environment steps) trained so far. Other teachers ignore it.
+    fn observe_gate(&self, task: usize, success: f64, decisions: u64) -> PyResult<()> {
+        if task >= self.curriculum.len() {
+            return Err(PyValueError::new_err(format!(
+                "task {task} is out of range (the curriculum has {} tasks)",
+                self.curriculum.len()
+            )));
+        }
+        if !(0.0..=1.0).contains(&success) {
+            return Err(PyValueError::new_err(format!(
+                "success must be a rate in [0, 1] (got {success})"
+            )));
+        }
+        let observation = GateObservation {
+            task: TaskId(task),
+            success,
+            decisions,
+        };
+        self.state()?.teacher.observe_gate(&observation);
         Ok(())
     }
 

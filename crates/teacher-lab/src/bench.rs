@@ -6,7 +6,7 @@
 //! of `[[entry]]`s — a name, a `[entry.teacher]` table (a `TeacherConfig`), optionally the subset
 //! of the world's `fidelities` it chooses among (HF TSCL: `["HF"]`) and the `schedule` it runs
 //! on — and the cost model: either a top-level cost `budget` per run with `student.costs` and
-//! `episodes.update_cost`, or a list of `[[regime]]`s (SPEC §8.3), each with its name, `costs`
+//! `episodes.update_cost`, or a list of `[[regime]]`s (docs/method.md §8.3), each with its name, `costs`
 //! per fidelity, `update_cost` and `budget`, every entry then running under every regime. Every
 //! entry runs on the same seeds `seed, seed + 1, …` (see `schedule.rs` for what a seed fixes).
 //! Per run (definitions, also in `docs/teacher-bench.md`):
@@ -59,7 +59,7 @@ impl Default for MetricsConfig {
     }
 }
 
-/// One `[[regime]]`: what a step costs (SPEC §8.3) and the budget that goes with it.
+/// One `[[regime]]`: what a step costs (docs/method.md §8.3) and the budget that goes with it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RegimeConfig {

@@ -9,7 +9,7 @@
 //! - [`synthetic`]: synthetic students (logistic learning curves with transfer, forgetting and
 //!   prerequisites; noisy costs per fidelity) and `ficl teacher sim`'s simulation of one
 //!   teacher on one of them, iteration by iteration.
-//! - [`schedule`]: the iteration and episode schedules of SPEC §8.1 on such a student, counted
+//! - [`schedule`]: the iteration and episode schedules of docs/method.md §8.1 on such a student, counted
 //!   in environment steps.
 //! - [`bench`]: every teacher of a bench config over many seeds, scored on collapse and on the
 //!   cost to learn the target (`docs/teacher-bench.md`).

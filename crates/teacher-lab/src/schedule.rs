@@ -1,4 +1,4 @@
-//! The two curriculum schedules of SPEC §8.1 on a synthetic student, counted in environment
+//! The two curriculum schedules of docs/method.md §8.1 on a synthetic student, counted in environment
 //! steps: what `ficl teacher bench` runs each teacher on.
 //!
 //! - **iteration** (the thesis schedule): each outer iteration the teacher picks one task and

@@ -1,5 +1,5 @@
 //! Synthetic students: learning curves without an agent, to study and tune a teacher in
-//! milliseconds (`ficl teacher sim`), and to test the SPEC §3 flow.
+//! milliseconds (`ficl teacher sim`), and to test the docs/method.md §3 flow.
 //!
 //! Each task `a = (d, f)` has a *practice* level `x_a`, 0 at the start. Training one iteration on
 //! task `b` adds 1 to `x_b` and the transfer `t_d^|Δd| · t_f^|Δf|` to every other task; with
@@ -517,7 +517,7 @@ mod tests {
         );
     }
 
-    /// SPEC §3's flow on a 3×3 curriculum with costs 1:2:5 (FICL window teacher), run on the
+    /// docs/method.md §3's flow on a 3×3 curriculum with costs 1:2:5 (FICL window teacher), run on the
     /// shipped example config so that the example is known to show it.
     #[test]
     fn ficl_flow_cheap_first_then_hf_then_uniform() {

@@ -1,7 +1,7 @@
 //! The two baselines without a learning-progress signal: `uniform` (every task equally likely)
 //! and `fixed` (always one task: the non-CL baseline, by default the target).
 //!
-//! Both still track costs so that every method logs them on the same axis (SPEC §5); their
+//! Both still track costs so that every method logs them on the same axis (docs/method.md §5); their
 //! Q-values are all 0.
 
 use rand::{Rng, RngCore};

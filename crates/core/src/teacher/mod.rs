@@ -5,21 +5,22 @@
 //!
 //! | `kind` | learning-progress signal | source |
 //! | --- | --- | --- |
-//! | `window` | least-squares slope over the task's last `window` (iteration, return) pairs | SPEC §3, thesis eq. 2.15–2.17 / 3.1–3.2 |
+//! | `window` | least-squares slope over the task's last `window` (iteration, return) pairs | docs/method.md §3, thesis eq. 2.15–2.17 / 3.1–3.2 |
 //! | `online` | change of return since the task was last trained | Matiisen et al. "Online" |
 //! | `naive` | keeps a task for `window` iterations, slope over that batch | Matiisen et al. "Naive" |
 //! | `learning_progress` | fast EMA − slow EMA of the task's return (rates `lp_fast`, `lp_slow`) | Kanitscheider et al. 2021; Portelas et al. 2019 |
 //! | `sampling` | draws one of each task's last `window` rewards, picks the largest (Thompson-like) | Matiisen et al. "Sampling" |
 //! | `uniform` | none: every task equally likely | baseline |
 //! | `fixed` | none: always `task` (default the target) | the non-CL baseline |
+//! | `gated` | a chain of `stages` (task ids) taken in order; a stage ends when its trailing success reaches `gate_success` or after `stage_cap` decisions | multi-fidelity / low-to-high transfer RL |
 //!
 //! The first four are one generic [`QValueTeacher`] over a [`ProgressSignal`] (`q_value.rs`):
 //! the meta-reward is `r = β·|progress|`, or `β·|progress| / s(a)` with `cost_aware = true`
 //! (FICL, thesis eq. 3.2), where `s(a)` comes from the teacher's [`CostTracker`];
 //! `signed = true` drops the absolute value (then forgetting is *not* attractive); then
 //! `Q ← αr + (1−α)Q`. They sample with a Boltzmann (`policy = "boltzmann"`, temperature τ) or
-//! ε-greedy policy, and share three options (SPEC §8.2), all off by default so that the
-//! defaults are SPEC §3 exactly:
+//! ε-greedy policy, and share three options (docs/method.md §8.2), all off by default so that the
+//! defaults are docs/method.md §3 exactly:
 //!
 //! | option | meaning |
 //! | --- | --- |
@@ -28,12 +29,16 @@
 //! | `progress_z = z` | slope-based kinds (`window`, `naive`): progress `sign(c)·max(0, \|c\| − z·se(c))` |
 //!
 //! Teachers see task ids, iterations, returns and costs — never the environment — and do no IO.
+//! The one exception in kind, not in principle, is `gated`: it also asks for the success rate of
+//! periodic evaluations of one task ([`Teacher::gate_task`], [`Teacher::observe_gate`]), still
+//! as numbers about a task id.
 //! A teacher's state is a function of the outcomes it observed (and of its sampling RNG), so a
 //! run resumes by replaying them. The tools to study them — synthetic students, the two schedules
 //! on such a student, the teacher bench, and the golden files that pin these teachers — are the
 //! `ficl-teacher-lab` crate.
 
 mod baseline;
+mod gated;
 mod learning_progress;
 mod naive;
 mod online;
@@ -44,6 +49,7 @@ mod sampling;
 mod window;
 
 pub use baseline::{FixedTeacher, UniformTeacher};
+pub use gated::GatedTeacher;
 pub use learning_progress::{LearningProgress, LearningProgressTeacher};
 pub use naive::{NaiveBatch, NaiveTeacher};
 pub use online::{OnlineTeacher, ReturnChange};
@@ -71,6 +77,17 @@ pub struct Outcome {
     pub mean_return: f64,
     /// Measured sampling cost in this iteration: seconds per environment step.
     pub cost: f64,
+}
+
+/// A periodic evaluation of the task a teacher asked for ([`Teacher::gate_task`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GateObservation {
+    /// The task evaluated.
+    pub task: TaskId,
+    /// Fraction of the evaluation's episodes that reached the goal.
+    pub success: f64,
+    /// Decisions (environment steps) trained so far in the run.
+    pub decisions: u64,
 }
 
 /// Why an [`Outcome`] is not fit to feed a teacher.
@@ -121,13 +138,21 @@ pub trait Teacher {
     fn q_values(&self) -> Vec<f64>;
     /// The current sampling cost per task (seconds per step), see [`CostTracker::cost`].
     fn costs(&self) -> Vec<f64>;
+    /// The task whose periodic success this teacher decides by, if any (`gated`: its current
+    /// stage); the caller evaluates it at every periodic evaluation and reports the result to
+    /// [`Teacher::observe_gate`].
+    fn gate_task(&self) -> Option<TaskId> {
+        None
+    }
+    /// Folds in an evaluation of [`Teacher::gate_task`]; the other teachers ignore it.
+    fn observe_gate(&mut self, _observation: &GateObservation) {}
 }
 
 /// The values of `teacher.kind`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TeacherKind {
-    /// TSCL Window with the moving average (SPEC §3); FICL with `cost_aware = true`.
+    /// TSCL Window with the moving average (docs/method.md §3); FICL with `cost_aware = true`.
     #[default]
     Window,
     Online,
@@ -137,6 +162,8 @@ pub enum TeacherKind {
     Sampling,
     Uniform,
     Fixed,
+    /// A chain of tasks, each until its periodic success reaches a level (or a cap).
+    Gated,
 }
 
 impl TeacherKind {
@@ -149,6 +176,7 @@ impl TeacherKind {
             Self::Sampling => "sampling",
             Self::Uniform => "uniform",
             Self::Fixed => "fixed",
+            Self::Gated => "gated",
         }
     }
 
@@ -181,7 +209,7 @@ pub enum PolicyKind {
 ///
 /// ```toml
 /// [teacher]
-/// kind = "window"        # window | online | naive | learning_progress | sampling | uniform | fixed
+/// kind = "window"        # window | online | naive | learning_progress | sampling | uniform | fixed | gated
 /// cost_aware = true      # FICL; false = plain TSCL
 /// alpha = 0.1
 /// beta = 1.0
@@ -189,12 +217,17 @@ pub enum PolicyKind {
 /// temperature = 0.01
 /// policy = "boltzmann"   # or "epsilon_greedy" with epsilon = 0.1
 /// cost = { fixed = [1, 1, 1, 2, 2, 2, 5, 5, 5] }   # default: measured, smoothing 0.1
-/// # SPEC §8.2 options, off by default (SPEC §3 exactly):
+/// # docs/method.md §8.2 options, off by default (docs/method.md §3 exactly):
 /// floor = 0.0                      # exploration floor: no task below floor/N
 /// temperature_scale = "absolute"   # or "running": τ relative to the largest |Q| so far
 /// progress_z = 0.0                 # window, naive: slope shrunk by z standard errors
 /// lp_fast = 0.4                    # learning_progress: fast and slow EMA rates
 /// lp_slow = 0.1
+/// # gated only: task ids in order, the success level, trailing evaluations, decisions cap
+/// # stages = [0, 6, 1, 7, 2, 8]
+/// # gate_success = 0.8
+/// # gate_window = 3
+/// # stage_cap = 150000
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -225,13 +258,13 @@ pub struct TeacherConfig {
     /// Sampling costs: measured moving average (default) or a fixed table.
     pub cost: CostConfig,
     /// Exploration floor f in [0, 1] of the Q-value teachers: the policy's distribution is mixed
-    /// with uniform, `p ← (1 − f)·p + f/N`, so no task is below f/N (SPEC §8.2; default 0, off).
+    /// with uniform, `p ← (1 − f)·p + f/N`, so no task is below f/N (docs/method.md §8.2; default 0, off).
     pub floor: f64,
     /// What τ is measured in (Boltzmann policy of the Q-value teachers): `absolute`, Q's own
-    /// units (SPEC §3, default), or `running`, relative to the largest |Q| held so far.
+    /// units (docs/method.md §3, default), or `running`, relative to the largest |Q| held so far.
     pub temperature_scale: TemperatureScale,
     /// z ≥ 0 of the noise-aware progress of the slope-based kinds (window, naive): the slope c
-    /// becomes `sign(c)·max(0, |c| − z·se(c))`, se the slope's standard error (SPEC §8.2;
+    /// becomes `sign(c)·max(0, |c| − z·se(c))`, se the slope's standard error (docs/method.md §8.2;
     /// default 0, off; needs window ≥ 3).
     pub progress_z: f64,
     /// Rate of the fast return average of `learning_progress`, in (0, 1] (default 0.4: about
@@ -241,7 +274,24 @@ pub struct TeacherConfig {
     /// (default 0.1: about the last 10 outcomes). Both defaults won on the teacher bench
     /// (`docs/teacher-bench.md`) among 0.1–0.5 and 0.02–0.1.
     pub lp_slow: f64,
+    /// `gated`: the chain's task ids, in order (the last one never ends).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stages: Vec<usize>,
+    /// `gated`: the trailing mean success in (0, 1] that ends a stage (default 0.8).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate_success: Option<f64>,
+    /// `gated`: how many of the stage's last periodic evaluations the mean is over (default 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate_window: Option<usize>,
+    /// `gated`: decisions after which a stage ends whatever its success (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stage_cap: Option<u64>,
 }
+
+/// Default `teacher.gate_success`.
+pub const DEFAULT_GATE_SUCCESS: f64 = 0.8;
+/// Default `teacher.gate_window`.
+pub const DEFAULT_GATE_WINDOW: usize = 3;
 
 /// Default `teacher.lp_fast`.
 pub const DEFAULT_LP_FAST: f64 = 0.4;
@@ -267,6 +317,10 @@ impl Default for TeacherConfig {
             progress_z: 0.0,
             lp_fast: DEFAULT_LP_FAST,
             lp_slow: DEFAULT_LP_SLOW,
+            stages: Vec::new(),
+            gate_success: None,
+            gate_window: None,
+            stage_cap: None,
         }
     }
 }
@@ -306,6 +360,7 @@ impl TeacherConfig {
             );
         }
         self.validate_options()?;
+        self.validate_gate(n_tasks)?;
         if let Some(t) = self.task {
             if self.kind != TeacherKind::Fixed {
                 return bad(
@@ -329,7 +384,7 @@ impl TeacherConfig {
         self.cost.validate("teacher.cost", n_tasks)
     }
 
-    /// The SPEC §8.2 options and the learning-progress rates: ranges, and only where they act.
+    /// The docs/method.md §8.2 options and the learning-progress rates: ranges, and only where they act.
     fn validate_options(&self) -> Result<(), ConfigError> {
         let bad = |field: &str, problem: String| Err(ConfigError::new(field, problem));
         let kind = self.kind.as_str();
@@ -412,6 +467,59 @@ impl TeacherConfig {
         Ok(())
     }
 
+    /// The `gated` fields: required, in range, and only with `kind = "gated"`.
+    fn validate_gate(&self, n_tasks: usize) -> Result<(), ConfigError> {
+        let bad = |field: &str, problem: String| Err(ConfigError::new(field, problem));
+        let set = [
+            ("teacher.stages", !self.stages.is_empty()),
+            ("teacher.gate_success", self.gate_success.is_some()),
+            ("teacher.gate_window", self.gate_window.is_some()),
+            ("teacher.stage_cap", self.stage_cap.is_some()),
+        ];
+        if self.kind != TeacherKind::Gated {
+            if let Some((field, _)) = set.iter().find(|(_, on)| *on) {
+                return bad(
+                    field,
+                    format!(
+                        "is only used by kind = \"gated\" (kind is \"{}\")",
+                        self.kind.as_str()
+                    ),
+                );
+            }
+            return Ok(());
+        }
+        if self.stages.is_empty() {
+            return bad(
+                "teacher.stages",
+                "must list the chain's task ids in order (kind = \"gated\")".into(),
+            );
+        }
+        if let Some(&t) = self.stages.iter().find(|&&t| t >= n_tasks) {
+            return bad(
+                "teacher.stages",
+                format!(
+                    "must hold task ids in 0..={} (got {t})",
+                    n_tasks.saturating_sub(1)
+                ),
+            );
+        }
+        if let Some(v) = self.gate_success {
+            if !(v > 0.0 && v <= 1.0) {
+                return bad(
+                    "teacher.gate_success",
+                    format!("must be a success rate in (0, 1] (got {v})"),
+                );
+            }
+        }
+        if self.gate_window == Some(0) {
+            return bad("teacher.gate_window", "must be >= 1 (got 0)".into());
+        }
+        if self.stage_cap == Some(0) {
+            return bad("teacher.stage_cap", "must be >= 1 decision (got 0)".into());
+        }
+        Ok(())
+    }
+
     fn options(&self) -> QOptions {
         QOptions {
             floor: self.floor,
@@ -472,6 +580,14 @@ pub fn build_teacher(
         TeacherKind::Fixed => Box::new(FixedTeacher::new(
             n,
             config.task.map(TaskId).unwrap_or(curriculum.target()),
+            costs,
+        )),
+        TeacherKind::Gated => Box::new(GatedTeacher::new(
+            n,
+            config.stages.iter().copied().map(TaskId).collect(),
+            config.gate_success.unwrap_or(DEFAULT_GATE_SUCCESS),
+            config.gate_window.unwrap_or(DEFAULT_GATE_WINDOW),
+            config.stage_cap.unwrap_or(u64::MAX),
             costs,
         )),
     })

@@ -4,7 +4,7 @@
 //! nothing overflows, the best task always gets `exp(0) = 1` in the numerator, and the result
 //! is finite and sums to 1 for any finite Q and τ > 0 (Q/τ up to 1e6 and beyond).
 //!
-//! Two exploration options sit on top (SPEC §8.2; the teacher applies them, see `q_value.rs`):
+//! Two exploration options sit on top (docs/method.md §8.2; the teacher applies them, see `q_value.rs`):
 //! the floor mixes any distribution with uniform ([`with_floor`]), and [`TemperatureScale`]
 //! says whether τ is in Q's units or relative to a running scale of Q.
 
@@ -48,7 +48,7 @@ impl Policy {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TemperatureScale {
-    /// τ in the units of Q (return per iteration, ÷ cost when cost-aware): SPEC §3.
+    /// τ in the units of Q (return per iteration, ÷ cost when cost-aware): docs/method.md §3.
     #[default]
     Absolute,
     /// τ relative to the largest |Q| the teacher has held so far, so it does not depend on

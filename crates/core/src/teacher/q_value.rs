@@ -5,13 +5,13 @@
 //! in `(iteration, mean return)` and may answer a progress `c` (with its standard error `se` when
 //! the signal has one), the noise-aware option shrinks it to `sign(c)·max(0, |c| − z·se)`, the
 //! meta-reward is `r = β|c|` (÷ `s(a)` when cost-aware, signed on request) and
-//! `Q(a) ← αr + (1−α)Q(a)` (SPEC §3). Only the observed task's Q changes.
+//! `Q(a) ← αr + (1−α)Q(a)` (docs/method.md §3). Only the observed task's Q changes.
 //!
 //! Sampling: the policy (Boltzmann or ε-greedy) over Q — or, with the running temperature scale,
 //! over `Q / S` with `S` the largest `|Q|` held so far — mixed with uniform by the exploration
-//! floor `f`: `p ← (1 − f)·p + f/N`, so no task is below `f/N` whatever the Q values (SPEC §8.2).
+//! floor `f`: `p ← (1 − f)·p + f/N`, so no task is below `f/N` whatever the Q values (docs/method.md §8.2).
 //! `S` is a running maximum rather than a current spread so that it never shrinks: when every
-//! curve flattens, `Q → 0`, `Q/S → 0` and sampling returns to uniform as SPEC §3 wants, where a
+//! curve flattens, `Q → 0`, `Q/S → 0` and sampling returns to uniform as docs/method.md §3 wants, where a
 //! scale such as `max Q − min Q` would blow the noise of a flat curriculum up to full contrast.
 //! Until some Q is non-zero, `S = 0` and Q (all zero) is used as it is.
 //!
@@ -42,7 +42,7 @@ pub trait ProgressSignal: Clone + Debug + Send {
     fn drawn(&mut self, _task: TaskId) {}
 }
 
-/// The exploration and noise options every Q-value teacher has (defaults: SPEC §3 exactly).
+/// The exploration and noise options every Q-value teacher has (defaults: docs/method.md §3 exactly).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct QOptions {
     /// Exploration floor `f` in [0, 1]: `p ← (1 − f)·p + f/N`.

@@ -24,7 +24,7 @@ impl Progress {
         }
     }
 
-    /// The noise-aware progress `sign(c)·max(0, |c| − z·se)` (SPEC §8.2): a slope within `z`
+    /// The noise-aware progress `sign(c)·max(0, |c| − z·se)` (docs/method.md §8.2): a slope within `z`
     /// standard errors of 0 counts as no progress, so a flat noisy curve scores ≈ 0 instead of
     /// its expected `|c| > 0`. `z = 0` returns `c` itself; with `z > 0` and no standard error
     /// (too few points to tell progress from noise) it is 0.

@@ -1,4 +1,4 @@
-//! TSCL Window teacher with the moving average (SPEC §3); FICL when cost-aware.
+//! TSCL Window teacher with the moving average (docs/method.md §3); FICL when cost-aware.
 //!
 //! The progress signal: per task a buffer of its last `k` (iteration, mean return) pairs; each
 //! outcome of task `a` enters `a`'s buffer and the progress is `c(a)`, the least-squares slope of

@@ -1,4 +1,4 @@
-//! The report's sections on evaluation that does not flatter (issue 21): the held-out table of
+//! The report's sections on evaluation that does not flatter: the held-out table of
 //! every method (its runs' `heldout.csv`) and the scripted references' table (a comparison
 //! folder's `references.csv`). Each is left out when no such file exists, so reports of
 //! comparisons made before these files existed rebuild unchanged.
@@ -30,7 +30,7 @@ pub(crate) fn sections(dir: &Path, groups: &[(String, Vec<&Path>)]) -> Result<St
             md,
             "\n## Scripted references: what a blind and a seeing agent can do\n"
         )?;
-        writeln!(md, "No learning (`ficl reference`, SPEC §9.1, `{REFERENCES_FILE}`). *blind*: fly to the told target (goal + offset) at the start altitude, then a square spiral around it, its spacing, extent and speed tuned per difficulty on tuning episodes of their own; it never reads the image. *oracle*: the same search with the camera along its path, turning to the true goal from the first frame with at least `min_pixels` vest-coloured pixels at that fidelity (trees, fog and draw distance count). Success with its Wilson 95% interval; every task of a difficulty plays the same episodes.\n")?;
+        writeln!(md, "No learning (`ficl reference`, docs/method.md §9.1, `{REFERENCES_FILE}`). *blind*: fly to the told target (goal + offset) at the start altitude, then a square spiral around it, its spacing, extent and speed tuned per difficulty on tuning episodes of their own; it never reads the image. *oracle*: the same search with the camera along its path, turning to the true goal from the first frame with at least `min_pixels` vest-coloured pixels at that fidelity (trees, fog and draw distance count). Success with its Wilson 95% interval; every task of a difficulty plays the same episodes.\n")?;
         md.push_str(&references_table(&rows));
     }
     Ok(md)

@@ -4,7 +4,7 @@
 //! and `eval.csv`, up to three levels deep), groups runs by `run.method`, and writes into `dir`
 //! `report.md` and its figures, section by section:
 //!
-//! - [`thresholds`] — the headline (SPEC §9.5): cost to each declared return and success
+//! - [`thresholds`] — the headline (docs/method.md §9.5): cost to each declared return and success
 //!   threshold (training seconds, env steps, HF frames; censored seeds counted), the price per
 //!   step × steps split, and the area under the return curve at equal cost, with the threshold
 //!   figures;

@@ -30,7 +30,7 @@ pub(crate) fn final_and_best_section(
         md,
         "## Final and best evaluations (secondary: \"best\" is selected)\n"
     )?;
-    writeln!(md, "As recommended by Agarwal et al. 2021 (rliable, SPEC §8.4): the interquartile mean (IQM) over seeds with a 95% percentile interval from {BOOTSTRAP_REPS} stratified-bootstrap resamples (seed {BOOTSTRAP_SEED}, so rebuilding the report gives the same intervals). Target task; *final* = the last evaluation; *best* = the evaluation with the highest mean return, **selected** on the same evaluation episodes it is scored on (so biased upwards), and the training seconds to it depend on the run's length (a fixed budget puts many best points near its end): read RQ1 from the threshold costs above, not from this table.\n")?;
+    writeln!(md, "As recommended by Agarwal et al. 2021 (rliable, docs/method.md §8.4): the interquartile mean (IQM) over seeds with a 95% percentile interval from {BOOTSTRAP_REPS} stratified-bootstrap resamples (seed {BOOTSTRAP_SEED}, so rebuilding the report gives the same intervals). Target task; *final* = the last evaluation; *best* = the evaluation with the highest mean return, **selected** on the same evaluation episodes it is scored on (so biased upwards), and the training seconds to it depend on the run's length (a fixed budget puts many best points near its end): read RQ1 from the threshold costs above, not from this table.\n")?;
     writeln!(md, "| method | seeds | cost regime | final mean return | final success rate | best mean return (selected) | train s to best return (selected) | env steps to best return (selected) |")?;
     writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |")?;
     for (m, rs) in groups {
@@ -88,7 +88,7 @@ pub(crate) fn improvement_section(
     Ok(())
 }
 
-/// Cost to the convergence points (SPEC §5), mean ± CI; selected and length-dependent.
+/// Cost to the convergence points (docs/method.md §5), mean ± CI; selected and length-dependent.
 pub(crate) fn convergence_section(
     md: &mut String,
     groups: &[(String, Vec<&RunData>)],
@@ -97,7 +97,7 @@ pub(crate) fn convergence_section(
         md,
         "\n## RQ1, secondary: cost to the convergence points (selected)\n"
     )?;
-    writeln!(md, "Convergence points (SPEC §5): the evaluation with the highest mean return and the one with the lowest mean fraction of Tmax, on the target task — both **selected** as the best of a run's evaluations on the same episodes, and their cost grows with the run's length. Cost = cumulative training seconds (sampling + updates, evaluation excluded; in the run's cost regime, so compare seconds only within one regime) and environment steps until then.\n")?;
+    writeln!(md, "Convergence points (docs/method.md §5): the evaluation with the highest mean return and the one with the lowest mean fraction of Tmax, on the target task — both **selected** as the best of a run's evaluations on the same episodes, and their cost grows with the run's length. Cost = cumulative training seconds (sampling + updates, evaluation excluded; in the run's cost regime, so compare seconds only within one regime) and environment steps until then.\n")?;
     writeln!(md, "| method | seeds | cost regime | train s to best return (selected) | env steps to best return (selected) | train s to min frac Tmax (selected) | env steps to min frac Tmax (selected) | total train s |")?;
     writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |")?;
     for (m, rs) in groups {

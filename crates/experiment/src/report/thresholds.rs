@@ -1,4 +1,4 @@
-//! The report's headline (SPEC §9.5): RQ1 as the cost to a declared threshold and the area under
+//! The report's headline (docs/method.md §9.5): RQ1 as the cost to a declared threshold and the area under
 //! the return curve up to an equal cost, not the cost to the best evaluation (which a fixed step
 //! budget turns into the price of the whole run).
 //!
@@ -146,7 +146,10 @@ pub(crate) fn headline_section(
     footer: &[String],
 ) -> Result<()> {
     let ts = thresholds(declared);
-    writeln!(md, "## Headline: cost to a threshold (RQ1, SPEC §9.5)\n")?;
+    writeln!(
+        md,
+        "## Headline: cost to a threshold (RQ1, docs/method.md §9.5)\n"
+    )?;
     writeln!(md, "The first evaluation of the target task whose **trailing average of the last 3 evaluations** reaches the threshold, and what the run had spent by then: training seconds (in the run's cost regime, so compare seconds only within a regime), environment steps, and frames rendered at the target's fidelity (*HF frames*; n/a where the episode schedule mixes fidelities, whose logs keep no steps per fidelity). Thresholds are declared in the comparison's `[report]` table: return {:?} (0.25 and 0.5 × the ≈ 0.12 a reached goal earns by default), success rate {:?}. A seed that never reaches a threshold is **censored**: it counts as ∞, so it ranks last; the IQM is finite while the censored seeds stay in the cut top quarter, and an interval's upper end is ∞ when enough resamples put a censored seed in the middle half. *Reached* = seeds reaching it, with a Wilson 95% interval. IQM over seeds [95% bootstrap interval, {BOOTSTRAP_REPS} resamples].\n", declared.return_thresholds, declared.success_thresholds)?;
     for regime in regimes_of(groups.iter().flat_map(|(_, rs)| rs.iter().copied())) {
         let in_r = in_regime(groups, &regime);

@@ -1,4 +1,4 @@
-//! "Is the camera used?" (SPEC §8.5): each run's policies with the camera and with it blanked
+//! "Is the camera used?" (docs/method.md §8.5): each run's policies with the camera and with it blanked
 //! (`vision.csv`), and the reliance between them.
 
 use std::fmt::Write as _;
@@ -8,7 +8,7 @@ use anyhow::Result;
 use super::curves::iqm_cell;
 use super::runs::RunData;
 
-/// "Is the camera used?" (SPEC §8.5): per method and checkpoint, the target-task return with
+/// "Is the camera used?" (docs/method.md §8.5): per method and checkpoint, the target-task return with
 /// the camera, with it blanked, and their difference per seed, as IQM with bootstrap intervals.
 /// Nothing when no run has a `vision.csv`.
 pub(crate) fn vision_section(md: &mut String, groups: &[(String, Vec<&RunData>)]) -> Result<()> {

@@ -1,10 +1,10 @@
-//! Nothing lost, whatever happens (issue 28): `ficl train` killed with SIGKILL or cut by a
+//! Nothing lost, whatever happens: `ficl train` killed with SIGKILL or cut by a
 //! simulated power loss at write points spread over its life, stopped by a full disk or by a
 //! NaN, then resumed, must end with the run directory an uninterrupted run of the same seed
 //! writes; and a second writer is refused.
 //!
-//! Faults come from the binary's test-only hooks (`FICL_FAULT`, see
-//! `ficl_experiment::faults`): `kill@N` SIGKILLs the process at its `N`-th write point (inside a
+//! The runs use `ficl-faulty`, the `ficl` command line with this crate's hooks installed
+//! (`FICL_FAULT`, see the crate doc); without `FICL_FAULT` it is `ficl`: `kill@N` SIGKILLs the process at its `N`-th write point (inside a
 //! CSV append, between the logs' fsync and a checkpoint, inside a checkpoint's temp file, after
 //! its rename), `powerloss@N` first drops every byte not yet fsynced, `enospc@NAME#K` fills
 //! the disk at the `K`-th point named `NAME`, `nan@I` poisons the `I`-th PPO update.
@@ -29,7 +29,7 @@ use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 fn ficl() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_ficl"))
+    Command::new(env!("CARGO_BIN_EXE_ficl-faulty"))
 }
 
 fn smoke() -> PathBuf {
@@ -39,10 +39,11 @@ fn smoke() -> PathBuf {
 const FIXED: &str = "run.cost_regime={ sample_s_per_step = { LF1 = 0.001, LF2 = 0.002, HF = 0.005 }, update_s_per_step = 0.0001 }";
 
 /// The wall-clock fields that may differ (see the module doc): nothing else may.
-const WALL_CLOCK_FIELDS: [&str; 3] = [
+const WALL_CLOCK_FIELDS: [&str; 4] = [
     "event file names",
     "event wall_time",
     "burn ParamIds in the agent's checkpoint bytes",
+    "legs.csv (a row per leg that ended: its wall time and machine figure)",
 ];
 
 #[derive(Clone, Copy, Debug)]
@@ -108,7 +109,7 @@ fn is_event_file(rel: &str) -> bool {
     rel.starts_with("events.out.tfevents.")
 }
 
-/// Every file of a run directory but its event files: relative path → bytes.
+/// Every file of a run directory but its event files and `legs.csv`: relative path → bytes.
 fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
         for e in std::fs::read_dir(dir).unwrap() {
@@ -117,7 +118,7 @@ fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
                 walk(root, &p, out);
             } else {
                 let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
-                if !is_event_file(&rel) {
+                if !is_event_file(&rel) && rel != "legs.csv" {
                     out.insert(rel, std::fs::read(&p).unwrap());
                 }
             }
@@ -189,6 +190,15 @@ fn assert_same_run(reference: &Path, got: &Path, label: &str) {
         scalars_of(reference),
         scalars_of(got),
         "{label}: TensorBoard scalars"
+    );
+    let last_stop = |dir: &Path| {
+        let legs = ficl_experiment::legs::read_legs(dir).unwrap();
+        legs.last().map(|l| l.stop_reason.clone())
+    };
+    assert_eq!(
+        last_stop(reference),
+        last_stop(got),
+        "{label}: the last leg's stop reason in legs.csv"
     );
 }
 
@@ -631,4 +641,112 @@ fn a_comparison_killed_anywhere_resumes_with_every_cell_finished_once_as_uninter
             );
         }
     }
+}
+
+/// The strings `crates/cli/tests/shipped_binary.rs` must not find in `ficl` are really the
+/// injector's: `ficl-faulty` holds every one of them, and honours `FICL_FAULT`.
+#[test]
+fn the_faulty_binary_holds_the_injector_and_refuses_a_misspelt_fault() {
+    let bytes = std::fs::read(env!("CARGO_BIN_EXE_ficl-faulty")).unwrap();
+    for needle in ["FICL_FAULT", "ficl-fault: ", "enospc@NAME#K"] {
+        assert!(
+            bytes.windows(needle.len()).any(|w| w == needle.as_bytes()),
+            "ficl-faulty lacks {needle:?}"
+        );
+    }
+    let out = ficl()
+        .args(["help"])
+        .env("FICL_FAULT", "explode@1")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("explode@1"));
+}
+
+/// A copy of the smoke comparison's config files in `dir` (to be edited between start and
+/// resume); its compare file's path.
+fn smoke_copy(dir: &Path) -> PathBuf {
+    let configs = smoke().parent().unwrap().to_path_buf();
+    for f in [
+        "smoke.toml",
+        "base.toml",
+        "ficl.toml",
+        "hf-tscl.toml",
+        "hf-noncl.toml",
+    ] {
+        std::fs::copy(configs.join(f), dir.join(f)).unwrap();
+    }
+    dir.join("smoke.toml")
+}
+
+fn compare_with(config: &Path, out: &Path, fault: &str, extra: &[&str]) -> Output {
+    let mut cmd = ficl();
+    cmd.args(["compare", "--no-progress", "--config"])
+        .arg(config)
+        .arg("--out")
+        .arg(out)
+        .args(["--set", FIXED, "--set", "ppo.anneal_lr=false"])
+        .args(extra);
+    if !fault.is_empty() {
+        cmd.env("FICL_FAULT", fault);
+    }
+    cmd.output().expect("ficl runs")
+}
+
+#[test]
+fn a_comparison_resumed_after_its_files_changed_is_refused_naming_the_key_unless_accepted() {
+    let configs = tempfile::tempdir().unwrap();
+    let config = smoke_copy(configs.path());
+    let out = tempfile::tempdir().unwrap();
+    // Killed inside its first cell's training (a point well after the first checkpoint).
+    let traced = ok(
+        compare_with(&config, out.path(), "trace", &[]),
+        "the traced comparison",
+    );
+    let points = traced_points(&traced.stderr);
+    let first_summary = points
+        .iter()
+        .position(|(_, file)| file.ends_with("summary.json"))
+        .expect("a summary is written");
+    let out = tempfile::tempdir().unwrap();
+    let killed = compare_with(
+        &config,
+        out.path(),
+        &format!("kill@{}", first_summary / 2),
+        &[],
+    );
+    assert_eq!(killed.status.signal(), Some(9), "{}", killed.status);
+    // A default's change in a shared file: every started cell now resolves differently.
+    let base = configs.path().join("base.toml");
+    let mut text = std::fs::read_to_string(&base).unwrap();
+    text.push_str("\n[ppo]\nlearning_rate = 0.0002\n");
+    std::fs::write(&base, text).unwrap();
+    let refused = compare_with(&config, out.path(), "", &["--resume"]);
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("ppo.learning_rate (run: 0.0003, now: 0.0002)"),
+        "the refusal names the key and both values: {stderr}"
+    );
+    assert!(stderr.contains("--accept-config-changes"), "{stderr}");
+    let accepted = ok(
+        compare_with(
+            &config,
+            out.path(),
+            "",
+            &["--resume", "--accept-config-changes"],
+        ),
+        "compare --resume --accept-config-changes",
+    );
+    drop(accepted);
+    let started: Vec<PathBuf> = std::fs::read_dir(out.path().join("smoke/runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|d| d.join("settings.csv").is_file())
+        .collect();
+    assert_eq!(started.len(), 1, "the interrupted cell records the change");
+    let settings = std::fs::read_to_string(started[0].join("settings.csv")).unwrap();
+    assert!(settings.contains("ppo.learning_rate=0.0002"), "{settings}");
+    let resolved = std::fs::read_to_string(started[0].join("config.toml")).unwrap();
+    assert!(resolved.contains("learning_rate = 0.0002"), "{resolved}");
 }
