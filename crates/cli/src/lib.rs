@@ -7,7 +7,7 @@
 //!
 //! The commands ficl-experiment implements: `train_cmd`, `compare_cmd` (here or as a Slurm
 //! array), `eval_cmd` (matrix, vision, held-out, video), `report_cmd`, `recost_cmd`,
-//! `reference_cmd`. The tools that drive the crates owning the work directly: `render_cmd` and
+//! `reference_cmd`, `config_cmd` (the resolved config and each value's source). The tools that drive the crates owning the work directly: `render_cmd` and
 //! `trace_cmd` (ficl-drone's camera and dynamics), `teacher_cmd` (ficl-core's teachers and
 //! ficl-teacher-lab's simulation and bench), `bench` (ficl-core's `VecEnv`, ficl-drone's
 //! renderer, ficl-agent's learner). `malloc_tuning`: glibc's allocator told to keep freed
@@ -15,6 +15,7 @@
 
 mod bench;
 mod compare_cmd;
+mod config_cmd;
 mod eval_cmd;
 mod malloc_tuning;
 mod recost_cmd;
@@ -59,6 +60,9 @@ enum Command {
     /// Benchmarks: environment, renderer, agent.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Inspect configs: the resolved values and where each came from.
+    #[command(subcommand)]
+    Config(config_cmd::ConfigCommand),
 }
 
 /// The whole command line: parses `std::env::args`, runs the subcommand, and exits with status
@@ -77,6 +81,7 @@ pub fn main() {
         Command::Trace(args) => trace_cmd::run(args),
         Command::Render(args) => render_cmd::run(args),
         Command::Bench(cmd) => bench::run(cmd),
+        Command::Config(cmd) => config_cmd::run(cmd),
     };
     if let Err(err) = result {
         eprintln!("error: {err:#}");

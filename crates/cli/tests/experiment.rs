@@ -1042,3 +1042,47 @@ fn heldout_after_training_eval_heldout_and_references_reach_the_report() {
         assert!(md.contains(want), "report.md lacks {want:?}:\n{md}");
     }
 }
+
+#[test]
+fn config_show_names_where_each_value_of_a_shipped_config_came_from() {
+    let out = run_ok(
+        ficl()
+            .args(["config", "show", "--config"])
+            .arg(configs().join("campaign-seeing.toml"))
+            .args(["--method", "gated-thesis", "--set", "run.threads=1"]),
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = |key: &str| {
+        text.lines()
+            .find(|l| l.starts_with(&format!("{key} = ")))
+            .unwrap_or_else(|| panic!("no {key} in:\n{text}"))
+            .to_string()
+    };
+    assert!(
+        line("teacher.kind").contains("\"gated\"")
+            && line("teacher.kind").ends_with("configs/seeing/campaign/gated-thesis.toml"),
+        "{}",
+        line("teacher.kind")
+    );
+    assert!(
+        line("render.mount_pitch_deg").contains("# override in ")
+            && line("render.mount_pitch_deg").ends_with("configs/campaign-seeing.toml"),
+        "{}",
+        line("render.mount_pitch_deg")
+    );
+    assert!(
+        line("drone.decision_interval").ends_with("configs/base.toml"),
+        "{}",
+        line("drone.decision_interval")
+    );
+    assert!(line("render.fov_deg").ends_with("configs/scenario/seeing.toml"));
+    assert!(line("run.threads").ends_with("# --set"));
+    assert!(line("ppo.clip_coef").ends_with("# default"));
+    let err = ficl()
+        .args(["config", "show", "--config"])
+        .arg(configs().join("campaign-seeing.toml"))
+        .output()
+        .unwrap();
+    assert!(!err.status.success());
+    assert!(String::from_utf8_lossy(&err.stderr).contains("--method"));
+}

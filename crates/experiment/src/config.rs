@@ -618,6 +618,13 @@ pub struct ReportSection {
     pub return_thresholds: Vec<f64>,
     /// Target-task success-rate thresholds. Default `[0.25, 0.5]`.
     pub success_thresholds: Vec<f64>,
+    /// Also the probability that each arm reaches each threshold cheaper than each other
+    /// (censored seeds never win), with bootstrap intervals. Default false.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub p_cheaper: bool,
+    /// Also the area under the success-rate curve up to the common budget. Default false.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub success_area: bool,
 }
 
 impl ReportSection {
@@ -642,6 +649,8 @@ impl Default for ReportSection {
         ReportSection {
             return_thresholds: vec![0.03, 0.06],
             success_thresholds: vec![0.25, 0.5],
+            p_cheaper: false,
+            success_area: false,
         }
     }
 }

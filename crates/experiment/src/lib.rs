@@ -85,6 +85,7 @@ pub mod machine;
 pub mod metrics;
 pub mod plots;
 pub mod ppo_student;
+pub mod provenance;
 pub mod recost;
 pub mod references;
 pub mod report;

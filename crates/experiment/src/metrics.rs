@@ -200,6 +200,40 @@ pub struct GateRow {
     pub mean_return: f64,
 }
 
+/// One row of `task_steps.csv`: an iteration's decisions per task id (columns `steps_<id>`),
+/// so that the frames rendered at each fidelity are known where an iteration mixes tasks (the
+/// episode schedule), whose `iterations.csv` row says only `mixed`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TaskStepsRow {
+    pub iteration: u64,
+    pub steps: Vec<u64>,
+}
+
+/// The columns of `task_steps.csv` for `n_tasks` tasks.
+pub fn task_steps_columns(n_tasks: usize) -> Vec<String> {
+    let mut cols = vec!["iteration".to_string()];
+    cols.extend((0..n_tasks).map(|i| format!("steps_{i}")));
+    cols
+}
+
+/// The rows of a `task_steps.csv` (a torn last row dropped).
+pub fn read_task_steps(path: &Path) -> Result<Vec<TaskStepsRow>> {
+    let bytes = complete_rows(path)?;
+    let mut r = csv::Reader::from_reader(bytes.as_slice());
+    let mut out = Vec::new();
+    for (k, record) in r.records().enumerate() {
+        let record = record.with_context(|| format!("{} row {}", path.display(), k + 1))?;
+        let mut fields = record.iter().map(|f| f.parse::<u64>());
+        let bad = || anyhow::anyhow!("{} row {}: not whole numbers", path.display(), k + 1);
+        let iteration = fields.next().ok_or_else(bad)?.map_err(|_| bad())?;
+        let steps = fields
+            .collect::<std::result::Result<Vec<u64>, _>>()
+            .map_err(|_| bad())?;
+        out.push(TaskStepsRow { iteration, steps });
+    }
+    Ok(out)
+}
+
 /// The columns of `gate.csv`, in order.
 pub const GATE_COLUMNS: [&str; 6] = [
     "iteration",
@@ -648,6 +682,10 @@ impl CsvSink {
     }
 
     pub fn write_gate(&mut self, row: &GateRow) -> Result<()> {
+        self.write(row)
+    }
+
+    pub fn write_task_steps(&mut self, row: &TaskStepsRow) -> Result<()> {
         self.write(row)
     }
 

@@ -28,6 +28,8 @@ pub const ITERATIONS_FILE: &str = "iterations.csv";
 pub const EVAL_FILE: &str = "eval.csv";
 /// A gated teacher's evaluations of its current stage (`metrics::GateRow`).
 pub const GATE_FILE: &str = "gate.csv";
+/// Each iteration's decisions per task (`metrics::TaskStepsRow`).
+pub const TASK_STEPS_FILE: &str = "task_steps.csv";
 pub const TEACHER_FILE: &str = "teacher.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
 pub const GENERALISATION_FILE: &str = "generalisation.csv";

@@ -31,9 +31,10 @@ use crate::config::ExperimentConfig;
 use crate::lock::RunLock;
 use crate::metrics::{
     eval_columns, gate_columns, iteration_columns, read_evals, read_gates, read_iterations,
-    read_teacher, teacher_columns, CsvSink, EvalRow, GateRow, IterationRow, TeacherRow,
+    read_teacher, task_steps_columns, teacher_columns, CsvSink, EvalRow, GateRow, IterationRow,
+    TaskStepsRow, TeacherRow,
 };
-use crate::run_dir::{write_atomic, RunDir, GATE_FILE};
+use crate::run_dir::{write_atomic, RunDir, GATE_FILE, TASK_STEPS_FILE};
 use crate::student::Student;
 use crate::summary::Summary;
 
@@ -47,6 +48,8 @@ pub struct RunLogs {
     eval_sink: CsvSink,
     /// `gate.csv`, opened at the first row of a run whose teacher asks for gate evaluations.
     gate_sink: Option<CsvSink>,
+    /// `task_steps.csv` (absent from run directories written before it existed).
+    task_steps_sink: Option<CsvSink>,
     tensorboard: EventWriter,
     /// `difficulty_fidelity` of each task id, for the teacher's TensorBoard tags.
     task_tags: Vec<String>,
@@ -84,6 +87,10 @@ impl RunLogs {
             teacher_sink: CsvSink::create(&dir.teacher(), &teacher_columns(n_tasks))?,
             eval_sink: CsvSink::create(&dir.eval(), &eval_columns())?,
             gate_sink: None,
+            task_steps_sink: Some(CsvSink::create(
+                &dir.root().join(TASK_STEPS_FILE),
+                &task_steps_columns(n_tasks),
+            )?),
             tensorboard: open_tensorboard(&dir)?,
             task_tags: task_tags(curriculum),
             dir,
@@ -124,6 +131,11 @@ impl RunLogs {
         let iteration_sink = CsvSink::resume(&dir.iterations(), &iteration_columns(n_tasks), kept)?;
         let teacher_sink = CsvSink::resume(&dir.teacher(), &teacher_columns(n_tasks), kept)?;
         let eval_sink = CsvSink::resume(&dir.eval(), &eval_columns(), kept)?;
+        let steps_path = dir.root().join(TASK_STEPS_FILE);
+        let task_steps_sink = steps_path
+            .is_file()
+            .then(|| CsvSink::resume(&steps_path, &task_steps_columns(n_tasks), kept))
+            .transpose()?;
         let gate_path = dir.root().join(GATE_FILE);
         let gate_sink = gate_path
             .is_file()
@@ -163,6 +175,7 @@ impl RunLogs {
             teacher_sink,
             eval_sink,
             gate_sink,
+            task_steps_sink,
             tensorboard: open_tensorboard(&dir)?,
             task_tags: task_tags(curriculum),
             evals: read_evals(&dir.eval())?,
@@ -229,6 +242,14 @@ impl RunLogs {
         self.teacher_sink.write_teacher(row)
     }
 
+    /// Appends an iteration's decisions per task to `task_steps.csv` (where the run has it).
+    pub fn write_task_steps(&mut self, row: &TaskStepsRow) -> Result<()> {
+        match &mut self.task_steps_sink {
+            Some(sink) => sink.write_task_steps(row),
+            None => Ok(()),
+        }
+    }
+
     /// Appends a gate evaluation to `gate.csv` (created with the run's first).
     pub fn write_gate(&mut self, row: &GateRow) -> Result<()> {
         if self.gate_sink.is_none() {
@@ -263,6 +284,9 @@ impl RunLogs {
         self.teacher_sink.sync()?;
         self.eval_sink.sync()?;
         if let Some(sink) = &mut self.gate_sink {
+            sink.sync()?;
+        }
+        if let Some(sink) = &mut self.task_steps_sink {
             sink.sync()?;
         }
         let path = self.tensorboard.path().to_path_buf();

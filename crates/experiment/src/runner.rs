@@ -61,7 +61,7 @@ use crate::checkpoint::RunnerState;
 use crate::clock::Clock;
 use crate::config::{ExperimentConfig, Schedule, Spent, TeacherCost};
 use crate::machine::Machine;
-use crate::metrics::{EvalRow, GateRow, IterationRow, TeacherRow};
+use crate::metrics::{EvalRow, GateRow, IterationRow, TaskStepsRow, TeacherRow};
 use crate::rollout::{
     collect_steps, collect_whole_episodes, evaluate, Collected, EvalPlan, EvalStats,
 };
@@ -491,6 +491,10 @@ impl<'a, E: Env> OuterLoop<'a, E> {
             update,
             q: teacher.q_values(),
             p: teacher.probabilities(),
+        })?;
+        logs.write_task_steps(&TaskStepsRow {
+            iteration: i,
+            steps: rollout.task_steps.clone(),
         })
     }
 
@@ -562,14 +566,7 @@ impl<'a, E: Env> OuterLoop<'a, E> {
         let rc = &config.run;
         let target = self.curriculum.target();
         let t0 = Instant::now();
-        let plan = EvalPlan {
-            task: target,
-            episodes: rc.eval_episodes as usize,
-            num_envs: rc.num_envs as usize,
-            threads: rc.threads as usize,
-            seed: periodic_eval_seed(rc.seed, self.state.iteration),
-            blank_camera: None,
-        };
+        let plan = self.eval_plan(target, periodic_eval_seed(rc.seed, self.state.iteration));
         let Some(ev) = evaluate(student, self.make_envs, &plan, &self.stop)? else {
             return Ok(None);
         };
@@ -609,6 +606,19 @@ impl<'a, E: Env> OuterLoop<'a, E> {
         Ok(Some(()))
     }
 
+    /// A periodic evaluation of `task`: `run.eval_episodes` fresh episodes of stream `seed`.
+    fn eval_plan(&self, task: TaskId, seed: u64) -> EvalPlan {
+        let rc = &self.config.run;
+        EvalPlan {
+            task,
+            episodes: rc.eval_episodes as usize,
+            num_envs: rc.num_envs as usize,
+            threads: rc.threads as usize,
+            seed,
+            blank_camera: None,
+        }
+    }
+
     /// The gate evaluation beside a periodic one, for a teacher that decides by one task's
     /// success (`gated`): that task on `run.eval_episodes` fresh episodes of its own stream,
     /// into `gate.csv` and the teacher. Nothing for other teachers; `None` when interrupted.
@@ -621,15 +631,8 @@ impl<'a, E: Env> OuterLoop<'a, E> {
         let Some(task) = teacher.gate_task() else {
             return Ok(Some(()));
         };
-        let rc = &self.config.run;
-        let plan = EvalPlan {
-            task,
-            episodes: rc.eval_episodes as usize,
-            num_envs: rc.num_envs as usize,
-            threads: rc.threads as usize,
-            seed: gate_eval_seed(rc.seed, self.state.iteration),
-            blank_camera: None,
-        };
+        let seed = gate_eval_seed(self.config.run.seed, self.state.iteration);
+        let plan = self.eval_plan(task, seed);
         let Some(ev) = evaluate(student, self.make_envs, &plan, &self.stop)? else {
             return Ok(None);
         };

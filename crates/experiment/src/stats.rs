@@ -148,16 +148,54 @@ pub fn probability_of_improvement(x: &[f64], y: &[f64]) -> f64 {
 /// [`probability_of_improvement`] with a 95% interval from `reps` bootstrap resamples of both
 /// sides (each resampled independently, as rliable does).
 pub fn probability_of_improvement_ci(x: &[f64], y: &[f64], reps: usize, seed: u64) -> Estimate {
+    pairwise_ci(x, y, reps, seed, probability_of_improvement)
+}
+
+/// `P(X cheaper than Y)` to a threshold, over (x, y) pairs of the seeds' costs to it, `∞` for
+/// a seed that never reached it: a pair counts 1 when `x < y`, ½ when both reached it at the
+/// same cost, 0 otherwise. A censored seed never wins, and a pair of censored seeds is a win for
+/// neither, so P(X cheaper) + P(Y cheaper) is 1 minus the share of pairs where neither reached.
+/// NaN when either side is empty.
+pub fn probability_cheaper(x: &[f64], y: &[f64]) -> f64 {
+    let mut wins = 0.0;
+    for a in x {
+        for b in y {
+            wins += if a < b {
+                1.0
+            } else if a == b && a.is_finite() {
+                0.5
+            } else {
+                0.0
+            };
+        }
+    }
+    wins / (x.len() * y.len()) as f64
+}
+
+/// [`probability_cheaper`] with a 95% interval from `reps` bootstrap resamples of both sides.
+pub fn probability_cheaper_ci(x: &[f64], y: &[f64], reps: usize, seed: u64) -> Estimate {
+    pairwise_ci(x, y, reps, seed, probability_cheaper)
+}
+
+/// `stat(x, y)` with the 2.5th–97.5th percentiles of `stat` over `reps` draws that resample
+/// `x` and `y` independently (x first, then y, each draw).
+fn pairwise_ci(
+    x: &[f64],
+    y: &[f64],
+    reps: usize,
+    seed: u64,
+    stat: fn(&[f64], &[f64]) -> f64,
+) -> Estimate {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut draws: Vec<f64> = (0..reps)
         .map(|_| {
             let (rx, ry) = (resample(x, &mut rng), resample(y, &mut rng));
-            probability_of_improvement(&rx, &ry)
+            stat(&rx, &ry)
         })
         .collect();
     let (lo, hi) = percentile_interval(&mut draws);
     Estimate {
-        value: probability_of_improvement(x, y),
+        value: stat(x, y),
         lo,
         hi,
     }
@@ -522,5 +560,19 @@ mod tests {
         // se = √(5/12) = 0.645497.
         assert!((standard_error(&[1.0, 2.0, 3.0, 4.0]) - (5.0f64 / 12.0).sqrt()).abs() < 1e-12);
         assert_eq!(standard_error(&[3.0]), 0.0);
+    }
+
+    #[test]
+    fn a_censored_seed_never_wins_the_race_to_a_threshold() {
+        let inf = f64::INFINITY;
+        // x: 10, 30, ∞; y: 20, ∞. Pairs: (10,20) 1, (10,∞) 1, (30,20) 0, (30,∞) 1, (∞,20) 0,
+        // (∞,∞) 0 → 3/6.
+        assert_eq!(probability_cheaper(&[10.0, 30.0, inf], &[20.0, inf]), 0.5);
+        // y's view: (20,10) 0, (20,30) 1, (20,∞) 1, (∞,·) 0 → 2/6; the (∞,∞) pair is nobody's.
+        assert!((probability_cheaper(&[20.0, inf], &[10.0, 30.0, inf]) - 2.0 / 6.0).abs() < 1e-12);
+        assert_eq!(probability_cheaper(&[5.0], &[5.0]), 0.5);
+        assert_eq!(probability_cheaper(&[inf], &[inf]), 0.0);
+        let e = probability_cheaper_ci(&[1.0, 2.0, 3.0], &[inf, inf, inf], 200, 1);
+        assert_eq!((e.value, e.lo, e.hi), (1.0, 1.0, 1.0));
     }
 }

@@ -326,7 +326,19 @@ fn crash_points(schedule: Schedule, kills: usize, power_losses: usize) {
         (kills, power_losses)
     };
     let mut tried = Vec::new();
-    for n in spread(points.len(), kills) {
+    // Kills spread over the run's life, and then at the first point of every kind the spread
+    // missed (a run writing more rows moves the spread), so each kind is always tried.
+    let mut at = spread(points.len(), kills);
+    if kills >= 20 {
+        for must in REQUIRED_POINTS {
+            if !at.iter().any(|&n| points[n - 1].0 == must) {
+                if let Some(k) = points.iter().position(|(name, _)| name == must) {
+                    at.push(k + 1);
+                }
+            }
+        }
+    }
+    for n in at {
         let how = crash_and_resume(&reference, schedule, &format!("kill@{n}"));
         tried.push(format!("kill@{n} ({}, {how})", points[n - 1].0));
     }
@@ -347,17 +359,20 @@ fn crash_points(schedule: Schedule, kills: usize, power_losses: usize) {
         .filter_map(|t| t.split(['(', ',']).nth(1))
         .collect();
     if kills >= 20 {
-        for must in [
-            "csv.half",
-            "atomic.half",
-            "atomic.synced",
-            "atomic.renamed",
-            "sync",
-        ] {
+        for must in REQUIRED_POINTS {
             assert!(names.contains(must), "no fault landed at {must}: {names:?}");
         }
     }
 }
+
+/// The write points every crash-point test kills the run at, at least once each.
+const REQUIRED_POINTS: [&str; 5] = [
+    "csv.half",
+    "atomic.half",
+    "atomic.synced",
+    "atomic.renamed",
+    "sync",
+];
 
 #[test]
 fn crash_points_episode_schedule_resume_to_the_uninterrupted_run() {

@@ -11,12 +11,12 @@ use ficl_drone::DroneConfig;
 use crate::config::CostRegime;
 use crate::machine::Machine;
 use crate::metrics::{
-    read_evals, read_generalisation, read_iterations, read_teacher, read_vision, EvalRow, GenRow,
-    IterationRow, TeacherRow, VisionRow,
+    read_evals, read_generalisation, read_iterations, read_task_steps, read_teacher, read_vision,
+    EvalRow, GenRow, IterationRow, TaskStepsRow, TeacherRow, VisionRow,
 };
 use crate::run_dir::{
     CompareManifest, CONFIG_FILE, EVAL_FILE, GENERALISATION_FILE, ITERATIONS_FILE, SUMMARY_FILE,
-    TEACHER_FILE, TRAJECTORIES_FILE, VISION_FILE,
+    TASK_STEPS_FILE, TEACHER_FILE, TRAJECTORIES_FILE, VISION_FILE,
 };
 use crate::summary::Summary;
 use crate::trajectory::{read_trajectories, TrajectoryRow};
@@ -139,7 +139,17 @@ impl RunData {
             .or_else(|| fidelities.last().cloned())
             .unwrap_or_default();
         let evals = read_evals(&dir.join(EVAL_FILE))?;
-        let target_frames = frames_at_evals(&iterations, &evals, &fidelities, &target_fidelity);
+        let task_steps = if dir.join(TASK_STEPS_FILE).is_file() {
+            read_task_steps(&dir.join(TASK_STEPS_FILE))?
+        } else {
+            Vec::new()
+        };
+        let n_difficulties = names("difficulties").len();
+        let target_frames = frames_at_evals(&iterations, &evals, &fidelities, &target_fidelity)
+            .or_else(|| {
+                let target = fidelities.iter().position(|f| *f == target_fidelity)?;
+                frames_from_task_steps(&task_steps, &evals, n_difficulties, target)
+            });
         Ok(RunData {
             dir: dir.to_path_buf(),
             method,
@@ -199,6 +209,36 @@ fn frames_at_evals(
             if iterations[k].fidelity == target {
                 frames += iterations[k].steps;
             }
+            k += 1;
+        }
+        out.push(frames as f64);
+    }
+    Some(out)
+}
+
+/// Steps on fidelity index `target` up to each evaluation, from `task_steps.csv` (task id =
+/// fidelity · `n_difficulties` + difficulty); `None` without rows for every iteration.
+fn frames_from_task_steps(
+    rows: &[TaskStepsRow],
+    evals: &[EvalRow],
+    n_difficulties: usize,
+    target: usize,
+) -> Option<Vec<f64>> {
+    let last_eval = evals.last().map_or(0, |e| e.iteration);
+    if n_difficulties == 0 || rows.len() < last_eval as usize {
+        return None;
+    }
+    let mut out = Vec::with_capacity(evals.len());
+    let (mut k, mut frames) = (0, 0u64);
+    for e in evals {
+        while k < rows.len() && rows[k].iteration <= e.iteration {
+            frames += rows[k]
+                .steps
+                .iter()
+                .enumerate()
+                .filter(|(task, _)| task / n_difficulties == target)
+                .map(|(_, s)| s)
+                .sum::<u64>();
             k += 1;
         }
         out.push(frames as f64);

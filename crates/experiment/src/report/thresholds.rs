@@ -25,8 +25,8 @@ use crate::config::ReportSection;
 use crate::metrics::EvalRow;
 use crate::plots::{self, Curve};
 use crate::stats::{
-    bootstrap_ci, bootstrap_two, first_reaching, iqm, mean_of_curve, wilson, Estimate,
-    BOOTSTRAP_REPS, BOOTSTRAP_SEED, Z_95,
+    bootstrap_ci, bootstrap_two, first_reaching, iqm, mean_of_curve, probability_cheaper_ci,
+    wilson, Estimate, BOOTSTRAP_REPS, BOOTSTRAP_SEED, Z_95,
 };
 
 use super::curves::{
@@ -166,7 +166,13 @@ pub(crate) fn headline_section(
         crossing_table(md, &in_regime(groups, &regime), &ts, false)?;
     }
     price_section(md, groups, &ts)?;
+    if declared.p_cheaper {
+        cheaper_section(md, groups, &ts)?;
+    }
     equal_cost_section(md, groups)?;
+    if declared.success_area {
+        success_area_section(md, groups)?;
+    }
     threshold_figures(md, dir, groups, declared, footer)?;
     Ok(())
 }
@@ -297,8 +303,13 @@ fn on_grid(runs: &[&RunData], x: Axis, metric: fn(&EvalRow) -> f64, grid: &[f64]
 /// The mean over `[0, c]` of the IQM curve of `runs`' returns against `x`, with a bootstrap
 /// interval over seeds (each resample's IQM curve, then its mean).
 fn area_estimate(runs: &[&RunData], x: Axis, c: f64) -> Option<Estimate> {
+    area_of(runs, x, |e| e.mean_return, c)
+}
+
+/// [`area_estimate`] of any evaluation metric.
+fn area_of(runs: &[&RunData], x: Axis, metric: fn(&EvalRow) -> f64, c: f64) -> Option<Estimate> {
     let grid = shared_grid(c, runs.iter().flat_map(|r| r.evals.iter().map(x)));
-    let ys = on_grid(runs, x, |e| e.mean_return, &grid);
+    let ys = on_grid(runs, x, metric, &grid);
     if ys.is_empty() {
         return None;
     }
@@ -394,6 +405,92 @@ fn equal_cost_section(md: &mut String, groups: Groups) -> Result<()> {
                     iqm_cell(&ret, 4)
                 )?;
             }
+        }
+    }
+    writeln!(md)?;
+    Ok(())
+}
+
+/// Per cost regime and threshold, P(row reaches it cheaper than column) in training seconds
+/// (smoothed crossings, censored seeds never win), with bootstrap intervals.
+fn cheaper_section(md: &mut String, groups: Groups, ts: &[(Metric, f64, String)]) -> Result<()> {
+    writeln!(
+        md,
+        "### Which arm reaches a threshold cheaper: P(row cheaper than column)
+"
+    )?;
+    writeln!(md, "Over pairs of seeds, the share in which the row's seed reaches the threshold (smoothed, as above) at fewer training seconds than the column's: ½ for an equal cost, and a seed that never reaches it never wins, so a pair where neither reaches it counts for neither (P(A cheaper) + P(B cheaper) ≤ 1). 95% interval from {BOOTSTRAP_REPS} resamples of both arms' seeds (seed {BOOTSTRAP_SEED}).\n")?;
+    for regime in regimes_of(groups.iter().flat_map(|(_, rs)| rs.iter().copied())) {
+        let in_r = in_regime(groups, &regime);
+        for (metric, tau, label) in ts {
+            let costs: Vec<Vec<f64>> = in_r
+                .iter()
+                .map(|(_, rs)| {
+                    rs.iter()
+                        .map(|r| crossing(r, *metric, *tau, true).train_s)
+                        .collect()
+                })
+                .collect();
+            writeln!(md, "`{regime}` costs, {label}:\n")?;
+            let names: Vec<&str> = in_r.iter().map(|(m, _)| m.as_str()).collect();
+            writeln!(md, "| P(row cheaper) | {} |", names.join(" | "))?;
+            writeln!(md, "| --- |{}", " --- |".repeat(names.len()))?;
+            for (a, row) in names.iter().enumerate() {
+                let cells: Vec<String> = (0..names.len())
+                    .map(|b| {
+                        if a == b {
+                            "–".to_string()
+                        } else {
+                            probability_cheaper_ci(
+                                &costs[a],
+                                &costs[b],
+                                BOOTSTRAP_REPS,
+                                BOOTSTRAP_SEED,
+                            )
+                            .display(2)
+                        }
+                    })
+                    .collect();
+                writeln!(md, "| {row} | {} |", cells.join(" | "))?;
+            }
+            writeln!(md)?;
+        }
+    }
+    Ok(())
+}
+
+/// Per cost regime, the mean of the IQM success-rate curve over `[0, c]`, c the regime's
+/// shortest run's last evaluation (the common budget when every run has the same one).
+fn success_area_section(md: &mut String, groups: Groups) -> Result<()> {
+    writeln!(
+        md,
+        "### The area under the success curve to the common budget
+"
+    )?;
+    writeln!(md, "*Mean success over [0, c]* = the area under the method's IQM success-rate curve (target task, periodic evaluations) up to c, divided by c: c = the last evaluation of the regime's shortest run, the common budget when every run spent it. 95% bootstrap interval over seeds.\n")?;
+    writeln!(
+        md,
+        "| method | seeds | cost regime | c (train s) | mean success over [0, c] | success at c |"
+    )?;
+    writeln!(md, "| --- | --- | --- | --- | --- | --- |")?;
+    for regime in regimes_of(groups.iter().flat_map(|(_, rs)| rs.iter().copied())) {
+        let in_r = in_regime(groups, &regime);
+        let c = shortest_end(&in_r, TRAIN_SECONDS);
+        if !c.is_finite() {
+            continue;
+        }
+        for (m, rs) in &in_r {
+            let Some(area) = area_of(rs, TRAIN_SECONDS, |e| e.success_rate, c) else {
+                continue;
+            };
+            let at_c = at_cost(rs, TRAIN_SECONDS, |r, k| r.evals[k].success_rate, c);
+            writeln!(
+                md,
+                "| {m} | {} | {regime} | {c:.1} | {} | {} |",
+                rs.len(),
+                area.display(3),
+                iqm_cell(&at_c, 3)
+            )?;
         }
     }
     writeln!(md)?;
