@@ -5,6 +5,12 @@
 //! every core, through the same burn backend). The run goes to a temporary folder that is
 //! removed afterwards.
 //!
+//! `--seeing` is the seeing campaign's unit of cost in small: `configs/seeing/hf-noncl.toml` with
+//! the camera mounted 30° down, its periodic evaluations (32 episodes every 25k decisions, scaled
+//! to the proxy's length by `--eval-every-steps`) and a held-out evaluation after training
+//! (`--heldout-episodes` per checkpoint and condition, default 10 with `--seeing`), all counted
+//! in the wall time, and each phase's share of it printed.
+//!
 //! The last line is machine-readable: `end_to_end: <N> decisions/s`. Figures are printed, never
 //! asserted: compare two binaries by alternating their runs on one idle machine
 //! (`benches/side_by_side.sh`).
@@ -37,18 +43,43 @@ pub struct BenchTrainArgs {
     /// (0: skip it).
     #[arg(long, default_value_t = 1024)]
     sgemm_size: usize,
+    /// The seeing-run proxy: configs/seeing/hf-noncl.toml, camera mounted 30° down, periodic
+    /// and held-out evaluations counted (replaces --config).
+    #[arg(long)]
+    seeing: bool,
+    /// With --seeing: periodic evaluations every this many decisions (32 episodes each).
+    #[arg(long, default_value_t = 5000)]
+    eval_every_steps: u64,
+    /// Held-out episodes per checkpoint and condition after training (0: none; with --seeing,
+    /// default 10).
+    #[arg(long)]
+    heldout_episodes: Option<u64>,
 }
 
 pub fn run_bench(args: BenchTrainArgs) -> Result<()> {
+    let heldout = args
+        .heldout_episodes
+        .unwrap_or(if args.seeing { 10 } else { 0 });
     let mut sets = vec![
         format!("run.budget.iterations={}", args.iterations),
         "run.cost_regime=\"measured\"".into(),
-        "run.heldout_episodes=0".into(),
+        format!("run.heldout_episodes={heldout}"),
         "run.progress=false".into(),
         format!("run.seed={}", args.seed),
     ];
+    let config_path = if args.seeing {
+        sets.extend([
+            "render.mount_pitch_deg=-30".to_string(),
+            "run.eval_every=1000".into(),
+            format!("run.eval_every_env_steps={}", args.eval_every_steps),
+            "run.eval_episodes=32".into(),
+        ]);
+        PathBuf::from("configs/seeing/hf-noncl.toml")
+    } else {
+        args.config.clone()
+    };
     sets.extend(args.sets.iter().cloned());
-    let config = load_experiment(&args.config, &sets)?;
+    let config = load_experiment(&config_path, &sets)?;
     let out = std::env::temp_dir().join(format!("ficl-bench-train-{}", std::process::id()));
     let network_flops = flops_per_frame(
         &config.network,
@@ -57,12 +88,23 @@ pub fn run_bench(args: BenchTrainArgs) -> Result<()> {
     )? as f64;
     let epochs = config.ppo.update_epochs as f64;
     let interval = config.drone.decision_interval;
-    let setup = build_run(config, &config_name(&args.config))?;
+    let setup = build_run(config, &config_name(&config_path))?;
     let t0 = Instant::now();
-    let outcome = run(setup, Start::Fresh(out.clone()), RunOptions::default());
+    let options = RunOptions::default();
+    let outcome = run(setup, Start::Fresh(out.clone()), options.clone());
+    let train_wall_s = t0.elapsed().as_secs_f64();
+    let heldout_result: Result<f64> = match &outcome {
+        Ok(o) => {
+            let t = Instant::now();
+            ficl_experiment::heldout::after_training(&o.dir, &options.stop)
+                .map(|_| t.elapsed().as_secs_f64())
+        }
+        Err(_) => Ok(0.0),
+    };
     let wall_s = t0.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&out);
     let outcome = outcome.context("the benchmark's training run")?;
+    let heldout_s = heldout_result.context("the benchmark's held-out evaluation")?;
     let t = outcome.summary.totals;
     let decisions = t.env_steps as f64;
     let per_decision_ms = |s: f64| 1e3 * s / decisions;
@@ -70,7 +112,7 @@ pub fn run_bench(args: BenchTrainArgs) -> Result<()> {
     let update_flops = 3.0 * epochs * network_flops;
     println!(
         "config {} · seed {} · {} iterations · {} decisions ({} physics steps each) · measured costs",
-        args.config.display(),
+        config_path.display(),
         args.seed,
         t.iterations,
         t.env_steps,
@@ -105,11 +147,21 @@ pub fn run_bench(args: BenchTrainArgs) -> Result<()> {
             n = args.sgemm_size,
         );
     }
+    let share = |s: f64| 100.0 * s / wall_s.max(1e-9);
     println!(
         "evaluation: {:.1} s ({:.0}% of the run's {:.1} s of wall time)",
         t.eval_s,
-        100.0 * t.eval_s / wall_s.max(1e-9),
+        share(t.eval_s),
         wall_s
+    );
+    let other = (train_wall_s - t.sample_s - t.update_s - t.eval_s).max(0.0);
+    println!(
+        "shares of the wall time: sampling {:.0}% · update {:.0}% · periodic evaluation {:.0}% · held-out ({heldout} episodes × checkpoint × condition) {:.0}% · the rest {:.0}%",
+        share(t.sample_s),
+        share(t.update_s),
+        share(t.eval_s),
+        share(heldout_s),
+        share(other),
     );
     println!(
         "end_to_end: {:.1} decisions/s",
