@@ -592,6 +592,43 @@ impl<E: Env> VecEnv<E> {
             outcomes.resize_with(n_chunks, ChunkOutcome::default);
         }
         let one_at_a_time = m == 1;
+        let wall = self.run_chunks(&crew, &mut outcomes, actions, auto, timing);
+        // In index order; the first error in that order is the one reported.
+        let mut result = Ok(());
+        for (c, slot) in outcomes.iter_mut().enumerate() {
+            let outcome = std::mem::take(slot);
+            let range = c * m..((c + 1) * m).min(n);
+            if one_at_a_time {
+                self.step_cost[c] = outcome.seconds;
+            }
+            self.collect_finished(range, outcome.finished);
+            if result.is_ok() {
+                if let Some(e) = outcome.error {
+                    result = Err(e);
+                }
+            }
+        }
+        if one_at_a_time {
+            sort_costliest_first(&mut self.step_order, &self.step_cost);
+        }
+        self.chunk = chunk_len(wall, n, crew.parts());
+        self.outcomes = outcomes;
+        self.crew = Some(crew);
+        result
+    }
+
+    /// Steps every environment on `crew`, chunk by chunk (see [`VecEnv::step_parts`]), each
+    /// chunk's outcome into `outcomes`; the wall seconds it took.
+    fn run_chunks(
+        &mut self,
+        crew: &Crew,
+        outcomes: &mut [ChunkOutcome],
+        actions: &[f32],
+        auto: bool,
+        timing: bool,
+    ) -> f64 {
+        let (n, m, n_chunks) = (self.slots.len(), self.chunk, outcomes.len());
+        let one_at_a_time = m == 1;
         let order = std::mem::take(&mut self.step_order);
         let cursors = std::mem::take(&mut self.cursors);
         let threads = crew.parts();
@@ -603,7 +640,7 @@ impl<E: Env> VecEnv<E> {
         let started = Instant::now();
         {
             let buffers = StepBuffers::new(self, actions);
-            let shared_outcomes = SharedSlice::new(&mut outcomes);
+            let shared_outcomes = SharedSlice::new(outcomes);
             let next = AtomicUsize::new(0);
             let step_chunk = |c: usize| {
                 let range = c * m..((c + 1) * m).min(n);
@@ -640,29 +677,7 @@ impl<E: Env> VecEnv<E> {
         }
         self.step_order = order;
         self.cursors = cursors;
-        let wall = started.elapsed().as_secs_f64();
-        // In index order; the first error in that order is the one reported.
-        let mut result = Ok(());
-        for (c, slot) in outcomes.iter_mut().enumerate() {
-            let outcome = std::mem::take(slot);
-            let range = c * m..((c + 1) * m).min(n);
-            if one_at_a_time {
-                self.step_cost[c] = outcome.seconds;
-            }
-            self.collect_finished(range, outcome.finished);
-            if result.is_ok() {
-                if let Some(e) = outcome.error {
-                    result = Err(e);
-                }
-            }
-        }
-        if one_at_a_time {
-            sort_costliest_first(&mut self.step_order, &self.step_cost);
-        }
-        self.chunk = chunk_len(wall, n, crew.parts());
-        self.outcomes = outcomes;
-        self.crew = Some(crew);
-        result
+        started.elapsed().as_secs_f64()
     }
 
     /// Moves the episodes that environments `range` finished in this step into `episodes`, in

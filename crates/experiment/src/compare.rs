@@ -34,7 +34,7 @@ use crate::lock::RunLock;
 use crate::machine::Machine;
 use crate::recost::{cost_blind, recost};
 use crate::report::build_report;
-use crate::resume::{config_differences, resume_config, ResumeRequest};
+use crate::resume::{config_differences, listed, resume_config, ResumeRequest};
 use crate::run_dir::{
     write_atomic, CompareManifest, RunDir, CHECKPOINTS, CONFIG_FILE, GENERALISATION_FILE,
     HELDOUT_FILE, TRAJECTORIES_FILE, VISION_FILE,
@@ -464,11 +464,10 @@ fn run_one(
                     .with_context(|| format!("{label}: {}", dir.display()))?;
                 let differing = config_differences(&stored, &job.config)?;
                 if !differing.is_empty() && !accept_changes {
-                    let keys: Vec<&str> = differing.iter().map(|d| d.key.as_str()).collect();
                     bail!(
-                        "{label}: {} was trained under another config than the comparison's files resolve to now (differing: {}); restore them, or pass --accept-config-changes to keep it as trained",
+                        "{label}: {} was trained under another config than the comparison's files resolve to now: {}; restore them, or pass --accept-config-changes to keep it as trained",
                         dir.display(),
-                        keys.join(", ")
+                        listed(&differing)
                     );
                 }
                 let threads = job.config.run.threads;

@@ -76,16 +76,12 @@ pub fn resume_config(request: ResumeRequest<'_>) -> Result<ExperimentConfig> {
         Some(expected) => {
             let differing = config_differences(&stored, expected)?;
             if !differing.is_empty() && !request.accept_changes {
-                let list: Vec<String> = differing
-                    .iter()
-                    .map(|d| format!("{} (run: {}, now: {})", d.key, d.stored, d.now))
-                    .collect();
                 bail!(
                     "{} was started under another config than the comparison's files resolve to now: {}. \
                      Restore the files (or the defaults) it started with, or pass --accept-config-changes \
                      to continue it under the new values (recorded in its settings.csv)",
                     request.dir.display(),
-                    list.join("; ")
+                    listed(&differing)
                 );
             }
             changes.extend(differing.iter().map(|d| format!("{}={}", d.key, d.now)));
@@ -116,6 +112,15 @@ pub struct Difference {
     pub stored: String,
     /// Today's value as a TOML literal (`absent` where the key is missing).
     pub now: String,
+}
+
+/// `key (run: A, now: B); …`: the differences as a refusal names them.
+pub fn listed(differing: &[Difference]) -> String {
+    let items: Vec<String> = differing
+        .iter()
+        .map(|d| format!("{} (run: {}, now: {})", d.key, d.stored, d.now))
+        .collect();
+    items.join("; ")
 }
 
 /// The keys (outside [`RESULT_NEUTRAL`]) whose values differ between two configs, compared

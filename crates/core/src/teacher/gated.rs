@@ -67,6 +67,13 @@ impl GatedTeacher {
     fn current(&self) -> TaskId {
         self.stages[self.stage]
     }
+
+    /// Mean success of the current stage's last `window` evaluations (fewer while it has fewer);
+    /// `None` before its first.
+    fn trailing_mean(&self) -> Option<f64> {
+        let last = &self.successes[self.successes.len().saturating_sub(self.window)..];
+        (!last.is_empty()).then(|| last.iter().sum::<f64>() / last.len() as f64)
+    }
 }
 
 impl Teacher for GatedTeacher {
@@ -97,10 +104,7 @@ impl Teacher for GatedTeacher {
     /// The current stage's trailing mean success (0 before its first evaluation), at its task.
     fn q_values(&self) -> Vec<f64> {
         let mut q = vec![0.0; self.n_tasks];
-        let last = &self.successes[self.successes.len().saturating_sub(self.window)..];
-        if !last.is_empty() {
-            q[self.current().0] = last.iter().sum::<f64>() / last.len() as f64;
-        }
+        q[self.current().0] = self.trailing_mean().unwrap_or(0.0);
         q
     }
 
@@ -116,14 +120,12 @@ impl Teacher for GatedTeacher {
         if obs.task != self.current() || !obs.success.is_finite() {
             return;
         }
+        self.successes.push(obs.success);
         if self.stage + 1 == self.stages.len() {
-            self.successes.push(obs.success);
             return;
         }
-        self.successes.push(obs.success);
-        let last = &self.successes[self.successes.len().saturating_sub(self.window)..];
-        let learned = last.len() == self.window
-            && last.iter().sum::<f64>() / self.window as f64 >= self.level;
+        let learned = self.successes.len() >= self.window
+            && self.trailing_mean().is_some_and(|m| m >= self.level);
         let capped = obs.decisions.saturating_sub(self.stage_start) >= self.cap;
         if learned || capped {
             self.stage += 1;
