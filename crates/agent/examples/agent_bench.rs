@@ -19,6 +19,7 @@ fn main() {
     let spec = ObsSpec {
         vector_len: 8,
         image: Some((size, size)),
+        planes: Default::default(),
     };
     let t = time_network(&net, spec, 4, 12, 8, ComputeDevice::Cpu).unwrap();
     println!("{t:?}");

@@ -235,6 +235,7 @@ mod tests {
         let spec = ObsSpec {
             vector_len: 3,
             image: Some((16, 16)),
+            planes: Default::default(),
         };
         let agent =
             Agent::new(&NetworkConfig::default(), &PpoConfig::default(), spec, 2, 1).unwrap();
@@ -327,6 +328,7 @@ mod tests {
         let spec = ObsSpec {
             vector_len: 3,
             image: Some((16, 16)),
+            planes: Default::default(),
         };
         let ppo = PpoConfig::default();
         let agent = Agent::new(&NetworkConfig::default(), &ppo, spec, 2, 3).unwrap();

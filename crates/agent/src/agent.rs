@@ -19,7 +19,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 use ficl_core::crew::Crew;
-use ficl_core::env::ObsSpec;
+use ficl_core::env::{ImagePlanes, ObsSpec};
 
 use crate::config::{NetworkConfig, PpoConfig};
 use crate::distribution::gaussian_entropy;
@@ -135,6 +135,14 @@ impl Agent {
         device: ComputeDevice,
     ) -> Result<Self, AgentError> {
         ppo.validate()?;
+        if spec.planes != ImagePlanes::RGB {
+            return Err(AgentError::Config(format!(
+                "the policy network reads RGB images only, and this observation carries {:?}: \
+                 train with drone.observations = [\"rgb\"] (depth and segmentation are for \
+                 the environment's users)",
+                spec.planes
+            )));
+        }
         let infer_device = device.device()?;
         infer_device.seed(seed);
         let device = infer_device.clone().autodiff();
@@ -466,6 +474,7 @@ mod tests {
         let spec = ObsSpec {
             vector_len: 3,
             image: Some((64, 64)),
+            planes: Default::default(),
         };
         let impala = NetworkConfig {
             encoder: crate::EncoderConfig::impala(),

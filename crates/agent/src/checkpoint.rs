@@ -207,6 +207,7 @@ impl Agent {
         let spec = ObsSpec {
             vector_len: header.vector_len,
             image: header.image.map(|[h, w]| (h, w)),
+            planes: Default::default(),
         };
         let mut agent = Agent::new(&header.network, &header.ppo, spec, header.action_dim, 0)?;
         agent.load_bytes(bytes)?;
@@ -223,6 +224,7 @@ impl Agent {
         let spec = ObsSpec {
             vector_len: header.vector_len,
             image: header.image.map(|[h, w]| (h, w)),
+            planes: Default::default(),
         };
         let diffs = shape_diff(&saved_shapes, &here);
         if !diffs.is_empty() || spec != self.spec || header.action_dim != self.action_dim {

@@ -10,7 +10,7 @@
 //! use ficl_agent::{Agent, NetworkConfig, PpoConfig, Rollout, Transition};
 //! use ficl_core::env::ObsSpec;
 //!
-//! let spec = ObsSpec { vector_len: 2, image: None };
+//! let spec = ObsSpec { vector_len: 2, image: None, planes: Default::default() };
 //! let mut agent = Agent::new(&NetworkConfig::default(), &PpoConfig::default(), spec, 1, 7).unwrap();
 //! let mut rollout = Rollout::new(spec, 1);
 //! let obs = [0.5f32, -0.5];

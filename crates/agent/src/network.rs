@@ -446,6 +446,7 @@ mod tests {
         let spec = ObsSpec {
             vector_len: 8,
             image: Some((64, 64)),
+            planes: Default::default(),
         };
         let d = flops_per_frame(&NetworkConfig::default(), spec, 4).unwrap();
         // Stem 4×4/4: 16·16·16·3·16 MAC = 196 608; stage conv 3×3/2 to 8×8: 8·8·32·16·9 = 294 912;
@@ -462,6 +463,7 @@ mod tests {
         let tiny = ObsSpec {
             vector_len: 8,
             image: Some((3, 3)),
+            planes: Default::default(),
         };
         let e = flops_per_frame(&NetworkConfig::default(), tiny, 4)
             .unwrap_err()
@@ -542,6 +544,7 @@ mod tests {
         let spec = ObsSpec {
             vector_len: 3,
             image: Some((16, 16)),
+            planes: Default::default(),
         };
         let net = ActorCritic::new(&NetworkConfig::default(), spec, 2, &mut rng, &dev).unwrap();
         let img = images_to_tensor(&vec![128u8; 5 * 16 * 16 * 3], 5, (16, 16), &dev);

@@ -139,6 +139,7 @@ fn fixed_seed_update_reproduces_golden_metrics_and_parameters() {
     let spec = ObsSpec {
         vector_len: 3,
         image: Some((8, 8)),
+        planes: Default::default(),
     };
     let mut agent = Agent::new(&tiny_network(), &tiny_ppo(), spec, 2, 11).unwrap();
     let rollout = rollout(&mut agent, spec);

@@ -250,6 +250,7 @@ mod tests {
         ObsSpec {
             vector_len: 2,
             image: Some((1, 1)),
+            planes: Default::default(),
         }
     }
 

@@ -135,6 +135,7 @@ mod tests {
         let spec = ObsSpec {
             vector_len: 3,
             image: Some((16, 16)),
+            planes: Default::default(),
         };
         let (b, ad) = (13, 2); // 13 does not split evenly: shards of 4/4/5 or 6/7.
         let mut rng = rand::rngs::StdRng::seed_from_u64(3);

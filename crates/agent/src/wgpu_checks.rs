@@ -21,6 +21,7 @@ use ficl_core::env::ObsSpec;
 const SPEC: ObsSpec = ObsSpec {
     vector_len: 8,
     image: Some((16, 16)),
+    planes: ficl_core::env::ImagePlanes::RGB,
 };
 const ACTIONS: usize = 5;
 const N: usize = 6;

@@ -8,6 +8,7 @@ fn spec() -> ObsSpec {
     ObsSpec {
         vector_len: 3,
         image: Some((16, 16)),
+        planes: Default::default(),
     }
 }
 

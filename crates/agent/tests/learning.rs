@@ -31,11 +31,13 @@ impl PointMass {
             ObsSpec {
                 vector_len: 0,
                 image: Some((IMG, IMG)),
+                planes: Default::default(),
             }
         } else {
             ObsSpec {
                 vector_len: 4,
                 image: None,
+                planes: Default::default(),
             }
         }
     }

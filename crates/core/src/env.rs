@@ -3,7 +3,8 @@
 //! An environment here is a task-parameterised MDP: `reset` starts an episode of a given
 //! [`TaskId`] with randomness drawn from a caller-supplied RNG, `step` advances it by one action.
 //! Neither allocates: the caller owns the observation buffers (a vector of `f32` and, when the
-//! [`ObsSpec`] says so, an RGB `u8` image), so a vectorised runner can hand out slices of one flat
+//! [`ObsSpec`] says so, a camera image: RGB `u8`, optionally followed by depth and segmentation
+//! planes), so a vectorised runner can hand out slices of one flat
 //! batch. `terminated` (the MDP reached a terminal state) is kept apart from `truncated` (the
 //! time limit cut the episode), because bootstrapping differs. This file knows no drone, no image
 //! content and no tensor library; running many environments at once is [`crate::vec_env`]'s job.
@@ -12,20 +13,69 @@ use rand::RngCore;
 
 use crate::task::TaskId;
 
-/// Shape of one observation: a vector of `vector_len` `f32`s and optionally an RGB image.
+/// Shape of one observation: a vector of `vector_len` `f32`s and optionally a camera image.
+///
+/// The image is one byte buffer of `image_len()` bytes: the RGB frame (`height · width · 3`
+/// `u8`, row-major), then, when [`ImagePlanes`] says so, a depth plane (`height · width` `f32`,
+/// little-endian, metres) and a segmentation plane (`height · width` `u8` classes), in that
+/// order. RGB alone (the default) is the buffer it always was.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ObsSpec {
     /// Number of `f32` values in the observation vector.
     pub vector_len: usize,
-    /// Image `(height, width)`; the image is RGB `u8`, row-major, `height * width * 3` bytes.
-    /// `None`: the environment produces no image and expects an empty image buffer.
+    /// Image `(height, width)`. `None`: the environment produces no image and expects an
+    /// empty image buffer.
     pub image: Option<(usize, usize)>,
+    /// The planes the image carries after RGB (none without an image).
+    pub planes: ImagePlanes,
+}
+
+/// Camera planes an image carries after its RGB frame (see [`ObsSpec`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ImagePlanes {
+    /// Metres along each pixel's ray to its first hit (`f32`).
+    pub depth: bool,
+    /// A class per pixel (`u8`).
+    pub segmentation: bool,
+}
+
+impl ImagePlanes {
+    /// RGB alone.
+    pub const RGB: Self = Self {
+        depth: false,
+        segmentation: false,
+    };
+
+    /// Bytes per pixel of the image buffer: 3 of RGB, 4 of depth, 1 of segmentation.
+    pub fn bytes_per_pixel(&self) -> usize {
+        3 + 4 * self.depth as usize + self.segmentation as usize
+    }
 }
 
 impl ObsSpec {
-    /// Bytes in one image (`h * w * 3`), 0 when there is no image.
+    /// Bytes in one image (`h · w · bytes_per_pixel`), 0 when there is no image.
     pub fn image_len(&self) -> usize {
+        self.image
+            .map_or(0, |(h, w)| h * w * self.planes.bytes_per_pixel())
+    }
+
+    /// Bytes of the RGB frame at the start of the image (`h · w · 3`), 0 without an image.
+    pub fn rgb_len(&self) -> usize {
         self.image.map_or(0, |(h, w)| h * w * 3)
+    }
+
+    /// Where the depth plane lies in the image buffer, when there is one.
+    pub fn depth_bytes(&self) -> Option<std::ops::Range<usize>> {
+        let (h, w) = self.image?;
+        let start = self.rgb_len();
+        self.planes.depth.then(|| start..start + 4 * h * w)
+    }
+
+    /// Where the segmentation plane lies in the image buffer, when there is one.
+    pub fn segmentation_bytes(&self) -> Option<std::ops::Range<usize>> {
+        let (h, w) = self.image?;
+        let start = self.rgb_len() + 4 * h * w * self.planes.depth as usize;
+        self.planes.segmentation.then(|| start..start + h * w)
     }
 }
 
@@ -148,17 +198,31 @@ mod tests {
     use super::*;
 
     #[test]
-    fn image_len_is_h_w_3() {
-        let spec = ObsSpec {
+    fn image_len_is_h_w_3_plus_the_planes_and_they_follow_rgb_in_order() {
+        let mut spec = ObsSpec {
             vector_len: 8,
             image: Some((4, 5)),
+            planes: Default::default(),
         };
-        assert_eq!(spec.image_len(), 60);
+        assert_eq!((spec.image_len(), spec.rgb_len()), (60, 60));
+        assert_eq!(
+            (spec.depth_bytes(), spec.segmentation_bytes()),
+            (None, None)
+        );
+        spec.planes.depth = true;
+        assert_eq!(spec.image_len(), 60 + 80);
+        assert_eq!(spec.depth_bytes(), Some(60..140));
+        spec.planes.segmentation = true;
+        assert_eq!(spec.image_len(), 60 + 80 + 20);
+        assert_eq!(spec.segmentation_bytes(), Some(140..160));
+        spec.planes.depth = false;
+        assert_eq!(spec.segmentation_bytes(), Some(60..80));
         let spec = ObsSpec {
             vector_len: 8,
             image: None,
+            planes: Default::default(),
         };
-        assert_eq!(spec.image_len(), 0);
+        assert_eq!((spec.image_len(), spec.depth_bytes()), (0, None));
     }
 
     #[test]

@@ -1087,6 +1087,7 @@ mod tests {
             ObsSpec {
                 vector_len: 2,
                 image: self.image.then_some((2, 1)),
+                planes: Default::default(),
             }
         }
         fn action_len(&self) -> usize {

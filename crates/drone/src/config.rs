@@ -6,6 +6,7 @@
 //! choices the thesis leaves open). [`DroneConfig::validate`] checks ranges and names the field by
 //! its table path. This file holds data only; the physics lives in `dynamics`.
 
+use ficl_core::env::ImagePlanes;
 use serde::{Deserialize, Serialize};
 
 /// All parameters of the drone scenario.
@@ -25,6 +26,30 @@ pub struct DroneConfig {
     /// add levels; tasks refer to them by index. A `[[difficulties]]` list replaces the default.
     pub difficulties: Vec<DifficultyLevel>,
     pub image: ImageConfig,
+    /// What the camera writes per pixel (default `["rgb"]`; ours): RGB always, depth and
+    /// segmentation planes after it when named (see `ficl_core::env::ObsSpec` for the layout,
+    /// [`crate::SEGMENTATION_CLASSES`] for the classes). The policy network reads RGB only.
+    #[serde(skip_serializing_if = "is_rgb_only")]
+    pub observations: Vec<Observation>,
+}
+
+/// One output of the drone's camera (`drone.observations`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Observation {
+    /// Colour, `u8` × 3 per pixel.
+    Rgb,
+    /// Metres along the pixel's ray to its first hit, `f32` (`ficl_render::DEPTH_FAR` where the
+    /// ray meets nothing within the level's draw distance).
+    Depth,
+    /// The class of what the pixel's ray hit first, `u8` (`crate::SEGMENTATION_CLASSES`).
+    Segmentation,
+}
+
+/// Resolved configs leave the default camera output out, so those written before it existed
+/// stay as they were.
+fn is_rgb_only(o: &[Observation]) -> bool {
+    o == [Observation::Rgb]
 }
 
 /// Rigid-body constants and integration step (thesis table 4.1, eq. 4.3–4.11).
@@ -106,6 +131,7 @@ impl Default for DroneConfig {
             episode: EpisodeConfig::default(),
             difficulties: default_difficulties(),
             image: ImageConfig::default(),
+            observations: vec![Observation::Rgb],
         }
     }
 }
@@ -173,8 +199,31 @@ pub fn default_difficulties() -> Vec<DifficultyLevel> {
 pub struct ConfigError(pub String);
 
 impl DroneConfig {
+    /// The camera planes `observations` asks for after RGB.
+    pub fn planes(&self) -> ImagePlanes {
+        ImagePlanes {
+            depth: self.observations.contains(&Observation::Depth),
+            segmentation: self.observations.contains(&Observation::Segmentation),
+        }
+    }
+
     /// Check every field's range. Field paths are relative to the `[drone]` table.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if !self.observations.contains(&Observation::Rgb) {
+            return Err(ConfigError(format!(
+                "drone.observations must include \"rgb\" (the image always starts with it; \
+                 allowed: \"rgb\", \"depth\", \"segmentation\"), got {:?}",
+                self.observations
+            )));
+        }
+        for (i, o) in self.observations.iter().enumerate() {
+            if self.observations[..i].contains(o) {
+                return Err(ConfigError(format!(
+                    "drone.observations names {o:?} twice (got {:?})",
+                    self.observations
+                )));
+            }
+        }
         if self.decision_interval == 0 {
             return Err(ConfigError(
                 "drone.decision_interval must be ≥ 1 physics step per decision (got 0)".into(),

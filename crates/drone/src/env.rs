@@ -15,7 +15,7 @@
 //! all in decisions; [`DroneEnv::elapsed`] and [`DroneEnv::physics_time_limit`] are in physics
 //! steps.
 
-use ficl_core::env::{check_action, Env, EnvError, ObsSpec, Step};
+use ficl_core::env::{check_action, Env, EnvError, ImagePlanes, ObsSpec, Step};
 use ficl_core::{Task, TaskId};
 use rand::RngCore;
 
@@ -246,6 +246,10 @@ impl Env for DroneEnv {
         ObsSpec {
             vector_len: OBS_LEN,
             image: self.camera.as_ref().map(|c| c.size()),
+            planes: self
+                .camera
+                .as_ref()
+                .map_or(ImagePlanes::RGB, |c| c.planes()),
         }
     }
 

@@ -7,8 +7,8 @@
 //! "LF2", "HF"]`, or `["HF"]` for an HF-only curriculum). The image size comes from the caller
 //! (the drone config's `[drone.image]`), so there is one source of truth for it.
 
-use ficl_core::env::EnvError;
-use ficl_render::{FidelityProfile, Pinhole, Renderer, Scene};
+use ficl_core::env::{EnvError, ImagePlanes};
+use ficl_render::{FidelityProfile, Pinhole, Planes, Renderer, Scene};
 use serde::{Deserialize, Serialize};
 
 use crate::camera::Camera;
@@ -183,8 +183,12 @@ pub struct ForestCamera {
     fidelity: usize,
     /// Whether episodes' scenes hold the worker (default: drawn).
     worker: Worker,
+    /// What the image carries after RGB (default nothing).
+    planes: ImagePlanes,
     scene: Scene,
     renderer: Renderer,
+    /// The depth plane as `f32`s, before it is written into the image bytes.
+    depth: Vec<f32>,
 }
 
 impl ForestCamera {
@@ -214,9 +218,18 @@ impl ForestCamera {
             profiles,
             fidelity: 0,
             worker: Worker::Drawn,
+            planes: ImagePlanes::RGB,
             scene,
             renderer: Renderer::new(),
+            depth: Vec::new(),
         })
+    }
+
+    /// This camera, writing `planes` after RGB: depth as the renderer measures it, segmentation
+    /// as the scene's classes ([`crate::scene::SEGMENTATION_CLASSES`]).
+    pub fn with_planes(mut self, planes: ImagePlanes) -> Self {
+        self.planes = planes;
+        self
     }
 
     /// This camera, drawing the worker or not from the next reset on (the held-out
@@ -252,6 +265,10 @@ impl ForestCamera {
 impl Camera for ForestCamera {
     fn size(&self) -> (usize, usize) {
         (self.height, self.width)
+    }
+
+    fn planes(&self) -> ImagePlanes {
+        self.planes
     }
 
     /// Rebuilds the forest for `episode_seed` around `goal`. A fidelity index beyond the names
@@ -293,8 +310,26 @@ impl Camera for ForestCamera {
             fov_x_deg: self.fov_deg,
         };
         let profile = self.profiles[self.fidelity];
+        let (h, w) = (self.height, self.width);
+        if self.planes == ImagePlanes::RGB {
+            self.renderer
+                .render(&self.scene, &view, &profile, h, w, out);
+            return;
+        }
+        let n = h * w;
+        let (rgb, rest) = out.split_at_mut(n * 3);
+        let (depth_bytes, labels) = rest.split_at_mut(4 * n * self.planes.depth as usize);
+        self.depth
+            .resize(if self.planes.depth { n } else { 0 }, 0.0);
+        let planes = Planes {
+            depth: self.planes.depth.then_some(&mut self.depth[..]),
+            labels: self.planes.segmentation.then_some(labels),
+        };
         self.renderer
-            .render(&self.scene, &view, &profile, self.height, self.width, out);
+            .render_planes(&self.scene, &view, &profile, h, w, rgb, planes);
+        for (bytes, d) in depth_bytes.chunks_exact_mut(4).zip(&self.depth) {
+            bytes.copy_from_slice(&d.to_le_bytes());
+        }
     }
 }
 

@@ -39,11 +39,11 @@ pub mod scene;
 pub mod vest;
 
 pub use camera::{BlackCamera, Camera, CameraFactory};
-pub use config::{ConfigError, DifficultyLevel, DroneConfig};
+pub use config::{ConfigError, DifficultyLevel, DroneConfig, Observation};
 pub use dynamics::{DroneState, Dynamics};
 pub use env::{DroneEnv, ACTION_LEN, OBS_LEN};
 pub use episode::{time_limit, EpisodeParams};
 pub use forest_camera::{blank_sky_rgb, ForestCamera, RenderConfig};
 pub use levels::FidelityLevels;
 pub use scenario::Scenario;
-pub use scene::{build_forest, build_forest_with, ForestConfig, Worker};
+pub use scene::{build_forest, build_forest_with, ForestConfig, Worker, SEGMENTATION_CLASSES};

@@ -54,7 +54,8 @@ impl Scenario {
         drone.validate()?;
         let tasks = drone_tasks(curriculum, drone)?;
         let (h, w) = (drone.image.height, drone.image.width);
-        let camera = ForestCamera::new(render, h, w, curriculum.fidelities())?;
+        let camera =
+            ForestCamera::new(render, h, w, curriculum.fidelities())?.with_planes(drone.planes());
         Ok(Self {
             drone: drone.clone(),
             tasks,
@@ -84,7 +85,9 @@ impl Scenario {
         (0..n)
             .map(|_| {
                 let camera: Box<dyn Camera> = if self.blank {
-                    Box::new(BlackCamera::solid(h, w, blank_sky_rgb()))
+                    Box::new(
+                        BlackCamera::solid(h, w, blank_sky_rgb()).with_planes(self.drone.planes()),
+                    )
                 } else {
                     Box::new(self.camera.clone())
                 };
@@ -135,6 +138,7 @@ pub fn obs_spec(drone: &DroneConfig) -> ObsSpec {
     ObsSpec {
         vector_len: OBS_LEN,
         image: Some((drone.image.height, drone.image.width)),
+        planes: drone.planes(),
     }
 }
 
@@ -261,5 +265,71 @@ mod tests {
         assert_eq!(v, vb);
         assert!(imb.chunks_exact(3).all(|px| px == blank_sky_rgb()));
         assert_ne!(im, imb);
+    }
+
+    #[test]
+    fn observations_add_depth_and_segmentation_planes_after_rgb_and_blanking_empties_them() {
+        use crate::config::Observation;
+        use crate::scene::class;
+        let mut drone = small();
+        drone.observations = vec![
+            Observation::Rgb,
+            Observation::Depth,
+            Observation::Segmentation,
+        ];
+        let curriculum = full_curriculum(&drone, &RenderConfig::default()).unwrap();
+        let scenario = Scenario::new(&drone, &RenderConfig::default(), &curriculum).unwrap();
+        let spec = scenario.obs_spec();
+        assert_eq!(spec.image_len(), 8 * 12 * 8);
+        let mut env = scenario.envs(1).unwrap().remove(0);
+        let mut blind = scenario.clone().blanked().envs(1).unwrap().remove(0);
+        assert_eq!((env.obs_spec(), blind.obs_spec()), (spec, spec));
+        let mut v = [0.0f32; OBS_LEN];
+        let (mut im, mut imb) = (vec![0u8; spec.image_len()], vec![0u8; spec.image_len()]);
+        let task = curriculum.tasks().last().unwrap().id;
+        let rng = || rand::rngs::StdRng::seed_from_u64(4);
+        env.reset(task, &mut rng(), &mut v, &mut im).unwrap();
+        blind.reset(task, &mut rng(), &mut v, &mut imb).unwrap();
+        let depth: Vec<f32> = im[spec.depth_bytes().unwrap()]
+            .chunks(4)
+            .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+            .collect();
+        let labels = &im[spec.segmentation_bytes().unwrap()];
+        // The drone hovers 1.5 m above the ground looking level: sky above, ground below.
+        assert!(labels.contains(&class::SKY) && labels.contains(&class::GROUND));
+        for (&d, &l) in depth.iter().zip(labels) {
+            assert_eq!(
+                d == ficl_render::DEPTH_FAR,
+                l == class::SKY,
+                "depth {d}, class {l}"
+            );
+            assert!(d > 0.0);
+        }
+        assert!(imb[spec.segmentation_bytes().unwrap()]
+            .iter()
+            .all(|&l| l == class::SKY));
+        // The RGB frame is the one an RGB-only scenario draws.
+        let rgb_only = Scenario::new(&small(), &RenderConfig::default(), &curriculum).unwrap();
+        let mut plain = rgb_only.envs(1).unwrap().remove(0);
+        let mut rgb = vec![0u8; 8 * 12 * 3];
+        plain.reset(task, &mut rng(), &mut v, &mut rgb).unwrap();
+        assert_eq!(rgb[..], im[..8 * 12 * 3]);
+    }
+
+    #[test]
+    fn observations_must_include_rgb_once_and_name_the_allowed_values() {
+        use crate::config::Observation;
+        let mut drone = small();
+        drone.observations = vec![Observation::Depth];
+        let e = drone.validate().unwrap_err().0;
+        assert!(e.contains("drone.observations must include \"rgb\""), "{e}");
+        assert!(e.contains("\"segmentation\""), "{e}");
+        drone.observations = vec![Observation::Rgb, Observation::Depth, Observation::Depth];
+        let e = drone.validate().unwrap_err().0;
+        assert!(e.contains("names Depth twice"), "{e}");
+        let e = toml::from_str::<DroneConfig>("observations = [\"rgb\", \"normals\"]")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("normals") && e.contains("segmentation"), "{e}");
     }
 }

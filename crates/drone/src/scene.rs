@@ -16,6 +16,36 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::ConfigError;
 
+/// The forest's segmentation classes: the label each primitive carries, written per pixel in
+/// the `segmentation` plane (`drone.observations`). Sky and ground are the renderer's own.
+pub mod class {
+    /// Nothing within the level's draw distance (sky, or the ground beyond it as haze).
+    pub const SKY: u8 = ficl_render::SKY_LABEL;
+    /// The ground plane.
+    pub const GROUND: u8 = ficl_render::GROUND_LABEL;
+    /// A tree's trunk.
+    pub const TRUNK: u8 = 2;
+    /// A tree's crown (every tier and lobe).
+    pub const CANOPY: u8 = 3;
+    /// The crisis worker: trousers, vest, sleeves and head.
+    pub const WORKER: u8 = 4;
+    /// The worker's signal panel on the ground.
+    pub const SIGNAL_PANEL: u8 = 5;
+    /// Bushes, rocks and saplings.
+    pub const UNDERGROWTH: u8 = 6;
+}
+
+/// Every segmentation class as `(id, name)`, ids `0..7` in order (the table Python exports).
+pub const SEGMENTATION_CLASSES: [(u8, &str); 7] = [
+    (class::SKY, "sky"),
+    (class::GROUND, "ground"),
+    (class::TRUNK, "trunk"),
+    (class::CANOPY, "canopy"),
+    (class::WORKER, "worker"),
+    (class::SIGNAL_PANEL, "signal_panel"),
+    (class::UNDERGROWTH, "undergrowth"),
+];
+
 /// How the forest is laid out. Embedded as `[render.forest]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -254,7 +284,7 @@ pub fn build_forest_with(
 /// The worker: trousers, a red vest with a white patch carrying a red cross on front and back,
 /// sleeves, a head; 1.8 m tall, facing −x (towards the start).
 fn push_worker(scene: &mut Scene, x: f32, y: f32, g: f32) {
-    let all = |shape, material| Primitive::always(shape, material);
+    let all = |shape, material| Primitive::always(shape, material).labelled(class::WORKER);
     let trousers = Material::plain([0.16, 0.18, 0.30]);
     scene.push(all(
         Shape::Box {
@@ -306,17 +336,20 @@ fn push_signal_panel(scene: &mut Scene, x: f32, y: f32, g: f32, side: f32) {
         return;
     }
     let h = side / 2.0;
-    scene.push(Primitive::always(
-        Shape::Box {
-            min: [x - h, y - h, g],
-            max: [x + h, y + h, g + 0.02],
-        },
-        Material {
-            color: VEST_RED,
-            pattern: Pattern::Plain,
-            glow: 1.0,
-        },
-    ));
+    scene.push(
+        Primitive::always(
+            Shape::Box {
+                min: [x - h, y - h, g],
+                max: [x + h, y + h, g + 0.02],
+            },
+            Material {
+                color: VEST_RED,
+                pattern: Pattern::Plain,
+                glow: 1.0,
+            },
+        )
+        .labelled(class::SIGNAL_PANEL),
+    );
 }
 
 /// A conifer (trunk + cone; two tiers at detail 2) or a broadleaf tree (trunk + sphere crown; a
@@ -337,14 +370,17 @@ fn push_tree(scene: &mut Scene, rng: &mut SplitMix, x: f32, y: f32, g: f32) {
         let radius = rng.range(1.8, 2.8);
         let crown_base = g + rng.range(2.2, 3.2);
         let trunk_r = rng.range(0.22, 0.34);
-        scene.push(Primitive::always(
-            Shape::Cylinder {
-                base: [x, y, g],
-                radius: trunk_r,
-                height: crown_base - g + 0.5,
-            },
-            bark,
-        ));
+        scene.push(
+            Primitive::always(
+                Shape::Cylinder {
+                    base: [x, y, g],
+                    radius: trunk_r,
+                    height: crown_base - g + 0.5,
+                },
+                bark,
+            )
+            .labelled(class::TRUNK),
+        );
         let crown_h = g + height - crown_base;
         scene.push(Primitive {
             shape: Shape::Cone {
@@ -354,6 +390,7 @@ fn push_tree(scene: &mut Scene, rng: &mut SplitMix, x: f32, y: f32, g: f32) {
             },
             material: foliage,
             detail: low,
+            label: class::CANOPY,
         });
         // Two overlapping tiers: a wide lower one and a narrower upper one.
         scene.push(Primitive {
@@ -364,6 +401,7 @@ fn push_tree(scene: &mut Scene, rng: &mut SplitMix, x: f32, y: f32, g: f32) {
             },
             material: foliage,
             detail: high,
+            label: class::CANOPY,
         });
         let upper = Material::plain(jitter(rng, foliage.color, 0.1));
         scene.push(Primitive {
@@ -374,26 +412,33 @@ fn push_tree(scene: &mut Scene, rng: &mut SplitMix, x: f32, y: f32, g: f32) {
             },
             material: upper,
             detail: high,
+            label: class::CANOPY,
         });
     } else {
         let radius = rng.range(2.0, 3.0);
         let centre = g + rng.range(4.5, 6.5);
         let trunk_r = rng.range(0.2, 0.3);
-        scene.push(Primitive::always(
-            Shape::Cylinder {
-                base: [x, y, g],
-                radius: trunk_r,
-                height: centre - g,
-            },
-            bark,
-        ));
-        scene.push(Primitive::always(
-            Shape::Sphere {
-                center: [x, y, centre],
-                radius,
-            },
-            foliage,
-        ));
+        scene.push(
+            Primitive::always(
+                Shape::Cylinder {
+                    base: [x, y, g],
+                    radius: trunk_r,
+                    height: centre - g,
+                },
+                bark,
+            )
+            .labelled(class::TRUNK),
+        );
+        scene.push(
+            Primitive::always(
+                Shape::Sphere {
+                    center: [x, y, centre],
+                    radius,
+                },
+                foliage,
+            )
+            .labelled(class::CANOPY),
+        );
         let (dx, dy) = (rng.range(-0.8, 0.8), rng.range(-0.8, 0.8));
         scene.push(Primitive {
             shape: Shape::Sphere {
@@ -402,6 +447,7 @@ fn push_tree(scene: &mut Scene, rng: &mut SplitMix, x: f32, y: f32, g: f32) {
             },
             material: Material::plain(jitter(rng, foliage.color, 0.12)),
             detail: high,
+            label: class::CANOPY,
         });
     }
 }
@@ -417,6 +463,7 @@ fn push_undergrowth(scene: &mut Scene, rng: &mut SplitMix, kind: f32, x: f32, y:
             },
             material: Material::plain(jitter(rng, [0.20, 0.38, 0.13], 0.2)),
             detail: (1, u8::MAX),
+            label: class::UNDERGROWTH,
         });
     } else if kind < 0.8 {
         let (hx, hy, hz) = (
@@ -431,6 +478,7 @@ fn push_undergrowth(scene: &mut Scene, rng: &mut SplitMix, kind: f32, x: f32, y:
             },
             material: Material::plain(jitter(rng, [0.50, 0.49, 0.46], 0.15)),
             detail: (1, u8::MAX),
+            label: class::UNDERGROWTH,
         });
     } else {
         let h = rng.range(2.0, 3.5);
@@ -442,6 +490,7 @@ fn push_undergrowth(scene: &mut Scene, rng: &mut SplitMix, kind: f32, x: f32, y:
             },
             material: Material::plain([0.36, 0.25, 0.15]),
             detail: (2, u8::MAX),
+            label: class::UNDERGROWTH,
         });
         scene.push(Primitive {
             shape: Shape::Cone {
@@ -451,6 +500,7 @@ fn push_undergrowth(scene: &mut Scene, rng: &mut SplitMix, kind: f32, x: f32, y:
             },
             material: Material::plain(jitter(rng, [0.14, 0.36, 0.15], 0.2)),
             detail: (2, u8::MAX),
+            label: class::UNDERGROWTH,
         });
     }
 }
@@ -506,6 +556,43 @@ mod tests {
             "1.8 m tall on the ground"
         );
         assert_eq!(s.environment.ground_z, -1.5);
+    }
+
+    #[test]
+    fn every_primitive_carries_a_class_of_the_table_and_the_worker_class_goes_with_the_worker() {
+        let ids: Vec<u8> = SEGMENTATION_CLASSES.iter().map(|&(id, _)| id).collect();
+        assert_eq!(ids, (0..7).collect::<Vec<u8>>());
+        let config = ForestConfig {
+            signal_panel: 5.0,
+            ..ForestConfig::default()
+        };
+        let mut s = Scene::default();
+        build_forest(&mut s, &config, 4, [45.0, 0.0, 0.0]);
+        let count = |c: u8| s.primitives().iter().filter(|p| p.label == c).count();
+        assert!(s.primitives().iter().all(|p| ids.contains(&p.label)));
+        for c in [
+            class::TRUNK,
+            class::CANOPY,
+            class::WORKER,
+            class::SIGNAL_PANEL,
+            class::UNDERGROWTH,
+        ] {
+            assert!(count(c) > 0, "class {c}");
+        }
+        // The vest's red is the worker's or the panel's.
+        for p in s
+            .primitives()
+            .iter()
+            .filter(|p| p.material.color == VEST_RED)
+        {
+            assert!(p.label == class::WORKER || p.label == class::SIGNAL_PANEL);
+        }
+        let mut removed = Scene::default();
+        build_forest_with(&mut removed, &config, 4, [45.0, 0.0, 0.0], Worker::Removed);
+        assert!(removed
+            .primitives()
+            .iter()
+            .all(|p| p.label != class::WORKER && p.label != class::SIGNAL_PANEL));
     }
 
     #[test]

@@ -130,4 +130,81 @@ mod tests {
         );
         assert!(panel_pixels["LF2"] < panel_pixels["HF"], "{panel_pixels:?}");
     }
+
+    /// The segmentation plane agrees with the oracle's colour test: every vest-coloured pixel
+    /// lies in the worker or signal-panel class (at LF2, whose RGB is bilinearly resized while
+    /// the classes are not, within one pixel of it), from the ground and from 40 m up; with
+    /// the worker removed no pixel of either class remains, and the RGB bytes are those of a
+    /// camera without planes.
+    #[test]
+    fn vest_pixels_lie_in_the_worker_or_panel_class_and_a_removed_worker_leaves_no_class() {
+        use crate::scene::class;
+        use ficl_core::env::ImagePlanes;
+        let planes = ImagePlanes {
+            depth: true,
+            segmentation: true,
+        };
+        let n = 48;
+        let (rgb_len, seg) = (n * n * 3, n * n * 7..n * n * 8);
+        let mut checked = 0;
+        for ground_z in [-1.5f32, -40.0] {
+            let mut config = RenderConfig::default();
+            config.forest.ground_z = ground_z;
+            config.forest.signal_panel = 5.0;
+            let names = config.level_names();
+            let plain = ForestCamera::new(&config, n, n, &names).unwrap();
+            let mut rgb_only = plain.clone();
+            let mut seen = plain.clone().with_planes(planes);
+            let mut empty = seen.clone().with_worker(Worker::Removed);
+            let (mut a, mut b) = (vec![0u8; rgb_len], vec![0u8; n * n * 8]);
+            for seed in 0..4u64 {
+                let goal = [40.0 + seed as f32 * 5.0, -6.0 + 4.0 * seed as f32, 0.0];
+                for (fidelity, name) in names.iter().enumerate() {
+                    for c in [&mut rgb_only, &mut seen, &mut empty] {
+                        c.reset(seed, goal, fidelity).unwrap();
+                    }
+                    let (pos, pitch) = if ground_z > -2.0 {
+                        ([goal[0] - 12.0, goal[1], 0.0], 0.0)
+                    } else {
+                        ([0.0, 0.0, 0.0], -1.0f32.atan())
+                    };
+                    let yaw = goal[1].atan2(goal[0] - pos[0]);
+                    rgb_only.render(pos, pitch, yaw, &mut a);
+                    seen.render(pos, pitch, yaw, &mut b);
+                    assert_eq!(a[..], b[..rgb_len], "seed {seed} fidelity {fidelity}");
+                    let labels = &b[seg.clone()];
+                    let is_target = |l: u8| l == class::WORKER || l == class::SIGNAL_PANEL;
+                    let reach = if name == "LF2" { 1 } else { 0 };
+                    for (k, px) in b[..rgb_len].chunks(3).enumerate() {
+                        if !is_vest_pixel(px) {
+                            continue;
+                        }
+                        let (i, j) = ((k / n) as i64, (k % n) as i64);
+                        let near = (-reach..=reach)
+                            .flat_map(|di| (-reach..=reach).map(move |dj| (di, dj)));
+                        let inside = near
+                            .filter_map(|(di, dj)| {
+                                let (y, x) = (i + di, j + dj);
+                                (0..n as i64).contains(&y).then_some(())?;
+                                (0..n as i64).contains(&x).then_some(())?;
+                                Some(labels[y as usize * n + x as usize])
+                            })
+                            .any(is_target);
+                        assert!(
+                            inside,
+                            "seed {seed} fidelity {fidelity} pixel {k}: vest colour, class {}",
+                            labels[k]
+                        );
+                        checked += 1;
+                    }
+                    empty.render(pos, pitch, yaw, &mut b);
+                    assert!(
+                        !b[seg.clone()].iter().any(|&l| is_target(l)),
+                        "seed {seed} fidelity {fidelity}: a worker class without the worker"
+                    );
+                }
+            }
+        }
+        assert!(checked > 50, "only {checked} vest pixels checked");
+    }
 }

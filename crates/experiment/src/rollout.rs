@@ -485,6 +485,7 @@ mod tests {
             ficl_core::env::ObsSpec {
                 vector_len: 1,
                 image: Some((1, 1)),
+                planes: Default::default(),
             }
         }
         fn action_len(&self) -> usize {

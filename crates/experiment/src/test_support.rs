@@ -46,6 +46,7 @@ impl Env for LineEnv {
         ObsSpec {
             vector_len: 1,
             image: None,
+            planes: Default::default(),
         }
     }
     fn action_len(&self) -> usize {

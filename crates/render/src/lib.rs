@@ -2,8 +2,10 @@
 //!
 //! It draws a [`Scene`] (sky, ground plane, sun and primitives — spheres, vertical cylinders and
 //! cones, boxes) seen by a [`Pinhole`] camera at a [`FidelityProfile`] into a caller-owned RGB u8
-//! buffer. It knows nothing about drones or what the scene means, does no IO, and is pure: the
-//! same scene, camera and profile give byte-identical images.
+//! buffer — and, on request ([`Renderer::render_planes`]), a depth plane and a plane of the
+//! labels the caller gave its primitives (a segmentation), from the same rays. It knows nothing
+//! about drones or what the scene means, does no IO, and is pure: the same scene, camera and
+//! profile give byte-identical images.
 //!
 //! ```
 //! use ficl_render::{Environment, FidelityProfile, Material, Pinhole, Primitive, Renderer, Scene, Shape};
@@ -54,7 +56,7 @@ mod test_scenes;
 mod view;
 
 pub use pinhole::Pinhole;
-pub use primitive::{Material, Pattern, Primitive, Shape};
+pub use primitive::{Material, Pattern, Primitive, Shape, UNLABELLED};
 pub use profile::{FidelityProfile, ProfileError, Shading, Upsample};
-pub use render::Renderer;
+pub use render::{Planes, Renderer, DEPTH_FAR, GROUND_LABEL, SKY_LABEL};
 pub use scene::{Environment, Scene};

@@ -71,6 +71,10 @@ impl Material {
     }
 }
 
+/// The label of a primitive nobody labelled ([`Primitive::always`]'s default): distinct from
+/// the renderer's own [`SKY_LABEL`](crate::SKY_LABEL) and [`GROUND_LABEL`](crate::GROUND_LABEL).
+pub const UNLABELLED: u8 = u8::MAX;
+
 /// One drawable object. It is drawn by profiles whose `max_detail` lies in `detail.0..=detail.1`,
 /// so a scene can hold a crude stand-in for low fidelity and a richer replacement for high.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,16 +83,32 @@ pub struct Primitive {
     pub material: Material,
     /// Inclusive range of profile detail levels that draw this primitive.
     pub detail: (u8, u8),
+    /// What the caller says this primitive is, written per pixel by
+    /// [`Renderer::render_planes`](crate::Renderer::render_planes) (a segmentation class); it
+    /// changes nothing in the RGB image. Default [`UNLABELLED`].
+    #[serde(default = "unlabelled")]
+    pub label: u8,
+}
+
+fn unlabelled() -> u8 {
+    UNLABELLED
 }
 
 impl Primitive {
-    /// A primitive drawn at every detail level.
+    /// A primitive drawn at every detail level, [`UNLABELLED`].
     pub const fn always(shape: Shape, material: Material) -> Self {
         Self {
             shape,
             material,
             detail: (0, u8::MAX),
+            label: UNLABELLED,
         }
+    }
+
+    /// This primitive with segmentation label `label`.
+    pub const fn labelled(mut self, label: u8) -> Self {
+        self.label = label;
+        self
     }
 
     /// Axis-aligned bounds `(min, max)`.

@@ -25,6 +25,33 @@ const DIFFUSE: f32 = 0.62;
 /// Offset along the normal where shadow rays start.
 const SHADOW_BIAS: f32 = 0.02;
 
+/// The label [`Renderer::render_planes`] writes where a primary ray meets nothing within the
+/// draw distance: the sky, or the ground beyond it drawn as horizon haze.
+pub const SKY_LABEL: u8 = 0;
+/// The label of a primary ray that meets the ground plane within the draw distance.
+pub const GROUND_LABEL: u8 = 1;
+/// The depth of a ray that meets nothing within the draw distance, metres; hits further than
+/// this (only with a draw distance beyond it) are written as this value too.
+pub const DEPTH_FAR: f32 = 1000.0;
+
+/// Per-pixel planes written beside the RGB image by [`Renderer::render_planes`], each
+/// `height × width`, row-major, from the same primary rays as the colours.
+///
+/// At a level with a reduced internal resolution both are computed at that resolution and
+/// resized to the output by nearest neighbour (whatever the RGB filter: a depth or a label is
+/// never blended); with supersampling, a pixel takes the nearest of its sub-rays' hits. They
+/// describe the scene *as the level draws it*: primitives outside its detail range and
+/// anything beyond its draw distance are not there.
+#[derive(Debug, Default)]
+pub struct Planes<'a> {
+    /// Metres along the ray from the camera to its first hit, in `(0, DEPTH_FAR]`;
+    /// [`DEPTH_FAR`] where it meets nothing within the draw distance. Fog does not change it.
+    pub depth: Option<&'a mut [f32]>,
+    /// What the ray hit first: the primitive's [`label`](crate::Primitive::label),
+    /// [`GROUND_LABEL`] or [`SKY_LABEL`].
+    pub labels: Option<&'a mut [u8]>,
+}
+
 /// Scratch state for rendering frames; cheap to create, reusable across scenes and sizes.
 #[derive(Clone, Debug, Default)]
 pub struct Renderer {
@@ -41,6 +68,8 @@ pub struct Renderer {
     rays: RowRays,
     /// Lazily traced sun visibility of the ground, kept while the scene is unchanged.
     shadows: GroundShadows,
+    /// Depth and label per internal pixel, for [`Renderer::render_planes`].
+    internal_hits: Vec<(f32, u8)>,
 }
 
 impl Renderer {
@@ -62,18 +91,64 @@ impl Renderer {
         width: usize,
         out: &mut [u8],
     ) {
+        self.render_planes(
+            scene,
+            camera,
+            profile,
+            height,
+            width,
+            out,
+            Planes::default(),
+        );
+    }
+
+    /// [`Renderer::render`], also writing the [`Planes`] given (depth, labels); the RGB image is
+    /// the same bytes as `render`'s.
+    ///
+    /// # Panics
+    /// If `out.len() != height * width * 3` or a plane's length is not `height * width`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_planes(
+        &mut self,
+        scene: &Scene,
+        camera: &Pinhole,
+        profile: &FidelityProfile,
+        height: usize,
+        width: usize,
+        out: &mut [u8],
+        mut planes: Planes<'_>,
+    ) {
         assert_eq!(
             out.len(),
             height * width * 3,
             "output buffer must hold height * width * 3 bytes"
         );
+        for (name, len) in [
+            ("depth", planes.depth.as_ref().map(|p| p.len())),
+            ("labels", planes.labels.as_ref().map(|p| p.len())),
+        ] {
+            if let Some(len) = len {
+                assert_eq!(
+                    len,
+                    height * width,
+                    "the {name} plane must hold height * width values"
+                );
+            }
+        }
+        let planes = (planes.depth.is_some() || planes.labels.is_some()).then_some(&mut planes);
         #[cfg(target_arch = "x86_64")]
         if runs_avx2_copy() {
             // SAFETY: the CPU has every feature `render_avx2` is compiled for.
-            unsafe { self.render_avx2(scene, camera, profile, height, width, out) };
+            unsafe { self.render_avx2(scene, camera, profile, height, width, out, planes) };
             return;
         }
-        self.render_frame(scene, camera, profile, height, width, out);
+        match planes {
+            None => self.render_frame::<false>(scene, camera, profile, height, width, out),
+            Some(p) => {
+                self.render_frame::<true>(scene, camera, profile, height, width, out);
+                self.write_planes(profile, height, width, p);
+            }
+        }
     }
 
     /// [`Renderer::render`] compiled for AVX2 and FMA, chosen at run time so that the binary
@@ -83,6 +158,7 @@ impl Renderer {
     /// below).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    #[allow(clippy::too_many_arguments)]
     unsafe fn render_avx2(
         &mut self,
         scene: &Scene,
@@ -91,15 +167,23 @@ impl Renderer {
         height: usize,
         width: usize,
         out: &mut [u8],
+        planes: Option<&mut Planes<'_>>,
     ) {
-        self.render_frame(scene, camera, profile, height, width, out);
+        match planes {
+            None => self.render_frame::<false>(scene, camera, profile, height, width, out),
+            Some(p) => {
+                self.render_frame::<true>(scene, camera, profile, height, width, out);
+                self.write_planes(profile, height, width, p);
+            }
+        }
     }
 
-    /// The frame itself. Everything on its per-pixel path is `#[inline(always)]`, so that each
-    /// caller (the portable `render` and `render_avx2`) gets its own copy compiled for its
-    /// instruction set.
+    /// The frame itself; with `HITS`, each internal pixel's depth and label are also kept in
+    /// `internal_hits` (a separate copy, so that an RGB-only frame does no extra work). Everything
+    /// on its per-pixel path is `#[inline(always)]`, so that each caller (the portable `render`
+    /// and `render_avx2`) gets its own copy compiled for its instruction set.
     #[inline(always)]
-    fn render_frame(
+    fn render_frame<const HITS: bool>(
         &mut self,
         scene: &Scene,
         camera: &Pinhole,
@@ -140,6 +224,10 @@ impl Renderer {
         let full = (ih, iw) == (height, width);
         self.internal.clear();
         self.internal.reserve(ih * iw);
+        self.internal_hits.clear();
+        if HITS {
+            self.internal_hits.reserve(ih * iw);
+        }
         // Image coordinates per column, computed once per frame.
         self.us.clear();
         self.us
@@ -153,19 +241,26 @@ impl Renderer {
                 self.rays.directions(row, basis.right, &self.us);
                 for (j, &u) in self.us.iter().enumerate() {
                     let bin = k.map(|k| bins.bin(u, k));
-                    self.internal.push(shade_with(
+                    let s = shade_with(
                         scene,
                         profile,
                         basis.origin,
                         self.rays.get(j),
                         Some((bins, bin, far, &mut *shadows)),
-                    ));
+                    );
+                    self.internal.push(s.colour);
+                    if HITS {
+                        self.internal_hits.push((s.depth, s.label));
+                    }
                 }
             } else {
                 for j in 0..iw {
-                    self.internal.push(supersampled(
-                        scene, profile, bins, far, shadows, &basis, i, j, ih, iw, ss,
-                    ));
+                    let s =
+                        supersampled(scene, profile, bins, far, shadows, &basis, i, j, ih, iw, ss);
+                    self.internal.push(s.colour);
+                    if HITS {
+                        self.internal_hits.push((s.depth, s.label));
+                    }
                 }
             }
             if full {
@@ -207,6 +302,38 @@ impl Renderer {
             } else {
                 for (px, &(x0, _, _)) in dst.chunks_exact_mut(3).zip(&self.columns) {
                     px.copy_from_slice(&quantize(row0[x0 as usize]));
+                }
+            }
+        }
+    }
+}
+
+impl Renderer {
+    /// Copies the last frame's internal depths and labels into `planes`, resized to
+    /// `height × width` by nearest neighbour (the index map of the RGB image's nearest filter).
+    fn write_planes(
+        &self,
+        profile: &FidelityProfile,
+        height: usize,
+        width: usize,
+        planes: &mut Planes<'_>,
+    ) {
+        let (ih, iw) = profile.internal_size(height, width);
+        let nearest = |o: usize, n_out: usize, n_in: usize| (o * n_in / n_out).min(n_in - 1);
+        for i in 0..height {
+            let row = &self.internal_hits[nearest(i, height, ih) * iw..][..iw];
+            let pixels = (0..width).map(|j| row[nearest(j, width, iw)]);
+            if let Some(depth) = planes.depth.as_deref_mut() {
+                for (d, (t, _)) in depth[i * width..(i + 1) * width]
+                    .iter_mut()
+                    .zip(pixels.clone())
+                {
+                    *d = t;
+                }
+            }
+            if let Some(labels) = planes.labels.as_deref_mut() {
+                for (l, (_, label)) in labels[i * width..(i + 1) * width].iter_mut().zip(pixels) {
+                    *l = label;
                 }
             }
         }
@@ -311,8 +438,9 @@ fn supersampled(
     h: usize,
     w: usize,
     ss: usize,
-) -> [f32; 3] {
+) -> Shaded {
     let mut acc = [0.0f32; 3];
+    let (mut depth, mut label) = (f32::INFINITY, SKY_LABEL);
     let inv = 1.0 / ss as f32;
     for a in 0..ss {
         let v = 1.0 - 2.0 * (i as f32 + (a as f32 + 0.5) * inv) / h as f32;
@@ -326,11 +454,39 @@ fn supersampled(
                 d,
                 Some((bins, None, far, &mut *shadows)),
             );
-            acc = [acc[0] + s[0], acc[1] + s[1], acc[2] + s[2]];
+            let c = s.colour;
+            acc = [acc[0] + c[0], acc[1] + c[1], acc[2] + c[2]];
+            if s.depth < depth {
+                (depth, label) = (s.depth, s.label);
+            }
         }
     }
     let n = inv * inv;
-    [acc[0] * n, acc[1] * n, acc[2] * n]
+    Shaded {
+        colour: [acc[0] * n, acc[1] * n, acc[2] * n],
+        depth,
+        label,
+    }
+}
+
+/// What one primary ray sees: its colour, and the depth and label of [`Planes`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Shaded {
+    colour: [f32; 3],
+    depth: f32,
+    label: u8,
+}
+
+impl Shaded {
+    /// A ray that meets nothing within the draw distance.
+    #[inline(always)]
+    fn sky(colour: [f32; 3]) -> Self {
+        Self {
+            colour,
+            depth: DEPTH_FAR,
+            label: SKY_LABEL,
+        }
+    }
 }
 
 /// Sky colour for a ray direction.
@@ -347,11 +503,11 @@ fn sky(scene: &Scene, profile: &FidelityProfile, d: V3) -> [f32; 3] {
 /// Colour seen along one ray (d unit length), tracing through the grid.
 #[cfg(test)]
 pub(crate) fn shade(scene: &Scene, profile: &FidelityProfile, o: V3, d: V3) -> [f32; 3] {
-    shade_with(scene, profile, o, d, None)
+    shade_with(scene, profile, o, d, None).colour
 }
 
-/// Colour seen along one ray (d unit length); primary rays use the frame's view bins (whose
-/// origin is `o`) when given.
+/// What one ray sees (d unit length); primary rays use the frame's view bins (whose origin is
+/// `o`) when given. The depth and label cost nothing where the caller drops them (inlined).
 #[inline(always)]
 fn shade_with(
     scene: &Scene,
@@ -359,7 +515,7 @@ fn shade_with(
     o: V3,
     d: V3,
     mut view: Option<(&ViewBins, Option<usize>, f32, &mut GroundShadows)>,
-) -> [f32; 3] {
+) -> Shaded {
     let env = &scene.environment;
     let above = o.z - env.ground_z;
     // Ground plane hit: the ray must move towards the plane from the side it starts on.
@@ -377,6 +533,7 @@ fn shade_with(
     };
     let mut on_ground = false;
     let mut glow = 0.0;
+    let mut label = GROUND_LABEL;
     let (t, albedo, n) = if let Some(h) = hit {
         let p = o + d * h.t;
         let prim = &scene.primitives()[h.primitive as usize];
@@ -386,6 +543,7 @@ fn shade_with(
         }
         let mut albedo = prim.material.color;
         glow = prim.material.glow;
+        label = prim.label;
         if profile.surface_patterns {
             albedo = pattern(&prim.shape, prim.material.pattern, h.part, p, albedo);
         }
@@ -413,9 +571,9 @@ fn shade_with(
         (t_ground, albedo, n)
     } else if t_ground.is_finite() {
         // The ground beyond the draw distance: the horizon haze.
-        return env.sky_horizon;
+        return Shaded::sky(env.sky_horizon);
     } else {
-        return sky(scene, profile, d);
+        return Shaded::sky(sky(scene, profile, d));
     };
     let lit = match profile.shading {
         Shading::Flat => albedo,
@@ -437,11 +595,16 @@ fn shade_with(
             [albedo[0] * k, albedo[1] * k, albedo[2] * k]
         }
     };
-    if profile.fog_density > 0.0 {
+    let colour = if profile.fog_density > 0.0 {
         let f = (-profile.fog_density * t).exp();
         mix(env.sky_horizon, lit, f)
     } else {
         lit
+    };
+    Shaded {
+        colour,
+        depth: t.min(DEPTH_FAR),
+        label,
     }
 }
 
@@ -479,7 +642,7 @@ fn pattern(shape: &Shape, pattern: Pattern, part: Part, p: V3, base: [f32; 3]) -
 mod tests {
     use super::*;
     use crate::math::hash32;
-    use crate::primitive::{Material, Primitive};
+    use crate::primitive::{Material, Primitive, UNLABELLED};
     use crate::scene::Environment;
     use crate::test_scenes::push_random_shapes;
 
@@ -537,14 +700,227 @@ mod tests {
                 fov_x_deg: 70.0,
             };
             for p in &profiles {
-                a.render_frame(&scene, &camera, p, h, w, &mut portable);
+                a.render_frame::<false>(&scene, &camera, p, h, w, &mut portable);
                 // SAFETY: the CPU has every feature of the variant (checked above).
-                unsafe { b.render_avx2(&scene, &camera, p, h, w, &mut avx2) };
+                unsafe { b.render_avx2(&scene, &camera, p, h, w, &mut avx2, None) };
                 assert_eq!(portable, avx2, "camera {c}, profile {p:?}");
                 lit_pixels += portable.iter().filter(|&&v| v > 0).count();
+                let (mut pd, mut pl) = (vec![0.0f32; h * w], vec![0u8; h * w]);
+                let (mut ad, mut al) = (vec![0.0f32; h * w], vec![0u8; h * w]);
+                a.render_frame::<true>(&scene, &camera, p, h, w, &mut portable);
+                a.write_planes(
+                    p,
+                    h,
+                    w,
+                    &mut Planes {
+                        depth: Some(&mut pd),
+                        labels: Some(&mut pl),
+                    },
+                );
+                let mut planes = Planes {
+                    depth: Some(&mut ad),
+                    labels: Some(&mut al),
+                };
+                // SAFETY: as above.
+                unsafe { b.render_avx2(&scene, &camera, p, h, w, &mut avx2, Some(&mut planes)) };
+                assert_eq!(portable, avx2, "camera {c}, profile {p:?}, with planes");
+                assert_eq!((pd, pl), (ad, al), "camera {c}, profile {p:?}: planes");
             }
         }
         assert!(lit_pixels > 0);
+    }
+
+    /// The unit direction of internal pixel (i, j)'s primary ray, in f64.
+    fn ray(camera: &Pinhole, h: usize, w: usize, i: usize, j: usize) -> [f64; 3] {
+        let b = camera.basis(h, w);
+        let u = 2.0 * (j as f64 + 0.5) / w as f64 - 1.0;
+        let v = 1.0 - 2.0 * (i as f64 + 0.5) / h as f64;
+        let c = |f: f32, r: f32, up: f32| f as f64 + r as f64 * u + up as f64 * v;
+        let d = [
+            c(b.forward.x, b.right.x, b.up.x),
+            c(b.forward.y, b.right.y, b.up.y),
+            c(b.forward.z, b.right.z, b.up.z),
+        ];
+        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        d.map(|x| x / n)
+    }
+
+    /// (depth, labels) of one frame at `profile`.
+    fn planes(
+        scene: &Scene,
+        camera: &Pinhole,
+        profile: &FidelityProfile,
+        h: usize,
+        w: usize,
+    ) -> (Vec<f32>, Vec<u8>) {
+        let mut rgb = vec![0u8; h * w * 3];
+        let (mut depth, mut labels) = (vec![0.0f32; h * w], vec![0u8; h * w]);
+        Renderer::new().render_planes(
+            scene,
+            camera,
+            profile,
+            h,
+            w,
+            &mut rgb,
+            Planes {
+                depth: Some(&mut depth),
+                labels: Some(&mut labels),
+            },
+        );
+        (depth, labels)
+    }
+
+    fn assert_relative(got: f32, want: f64, what: &str) {
+        let err = (got as f64 - want).abs() / want;
+        assert!(
+            err <= 1e-4,
+            "{what}: depth {got}, analytic {want} (relative error {err:e})"
+        );
+    }
+
+    #[test]
+    fn depth_is_the_analytic_distance_to_a_plane_a_box_and_a_cylinder() {
+        const BOX: u8 = 7;
+        const TRUNK: u8 = 9;
+        let mut scene = Scene::new(env(), 4.0);
+        // A box face at x = 5 (|y| < 2, |z| < 1) and a cylinder of radius 1 at (12, 6).
+        scene.push(
+            Primitive::always(
+                Shape::Box {
+                    min: [5.0, -2.0, -1.0],
+                    max: [6.0, 2.0, 1.0],
+                },
+                Material::plain([0.8, 0.1, 0.1]),
+            )
+            .labelled(BOX),
+        );
+        scene.push(
+            Primitive::always(
+                Shape::Cylinder {
+                    base: [12.0, 6.0, -1.0],
+                    radius: 1.0,
+                    height: 8.0,
+                },
+                Material::plain([0.4, 0.3, 0.2]),
+            )
+            .labelled(TRUNK),
+        );
+        scene.build();
+        let (h, w) = (48, 64);
+        let camera = Pinhole {
+            fov_x_deg: 90.0,
+            ..cam(-0.2)
+        };
+        let (depth, labels) = planes(&scene, &camera, &FidelityProfile::hf(), h, w);
+        let mut seen = [0usize; 4];
+        for i in 0..h {
+            for j in 0..w {
+                let d = ray(&camera, h, w, i, j);
+                let (t, l) = (depth[i * w + j], labels[i * w + j]);
+                let what = format!("pixel ({i}, {j}), label {l}");
+                match l {
+                    BOX => {
+                        assert_relative(t, 5.0 / d[0], &what);
+                        seen[0] += 1;
+                    }
+                    TRUNK => {
+                        // |(t d_xy) − c|² = r²: the nearer root.
+                        let (a, b) = (d[0] * d[0] + d[1] * d[1], d[0] * 12.0 + d[1] * 6.0);
+                        let want =
+                            (b - (b * b - a * (12.0f64 * 12.0 + 6.0 * 6.0 - 1.0)).sqrt()) / a;
+                        assert_relative(t, want, &what);
+                        seen[1] += 1;
+                    }
+                    GROUND_LABEL => {
+                        // The ground plane 1 m below the camera.
+                        assert_relative(t, 1.0 / -d[2], &what);
+                        seen[2] += 1;
+                    }
+                    SKY_LABEL => {
+                        assert_eq!(t, DEPTH_FAR, "{what}");
+                        // Upwards, or the ground beyond the draw distance.
+                        assert!(d[2] >= 0.0 || 1.0 / -d[2] > 300.0 * 0.999, "{what}");
+                        seen[3] += 1;
+                    }
+                    other => panic!("{what}: unexpected label {other}"),
+                }
+            }
+        }
+        assert!(seen.iter().all(|&n| n > 20), "pixels per label {seen:?}");
+    }
+
+    #[test]
+    fn planes_leave_the_rgb_image_unchanged_and_are_upsampled_by_nearest_neighbour() {
+        let mut scene = Scene::new(env(), 8.0);
+        push_random_shapes(&mut scene, 300, 80.0, -1.0, 0.3, &mut 5);
+        scene.build();
+        let camera = Pinhole {
+            position: [-40.0, 3.0, 6.0],
+            yaw: 0.1,
+            pitch: -0.35,
+            fov_x_deg: 70.0,
+        };
+        let (h, w) = (40, 56);
+        for profile in [
+            FidelityProfile::lf1(),
+            FidelityProfile::lf2(),
+            FidelityProfile::hf(),
+        ] {
+            let (mut plain, mut with) = (vec![0u8; h * w * 3], vec![0u8; h * w * 3]);
+            Renderer::new().render(&scene, &camera, &profile, h, w, &mut plain);
+            let mut depth = vec![0.0f32; h * w];
+            Renderer::new().render_planes(
+                &scene,
+                &camera,
+                &profile,
+                h,
+                w,
+                &mut with,
+                Planes {
+                    depth: Some(&mut depth),
+                    labels: None,
+                },
+            );
+            assert_eq!(plain, with, "{profile:?}");
+            // The internal frame rendered at full resolution, then resized by nearest neighbour.
+            let (ih, iw) = profile.internal_size(h, w);
+            let full = FidelityProfile {
+                resolution_scale: 1.0,
+                ..profile
+            };
+            let (small_depth, small_labels) = planes(&scene, &camera, &full, ih, iw);
+            let (_, labels) = planes(&scene, &camera, &profile, h, w);
+            for i in 0..h {
+                for j in 0..w {
+                    let k = (i * ih / h).min(ih - 1) * iw + (j * iw / w).min(iw - 1);
+                    assert_eq!(depth[i * w + j], small_depth[k], "({i}, {j}) {profile:?}");
+                    assert_eq!(labels[i * w + j], small_labels[k], "({i}, {j}) {profile:?}");
+                }
+            }
+            assert!(labels.contains(&UNLABELLED) && labels.contains(&GROUND_LABEL));
+        }
+    }
+
+    #[test]
+    fn a_supersampled_pixel_takes_the_nearest_of_its_sub_rays() {
+        let mut scene = Scene::new(env(), 4.0);
+        scene.build();
+        let camera = cam(-0.5);
+        let profile = FidelityProfile {
+            supersample: 2,
+            ..FidelityProfile::hf()
+        };
+        let (h, w) = (6, 8);
+        let (depth, _) = planes(&scene, &camera, &profile, h, w);
+        let fine = planes(&scene, &camera, &FidelityProfile::hf(), 2 * h, 2 * w).0;
+        for i in 0..h {
+            for j in 0..w {
+                let subs = [(0, 0), (0, 1), (1, 0), (1, 1)]
+                    .map(|(a, c)| fine[(2 * i + a) * 2 * w + 2 * j + c]);
+                let nearest = subs.iter().copied().fold(f32::INFINITY, f32::min);
+                assert_relative(depth[i * w + j], nearest as f64, &format!("({i}, {j})"));
+            }
+        }
     }
 
     #[test]

@@ -71,6 +71,7 @@ pub fn run(args: BenchAgentArgs) -> Result<()> {
     let spec = ObsSpec {
         vector_len: OBS_LEN,
         image: Some((args.size, args.size)),
+        planes: Default::default(),
     };
     let device = args.device.compute();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
