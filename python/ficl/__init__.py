@@ -22,11 +22,22 @@ import gymnasium
 
 from ficl._ficl import SummaryWriter, __version__
 from ficl._tasks import TaskSpec, TaskTable
-from ficl.envs import ACTION_LEN, STATE_LEN, DroneEnv, DroneVectorEnv, make, make_vec
+from ficl.envs import (
+    ACTION_LEN,
+    DEPTH_FAR,
+    SEGMENTATION_CLASSES,
+    STATE_LEN,
+    DroneEnv,
+    DroneVectorEnv,
+    make,
+    make_vec,
+)
 from ficl.teacher import Teacher, replay
 
 __all__ = [
     "ACTION_LEN",
+    "DEPTH_FAR",
+    "SEGMENTATION_CLASSES",
     "STATE_LEN",
     "DroneEnv",
     "DroneVectorEnv",

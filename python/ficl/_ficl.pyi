@@ -16,18 +16,24 @@ STATE_LEN: int
 ACTION_LEN: int
 MAX_IMAGE_SIZE: int
 MAX_ENVS: int
+DEPTH_FAR: float
+SEGMENTATION_CLASSES: dict[str, int]
 __version__: str
+
+# "image" (n, h, w, 3) uint8; "depth" (n, h, w) float32 and "segmentation" (n, h, w) uint8 when
+# the config's drone.observations names them (VecEnvCore.camera_outputs).
+Camera = dict[str, npt.NDArray[np.generic]]
 
 Observation = tuple[
     npt.NDArray[np.float32],  # state (n, STATE_LEN)
-    npt.NDArray[np.uint8],  # image (n, h, w, 3)
+    Camera,  # camera
     npt.NDArray[np.int64],  # task (n,)
 ]
 
 Finished = tuple[
     npt.NDArray[np.int64],  # env (k,)
     npt.NDArray[np.float32],  # final_state (k, STATE_LEN)
-    npt.NDArray[np.uint8],  # final_image (k, h, w, 3)
+    Camera,  # final_camera (k, ...)
     npt.NDArray[np.float64],  # return (k,)
     npt.NDArray[np.int64],  # length (k,)
     npt.NDArray[np.int64],  # time_limit (k,)
@@ -56,6 +62,8 @@ class VecEnvCore:
     @property
     def image_shape(self) -> tuple[int, int]: ...
     @property
+    def camera_outputs(self) -> list[str]: ...
+    @property
     def target(self) -> int: ...
     def tasks(self) -> list[tuple[int, str, str]]: ...
     def next_tasks(self) -> list[int]: ...
@@ -65,7 +73,7 @@ class VecEnvCore:
         self, actions: npt.NDArray[np.float32]
     ) -> tuple[
         npt.NDArray[np.float32],  # state
-        npt.NDArray[np.uint8],  # image
+        Camera,  # camera
         npt.NDArray[np.float32],  # reward
         npt.NDArray[np.bool_],  # terminated
         npt.NDArray[np.bool_],  # truncated

@@ -4,6 +4,10 @@ Both wrap ``ficl._ficl.VecEnvCore``, N Rust environments with forest cameras ste
 with the GIL released. Observations are ``{"image": uint8 (H, W, 3), "state": float32 (8,)}``
 (the state is eq. 4.1 of the thesis, relative position to the noisy goal, velocity, pitch, yaw,
 unnormalised); actions are ``float32 (5,)`` in [-1, 1] (x, y, z thrust, pitch rate, yaw rate).
+With ``drone.observations = ["rgb", "depth", "segmentation"]`` in the config, the dict also holds
+``"depth"`` (float32 (H, W), metres along each pixel's ray to its first hit, :data:`DEPTH_FAR`
+where nothing lies within the fidelity level's draw distance) and ``"segmentation"`` (uint8
+(H, W), the classes of :data:`SEGMENTATION_CLASSES`), from the same rays as the image.
 
 The vector environment resets a finished sub-environment inside the same ``step`` (gymnasium's
 ``SAME_STEP`` autoreset mode): the returned observation is the new episode's first, and the
@@ -36,6 +40,9 @@ from ficl._tasks import TaskSpec, TaskTable
 
 STATE_LEN: int = _ficl.STATE_LEN
 ACTION_LEN: int = _ficl.ACTION_LEN
+DEPTH_FAR: float = _ficl.DEPTH_FAR
+#: Segmentation class ids by name (sky, ground, trunk, canopy, worker, signal_panel, undergrowth).
+SEGMENTATION_CLASSES: dict[str, int] = dict(_ficl.SEGMENTATION_CLASSES)
 
 
 def _config_kwargs(config: Optional[object]) -> dict[str, str]:
@@ -116,13 +123,15 @@ def check_actions(actions: object, num_envs: Optional[int]) -> np.ndarray:
     return np.ascontiguousarray(a.reshape(-1, ACTION_LEN), dtype=np.float32)
 
 
-def observation_space(height: int, width: int) -> spaces.Dict:
-    """The observation space of one environment."""
+def observation_space(height: int, width: int, outputs: tuple[str, ...] = ("image",)) -> spaces.Dict:
+    """The observation space of one environment whose camera writes ``outputs``."""
+    camera = {
+        "image": spaces.Box(0, 255, (height, width, 3), np.uint8),
+        "depth": spaces.Box(0.0, DEPTH_FAR, (height, width), np.float32),
+        "segmentation": spaces.Box(0, max(SEGMENTATION_CLASSES.values()), (height, width), np.uint8),
+    }
     return spaces.Dict(
-        {
-            "image": spaces.Box(0, 255, (height, width, 3), np.uint8),
-            "state": spaces.Box(-np.inf, np.inf, (STATE_LEN,), np.float32),
-        }
+        {**{k: camera[k] for k in outputs}, "state": spaces.Box(-np.inf, np.inf, (STATE_LEN,), np.float32)}
     )
 
 
@@ -158,7 +167,7 @@ class DroneVectorEnv(VectorEnv):
         self._core = _make_core(num_envs, image_size, seed, threads, config, autoreset=True)
         h, w = _attach(self, task if task is not None else (difficulty, fidelity), render_mode)
         self.num_envs = self._core.num_envs
-        self.single_observation_space = observation_space(h, w)
+        self.single_observation_space = observation_space(h, w, tuple(self._core.camera_outputs))
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -222,24 +231,24 @@ class DroneVectorEnv(VectorEnv):
                 )
             for i, t in enumerate([self.tasks.id(t) for t in tasks]):
                 self._core.set_task(i, t)
-        state, image, task = self._core.reset(envs=envs, seed=seed)
-        self._images = image
-        return {"image": image, "state": state}, {"task": task}
+        state, camera, task = self._core.reset(envs=envs, seed=seed)
+        self._images = camera["image"]
+        return {**camera, "state": state}, {"task": task}
 
     def step(self, actions):
         """Steps every sub-environment; see the module docs for ``final_obs``/``final_info``."""
         a = check_actions(actions, self.num_envs)
-        state, image, reward, terminated, truncated, task, finished = self._core.step(a)
-        self._images = image
+        state, camera, reward, terminated, truncated, task, finished = self._core.step(a)
+        self._images = camera["image"]
         infos: dict[str, Any] = {"task": task}
-        env, fstate, fimage, ret, length, limit, reached, ftask = finished
+        env, fstate, fcamera, ret, length, limit, reached, ftask = finished
         if len(env):
             n = self.num_envs
             mask = np.zeros(n, dtype=np.bool_)
             mask[env] = True
             final_obs = np.full(n, None, dtype=object)
             for j, i in enumerate(env):
-                final_obs[i] = {"image": fimage[j], "state": fstate[j]}
+                final_obs[i] = {**{k: v[j] for k, v in fcamera.items()}, "state": fstate[j]}
 
             def column(values, dtype):
                 out = np.zeros(n, dtype=dtype)
@@ -256,7 +265,7 @@ class DroneVectorEnv(VectorEnv):
             for key in list(final_info):
                 final_info[f"_{key}"] = mask
             infos.update(final_obs=final_obs, _final_obs=mask, final_info=final_info, _final_info=mask)
-        return {"image": image, "state": state}, reward, terminated, truncated, infos
+        return {**camera, "state": state}, reward, terminated, truncated, infos
 
     def render(self):
         """The current camera images, one per sub-environment (``render_mode="rgb_array"``)."""
@@ -320,7 +329,7 @@ class DroneEnv(gymnasium.Env):
     ):
         self._core = _make_core(1, image_size, seed, 1, config, autoreset=False)
         h, w = _attach(self, task if task is not None else (difficulty, fidelity), render_mode)
-        self.observation_space = observation_space(h, w)
+        self.observation_space = observation_space(h, w, tuple(self._core.camera_outputs))
         self.action_space = action_space()
         self._running = False
         self._image: Optional[np.ndarray] = None
@@ -334,16 +343,16 @@ class DroneEnv(gymnasium.Env):
             raise ValueError(f"unknown reset options {sorted(unknown)} (known: task)")
         if "task" in options:
             self._core.set_task(0, self.tasks.id(options["task"]))
-        state, image, task = self._core.reset(seed=seed)
+        state, camera, task = self._core.reset(seed=seed)
         self._running = True
-        self._image = image[0]
-        return {"image": image[0], "state": state[0]}, {"task": int(task[0])}
+        self._image = camera["image"][0]
+        return {**{k: v[0] for k, v in camera.items()}, "state": state[0]}, {"task": int(task[0])}
 
     def step(self, action):
         if not self._running:
             raise RuntimeError("the episode is over (or never started): call reset() first")
         a = check_actions(action, None)
-        state, image, reward, terminated, truncated, task, finished = self._core.step(a)
+        state, camera, reward, terminated, truncated, task, finished = self._core.step(a)
         info: dict[str, Any] = {"task": int(task[0])}
         if len(finished[0]):
             self._running = False
@@ -354,8 +363,8 @@ class DroneEnv(gymnasium.Env):
                 time_limit=int(limit[0]),
                 goal_reached=bool(reached[0]),
             )
-        self._image = image[0]
-        obs = {"image": image[0], "state": state[0]}
+        self._image = camera["image"][0]
+        obs = {**{k: v[0] for k, v in camera.items()}, "state": state[0]}
         return obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
 
     def task_id(self, task: TaskSpec) -> int:

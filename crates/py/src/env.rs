@@ -15,13 +15,14 @@
 
 use std::sync::{Mutex, MutexGuard};
 
+use ficl_core::env::ObsSpec;
 use ficl_core::vec_env::{AutoReset, VecEnv};
 use ficl_core::{Curriculum, TaskId};
 use ficl_drone::{DroneConfig, DroneEnv, RenderConfig, Scenario, ACTION_LEN, OBS_LEN};
 use numpy::{PyArray, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyDict, PyTuple};
 use serde::Deserialize;
 
 use crate::config::{document, parse};
@@ -31,8 +32,9 @@ use crate::teacher::task_table;
 pub const MAX_IMAGE_SIZE: usize = 4096;
 /// Most environments in one vector (a guard against a typo allocating gigabytes).
 pub const MAX_ENVS: usize = 4096;
-/// Most bytes in one batch of images (`num_envs · h · w · 3`): the `VecEnv` holds two such
-/// buffers and every step copies one out, and a failed allocation would abort the interpreter.
+/// Most bytes in one batch of images (`num_envs · h · w ·` bytes per pixel: 3 of RGB, 4 of
+/// depth, 1 of segmentation): the `VecEnv` holds two such buffers and every step copies one
+/// out, and a failed allocation would abort the interpreter.
 pub const MAX_BATCH_BYTES: usize = 1 << 31;
 
 /// The tables an environment is built from; all optional.
@@ -61,6 +63,8 @@ pub struct VecEnvCore {
     n: usize,
     height: usize,
     width: usize,
+    /// One environment's observation (the image's planes after RGB).
+    spec: ObsSpec,
 }
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
@@ -109,17 +113,45 @@ impl VecEnvCore {
         Ok(())
     }
 
-    /// (state, image, tasks) of every environment now.
+    /// (state, camera, tasks) of every environment now.
     fn observation<'py>(&self, py: Python<'py>, s: &State) -> PyResult<Bound<'py, PyTuple>> {
         let tasks: Vec<i64> = (0..self.n).map(|i| s.vec.env_task(i).0 as i64).collect();
         PyTuple::new(
             py,
             [
                 array(py, &[self.n, OBS_LEN], s.vec.vectors())?,
-                array(py, &[self.n, self.height, self.width, 3], s.vec.images())?,
+                self.camera(py, self.n, s.vec.images())?.into_any(),
                 array(py, &[self.n], &tasks)?,
             ],
         )
+    }
+
+    /// `{"image": (k, h, w, 3) uint8}` of `k` environments' image buffers (one after the
+    /// other), with `"depth"` `(k, h, w)` float32 and `"segmentation"` `(k, h, w)` uint8 when
+    /// the environments write those planes.
+    fn camera<'py>(&self, py: Python<'py>, k: usize, images: &[u8]) -> PyResult<Bound<'py, PyDict>> {
+        let (h, w) = (self.height, self.width);
+        let camera = PyDict::new(py);
+        let per_env = self.spec.image_len();
+        if per_env == self.spec.rgb_len() {
+            camera.set_item("image", array(py, &[k, h, w, 3], images)?)?;
+            return Ok(camera);
+        }
+        let envs = || images.chunks_exact(per_env);
+        let rgb: Vec<u8> = envs().flat_map(|e| &e[..self.spec.rgb_len()]).copied().collect();
+        camera.set_item("image", array(py, &[k, h, w, 3], &rgb)?)?;
+        if let Some(r) = self.spec.depth_bytes() {
+            let depth: Vec<f32> = envs()
+                .flat_map(|e| e[r.clone()].chunks_exact(4))
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect();
+            camera.set_item("depth", array(py, &[k, h, w], &depth)?)?;
+        }
+        if let Some(r) = self.spec.segmentation_bytes() {
+            let labels: Vec<u8> = envs().flat_map(|e| &e[r.clone()]).copied().collect();
+            camera.set_item("segmentation", array(py, &[k, h, w], &labels)?)?;
+        }
+        Ok(camera)
     }
 }
 
@@ -155,17 +187,17 @@ impl VecEnvCore {
                 )));
             }
         }
-        let bytes = num_envs * height * width * 3;
+        let mut tables: ScenarioTables = match document(toml, json)? {
+            Some(doc) => parse(doc, "environment config")?,
+            None => ScenarioTables::default(),
+        };
+        let bytes = num_envs * height * width * tables.drone.planes().bytes_per_pixel();
         if bytes > MAX_BATCH_BYTES {
             return Err(PyValueError::new_err(format!(
                 "num_envs × image size is too large: {num_envs} images of {height}×{width} take {:.1} GiB per batch (at most 2 GiB)",
                 bytes as f64 / (1u64 << 30) as f64
             )));
         }
-        let mut tables: ScenarioTables = match document(toml, json)? {
-            Some(doc) => parse(doc, "environment config")?,
-            None => ScenarioTables::default(),
-        };
         (tables.drone.image.height, tables.drone.image.width) = (height, width);
         let curriculum = match &tables.curriculum {
             Some(cc) => Curriculum::from_config(cc).map_err(value_error)?,
@@ -191,6 +223,7 @@ impl VecEnvCore {
             n: num_envs,
             height,
             width,
+            spec: scenario.obs_spec(),
         };
         let task = me.check_task(task)?;
         {
@@ -210,6 +243,17 @@ impl VecEnvCore {
     #[getter]
     fn image_shape(&self) -> (usize, usize) {
         (self.height, self.width)
+    }
+
+    /// The camera outputs each observation carries: `"image"` (RGB), then `"depth"` and
+    /// `"segmentation"` when `drone.observations` names them.
+    #[getter]
+    fn camera_outputs(&self) -> Vec<&'static str> {
+        let p = self.spec.planes;
+        [("image", true), ("depth", p.depth), ("segmentation", p.segmentation)]
+            .into_iter()
+            .filter_map(|(name, on)| on.then_some(name))
+            .collect()
     }
 
     /// The curriculum's target task id.
@@ -240,7 +284,8 @@ impl VecEnvCore {
 
     /// Starts a new episode in the environments `envs` (all when `None`), each of its next
     /// task; `seed` first re-seeds every environment's RNG (as the constructor does). Returns
-    /// `(state (n, 8) float32, image (n, h, w, 3) uint8, task (n,) int64)` of all environments.
+    /// `(state (n, 8) float32, camera, task (n,) int64)` of all environments, `camera` a dict
+    /// of `"image"` (n, h, w, 3) uint8 and the planes of [`VecEnvCore::camera_outputs`].
     #[pyo3(signature = (envs=None, seed=None))]
     fn reset<'py>(
         &self,
@@ -282,11 +327,12 @@ impl VecEnvCore {
     }
 
     /// Steps every environment with its row of `actions` (float32, shape `(n, 5)`, finite).
-    /// Returns `(state, image, reward, terminated, truncated, task, finished)`: the observation
-    /// after the step (the first of a new episode where one auto-reset), the step's rewards
-    /// (float32) and flags, each environment's current task, and for the `k` episodes that
-    /// ended, `finished = (env (k,), final_state (k, 8), final_image (k, h, w, 3), return (k,)
-    /// float64, length (k,), time_limit (k,), goal_reached (k,), task (k,))`.
+    /// Returns `(state, camera, reward, terminated, truncated, task, finished)`: the observation
+    /// after the step (the first of a new episode where one auto-reset; `camera` as `reset`'s),
+    /// the step's rewards (float32) and flags, each environment's current task, and for the `k`
+    /// episodes that ended, `finished = (env (k,), final_state (k, 8), final_camera (a dict
+    /// of (k, …) arrays), return (k,) float64, length (k,), time_limit (k,), goal_reached (k,),
+    /// task (k,))`.
     fn step<'py>(
         &self,
         py: Python<'py>,
@@ -318,10 +364,9 @@ impl VecEnvCore {
         let vec = &mut s.vec;
         py.detach(|| vec.step(&acts)).map_err(value_error)?;
         let episodes = s.vec.take_episodes();
-        let (h, w) = (self.height, self.width);
         let k = episodes.len();
         let mut fv = Vec::with_capacity(k * OBS_LEN);
-        let mut fi = Vec::with_capacity(k * h * w * 3);
+        let mut fi = Vec::with_capacity(k * self.spec.image_len());
         for e in &episodes {
             fv.extend_from_slice(s.vec.final_vector(e.env));
             fi.extend_from_slice(s.vec.final_image(e.env));
@@ -336,7 +381,7 @@ impl VecEnvCore {
             [
                 array(py, &[k], &col(&|e| e.env as i64))?,
                 array(py, &[k, OBS_LEN], &fv)?,
-                array(py, &[k, h, w, 3], &fi)?,
+                self.camera(py, k, &fi)?.into_any(),
                 array(py, &[k], &returns)?,
                 array(py, &[k], &col(&|e| e.length as i64))?,
                 array(py, &[k], &col(&|e| e.time_limit as i64))?,

@@ -41,6 +41,12 @@ fn _ficl(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ACTION_LEN", ficl_drone::ACTION_LEN)?;
     m.add("MAX_IMAGE_SIZE", env::MAX_IMAGE_SIZE)?;
     m.add("MAX_ENVS", env::MAX_ENVS)?;
+    m.add("DEPTH_FAR", ficl_drone::DEPTH_FAR)?;
+    let classes = pyo3::types::PyDict::new(m.py());
+    for (id, name) in ficl_drone::SEGMENTATION_CLASSES {
+        classes.set_item(name, id)?;
+    }
+    m.add("SEGMENTATION_CLASSES", classes)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
