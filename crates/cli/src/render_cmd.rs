@@ -3,13 +3,19 @@
 //! Without `--fidelity` it writes a gallery: every fidelity level of the render config side by side (LF1, LF2, HF shipped)
 //! (left to right), the top row from the start pose, the bottom row from 15 m in front of the
 //! worker facing it. With `--fidelity` it writes one view from `--pose`. The goal and forest come
-//! from the episode that `--seed` samples for `--difficulty` (the goal can be overridden). PNG
-//! encoding lives here because ficl-render does no IO.
+//! from the episode that `--seed` samples for `--difficulty` (the goal can be overridden).
+//! `--observations rgb,depth,segmentation` also writes the camera's depth and segmentation planes,
+//! colour-mapped, beside the RGB image (`<out>-depth.png`, `<out>-segmentation.png`). PNG
+//! encoding and the colour maps live here because ficl-render does no IO.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use ficl_drone::{Camera, DroneConfig, EpisodeParams, ForestCamera, RenderConfig};
+use ficl_core::env::{ImagePlanes, ObsSpec};
+use ficl_drone::scene::class;
+use ficl_drone::{
+    Camera, DroneConfig, EpisodeParams, ForestCamera, Observation, RenderConfig, DEPTH_FAR,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -39,6 +45,91 @@ pub struct RenderArgs {
     /// TOML file with a [render] table (camera FOV, fidelity profiles, forest); defaults otherwise.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Camera outputs to write, comma-separated (rgb, depth, segmentation): depth and
+    /// segmentation go beside the RGB image, colour-mapped, as <out>-depth.png and
+    /// <out>-segmentation.png.
+    #[arg(long, value_delimiter = ',', default_value = "rgb")]
+    observations: Vec<String>,
+}
+
+/// The planes `--observations` asks for.
+fn planes(observations: &[String]) -> anyhow::Result<ImagePlanes> {
+    let mut drone = DroneConfig::default();
+    drone.observations = observations
+        .iter()
+        .map(|name| {
+            toml::Value::String(name.trim().to_string())
+                .try_into::<Observation>()
+                .map_err(|_| {
+                    anyhow::anyhow!(
+                        "unknown --observations entry {name:?} (allowed: rgb, depth, segmentation)"
+                    )
+                })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    if !drone.observations.contains(&Observation::Rgb) {
+        drone.observations.insert(0, Observation::Rgb);
+    }
+    drone
+        .validate()
+        .map_err(|e| anyhow::anyhow!("--observations: {}", e.0))?;
+    Ok(drone.planes())
+}
+
+/// Depth (metres) as grey: near is bright, on a log scale to [`DEPTH_FAR`] (black, the sky).
+pub fn depth_grey(depth: f32) -> [u8; 3] {
+    let k = (1.0 + depth.clamp(0.0, DEPTH_FAR)).ln() / (1.0 + DEPTH_FAR).ln();
+    let v = ((1.0 - k) * 255.0 + 0.5) as u8;
+    [v, v, v]
+}
+
+/// A segmentation class as a colour of its own (magenta for a class not in the table).
+pub fn class_colour(id: u8) -> [u8; 3] {
+    match id {
+        class::SKY => [150, 190, 235],
+        class::GROUND => [140, 110, 70],
+        class::TRUNK => [90, 50, 20],
+        class::CANOPY => [40, 150, 50],
+        class::WORKER => [230, 20, 20],
+        class::SIGNAL_PANEL => [255, 160, 0],
+        class::UNDERGROWTH => [170, 200, 60],
+        _ => [255, 0, 255],
+    }
+}
+
+/// One camera image (of `spec`'s layout) as up to three RGB tiles: the image, then the depth
+/// and segmentation planes colour-mapped, those the camera writes.
+fn tiles(spec: &ObsSpec, image: &[u8]) -> Vec<Vec<u8>> {
+    let mut out = vec![image[..spec.rgb_len()].to_vec()];
+    if let Some(r) = spec.depth_bytes() {
+        out.push(
+            image[r]
+                .chunks_exact(4)
+                .flat_map(|b| depth_grey(f32::from_le_bytes([b[0], b[1], b[2], b[3]])))
+                .collect(),
+        );
+    }
+    if let Some(r) = spec.segmentation_bytes() {
+        out.push(image[r].iter().flat_map(|&c| class_colour(c)).collect());
+    }
+    out
+}
+
+/// `out` for the RGB image; `<stem>-depth.png` and `<stem>-segmentation.png` beside it.
+fn plane_paths(out: &Path, planes: ImagePlanes) -> Vec<PathBuf> {
+    let stem = out.with_extension("");
+    let mut paths = vec![out.to_path_buf()];
+    for (on, suffix) in [
+        (planes.depth, "-depth.png"),
+        (planes.segmentation, "-segmentation.png"),
+    ] {
+        if on {
+            let mut p = stem.clone().into_os_string();
+            p.push(suffix);
+            paths.push(p.into());
+        }
+    }
+    paths
 }
 
 /// Parses `N` comma-separated finite floats.
@@ -124,18 +215,28 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     );
     let goal = args.goal.unwrap_or(params.goal.map(|g| g as f32));
     let n = args.size;
+    let planes = planes(&args.observations)?;
+    let spec = ObsSpec {
+        vector_len: 0,
+        image: Some((n, n)),
+        planes,
+    };
+    let paths = plane_paths(&args.out, planes);
 
     if let Some(fidelity) = &args.fidelity {
-        let mut camera = ForestCamera::new(&render, n, n, &[fidelity.as_str()])?;
+        let mut camera =
+            ForestCamera::new(&render, n, n, &[fidelity.as_str()])?.with_planes(planes);
         camera.reset(params.scene_seed, goal, 0)?;
         let [x, y, z, pitch, yaw] = args.pose.unwrap_or([0.0; 5]);
-        let mut image = vec![0u8; n * n * 3];
+        let mut image = vec![0u8; spec.image_len()];
         camera.render([x, y, z], pitch, yaw, &mut image);
-        write_png(&args.out, n, n, &image)?;
-        println!(
-            "wrote {} ({fidelity}, {n}×{n}, goal {goal:?})",
-            args.out.display()
-        );
+        for (path, tile) in paths.iter().zip(tiles(&spec, &image)) {
+            write_png(path, n, n, &tile)?;
+            println!(
+                "wrote {} ({fidelity}, {n}×{n}, goal {goal:?})",
+                path.display()
+            );
+        }
         return Ok(());
     }
     if args.pose.is_some() {
@@ -148,9 +249,9 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let (cols, rows) = (names.len(), 2);
     let width = cols * n + (cols - 1) * gap;
     let height = rows * n + (rows - 1) * gap;
-    let mut canvas = vec![255u8; width * height * 3];
-    let mut camera = ForestCamera::new(&render, n, n, &names)?;
-    let mut tile = vec![0u8; n * n * 3];
+    let mut canvases = vec![vec![255u8; width * height * 3]; paths.len()];
+    let mut camera = ForestCamera::new(&render, n, n, &names)?.with_planes(planes);
+    let mut image = vec![0u8; spec.image_len()];
     let poses = [
         ([0.0, 0.0, 0.0], 0.0),
         ([goal[0] - 15.0, goal[1], goal[2]], 0.0),
@@ -158,25 +259,30 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     for col in 0..names.len() {
         camera.reset(params.scene_seed, goal, col)?;
         for (row, (position, yaw)) in poses.iter().enumerate() {
-            camera.render(*position, 0.0, *yaw, &mut tile);
+            camera.render(*position, 0.0, *yaw, &mut image);
             let (x0, y0) = (col * (n + gap), row * (n + gap));
-            for i in 0..n {
-                let dst = ((y0 + i) * width + x0) * 3;
-                canvas[dst..dst + n * 3].copy_from_slice(&tile[i * n * 3..(i + 1) * n * 3]);
+            for (canvas, tile) in canvases.iter_mut().zip(tiles(&spec, &image)) {
+                for i in 0..n {
+                    let dst = ((y0 + i) * width + x0) * 3;
+                    canvas[dst..dst + n * 3].copy_from_slice(&tile[i * n * 3..(i + 1) * n * 3]);
+                }
             }
         }
     }
-    write_png(&args.out, width, height, &canvas)?;
-    println!(
-        "wrote {} (columns LF1, LF2, HF; rows: start pose, 15 m in front of the worker; goal {goal:?})",
-        args.out.display()
-    );
+    for (path, canvas) in paths.iter().zip(&canvases) {
+        write_png(path, width, height, canvas)?;
+        println!(
+            "wrote {} (columns LF1, LF2, HF; rows: start pose, 15 m in front of the worker; goal {goal:?})",
+            path.display()
+        );
+    }
     Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ficl_drone::SEGMENTATION_CLASSES;
 
     #[test]
     fn parse_floats_checks_count_and_values() {
@@ -186,5 +292,44 @@ mod tests {
             .unwrap_err()
             .contains("not a number"));
         assert!(parse_floats::<1>("inf").unwrap_err().contains("not finite"));
+    }
+
+    #[test]
+    fn every_class_has_its_own_colour_and_depth_greys_darken_with_distance() {
+        let colours: Vec<[u8; 3]> = SEGMENTATION_CLASSES
+            .iter()
+            .map(|&(id, _)| class_colour(id))
+            .collect();
+        for (i, c) in colours.iter().enumerate() {
+            assert!(!colours[..i].contains(c), "class {i} shares a colour");
+            assert_ne!(*c, class_colour(200));
+        }
+        assert_eq!(depth_grey(0.0), [255; 3]);
+        assert_eq!(depth_grey(DEPTH_FAR), [0; 3]);
+        let greys: Vec<u8> = [0.5, 2.0, 10.0, 50.0, 300.0]
+            .iter()
+            .map(|&d| depth_grey(d)[0])
+            .collect();
+        assert!(greys.windows(2).all(|w| w[0] > w[1]), "{greys:?}");
+    }
+
+    #[test]
+    fn observations_name_the_planes_and_their_files() {
+        let names = |s: &[&str]| s.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let p = planes(&names(&["rgb", "segmentation"])).unwrap();
+        assert!(!p.depth && p.segmentation);
+        let both = planes(&names(&["depth", "segmentation"])).unwrap();
+        assert!(both.depth && both.segmentation);
+        let e = planes(&names(&["rgb", "normals"])).unwrap_err().to_string();
+        assert!(e.contains("normals") && e.contains("allowed"), "{e}");
+        let paths = plane_paths(Path::new("out/view.png"), both);
+        assert_eq!(
+            paths,
+            [
+                PathBuf::from("out/view.png"),
+                "out/view-depth.png".into(),
+                "out/view-segmentation.png".into()
+            ]
+        );
     }
 }

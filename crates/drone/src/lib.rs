@@ -43,9 +43,9 @@ pub use config::{ConfigError, DifficultyLevel, DroneConfig, Observation};
 pub use dynamics::{DroneState, Dynamics};
 pub use env::{DroneEnv, ACTION_LEN, OBS_LEN};
 pub use episode::{time_limit, EpisodeParams};
+/// The depth plane's value where a pixel's ray meets nothing within the level's draw distance.
+pub use ficl_render::DEPTH_FAR;
 pub use forest_camera::{blank_sky_rgb, ForestCamera, RenderConfig};
 pub use levels::FidelityLevels;
 pub use scenario::Scenario;
-/// The depth plane's value where a pixel's ray meets nothing within the level's draw distance.
-pub use ficl_render::DEPTH_FAR;
 pub use scene::{build_forest, build_forest_with, ForestConfig, Worker, SEGMENTATION_CLASSES};

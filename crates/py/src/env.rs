@@ -129,7 +129,12 @@ impl VecEnvCore {
     /// `{"image": (k, h, w, 3) uint8}` of `k` environments' image buffers (one after the
     /// other), with `"depth"` `(k, h, w)` float32 and `"segmentation"` `(k, h, w)` uint8 when
     /// the environments write those planes.
-    fn camera<'py>(&self, py: Python<'py>, k: usize, images: &[u8]) -> PyResult<Bound<'py, PyDict>> {
+    fn camera<'py>(
+        &self,
+        py: Python<'py>,
+        k: usize,
+        images: &[u8],
+    ) -> PyResult<Bound<'py, PyDict>> {
         let (h, w) = (self.height, self.width);
         let camera = PyDict::new(py);
         let per_env = self.spec.image_len();
@@ -138,7 +143,10 @@ impl VecEnvCore {
             return Ok(camera);
         }
         let envs = || images.chunks_exact(per_env);
-        let rgb: Vec<u8> = envs().flat_map(|e| &e[..self.spec.rgb_len()]).copied().collect();
+        let rgb: Vec<u8> = envs()
+            .flat_map(|e| &e[..self.spec.rgb_len()])
+            .copied()
+            .collect();
         camera.set_item("image", array(py, &[k, h, w, 3], &rgb)?)?;
         if let Some(r) = self.spec.depth_bytes() {
             let depth: Vec<f32> = envs()
@@ -250,10 +258,14 @@ impl VecEnvCore {
     #[getter]
     fn camera_outputs(&self) -> Vec<&'static str> {
         let p = self.spec.planes;
-        [("image", true), ("depth", p.depth), ("segmentation", p.segmentation)]
-            .into_iter()
-            .filter_map(|(name, on)| on.then_some(name))
-            .collect()
+        [
+            ("image", true),
+            ("depth", p.depth),
+            ("segmentation", p.segmentation),
+        ]
+        .into_iter()
+        .filter_map(|(name, on)| on.then_some(name))
+        .collect()
     }
 
     /// The curriculum's target task id.

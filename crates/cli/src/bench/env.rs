@@ -14,7 +14,7 @@ use anyhow::{Context, Result};
 use ficl_core::env::Env;
 use ficl_core::vec_env::VecEnv;
 use ficl_core::{Task, TaskId};
-use ficl_drone::{DroneConfig, DroneEnv, RenderConfig, Scenario, ACTION_LEN, OBS_LEN};
+use ficl_drone::{DroneConfig, DroneEnv, Observation, RenderConfig, Scenario, ACTION_LEN, OBS_LEN};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -39,7 +39,27 @@ pub struct BenchEnvArgs {
     /// Camera image side, pixels (with --camera).
     #[arg(long, default_value_t = 64)]
     image_size: usize,
+    /// With --camera: also time the camera with its depth and segmentation planes (rgb alone,
+    /// + depth, + segmentation, + both), in alternating rounds, each figure as a ratio to rgb
+    /// alone (the median of the rounds).
+    #[arg(long)]
+    each_output: bool,
+    /// Rounds of --each-output (each round times every output set once per fidelity level).
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
 }
+
+/// The camera output sets `--each-output` compares, rgb alone first.
+const OUTPUT_SETS: [&[Observation]; 4] = [
+    &[Observation::Rgb],
+    &[Observation::Rgb, Observation::Depth],
+    &[Observation::Rgb, Observation::Segmentation],
+    &[
+        Observation::Rgb,
+        Observation::Depth,
+        Observation::Segmentation,
+    ],
+];
 
 /// (threads to use, available cores): `requested`, or one per core for 0.
 fn pool_size(requested: usize) -> (usize, usize) {
@@ -155,7 +175,6 @@ fn run_camera(args: &BenchEnvArgs) -> Result<()> {
     (drone.image.height, drone.image.width) = (args.image_size, args.image_size);
     let render = RenderConfig::default();
     let curriculum = ficl_drone::scenario::full_curriculum(&drone, &render)?;
-    let scenario = Scenario::new(&drone, &render, &curriculum)?;
     let difficulty = drone
         .difficulty_index(&args.difficulty)
         .with_context(|| format!("unknown difficulty {:?}", args.difficulty))?;
@@ -169,22 +188,72 @@ fn run_camera(args: &BenchEnvArgs) -> Result<()> {
     );
     let batches = action_table(16 * n * ACTION_LEN);
     let iterations = (steps / n as u64).max(1);
+    let sets: &[&[Observation]] = if args.each_output {
+        &OUTPUT_SETS
+    } else {
+        &OUTPUT_SETS[..1]
+    };
+    let scenarios = sets
+        .iter()
+        .map(|set| {
+            let mut d = drone.clone();
+            d.observations = set.to_vec();
+            Scenario::new(&d, &render, &curriculum)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let rounds = if args.each_output {
+        args.rounds.max(1)
+    } else {
+        1
+    };
     for (f, name) in curriculum.fidelities().iter().enumerate() {
         let task = curriculum
             .id(difficulty, f)
             .context("the full curriculum has every difficulty × fidelity")?;
-        let mut vec = VecEnv::new(scenario.envs(n)?, threads, 3)?;
-        vec.reset_all(task)?;
-        // Warm up (caches, the pool's threads), then time.
-        timed_steps(&mut vec, &batches, 0, WARMUP)?;
-        vec.take_episodes();
-        let (secs, total) = timed_steps(&mut vec, &batches, WARMUP as usize, iterations)?;
-        let rate = total as f64 / secs;
-        println!(
-            "{name}: {total} steps in {secs:.3} s = {rate:.0} env steps/s ({:.0} vector steps/s, {} episodes)",
-            rate / n as f64,
-            vec.episodes().len()
-        );
+        // rates[set][round], the sets alternating within each round.
+        let mut rates = vec![Vec::new(); sets.len()];
+        for _ in 0..rounds {
+            for (k, scenario) in scenarios.iter().enumerate() {
+                let mut vec = VecEnv::new(scenario.envs(n)?, threads, 3)?;
+                vec.reset_all(task)?;
+                // Warm up (caches, the pool's threads), then time.
+                timed_steps(&mut vec, &batches, 0, WARMUP)?;
+                vec.take_episodes();
+                let (secs, total) = timed_steps(&mut vec, &batches, WARMUP as usize, iterations)?;
+                rates[k].push(total as f64 / secs);
+                if !args.each_output {
+                    println!(
+                        "{name}: {total} steps in {secs:.3} s = {:.0} env steps/s ({:.0} vector steps/s, {} episodes)",
+                        total as f64 / secs,
+                        total as f64 / secs / n as f64,
+                        vec.episodes().len()
+                    );
+                }
+            }
+        }
+        if args.each_output {
+            let median = |v: &mut Vec<f64>| {
+                v.sort_by(f64::total_cmp);
+                v[v.len() / 2]
+            };
+            let base = median(&mut rates[0].clone());
+            for (set, r) in sets.iter().zip(&mut rates) {
+                let names: Vec<&str> = set
+                    .iter()
+                    .map(|o| match o {
+                        Observation::Rgb => "rgb",
+                        Observation::Depth => "depth",
+                        Observation::Segmentation => "segmentation",
+                    })
+                    .collect();
+                let m = median(r);
+                println!(
+                    "{name} {:<26} {m:>8.0} env steps/s (median of {rounds}), time x{:.3} of rgb alone",
+                    names.join("+"),
+                    base / m
+                );
+            }
+        }
     }
     Ok(())
 }
