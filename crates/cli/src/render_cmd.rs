@@ -54,8 +54,7 @@ pub struct RenderArgs {
 
 /// The planes `--observations` asks for.
 fn planes(observations: &[String]) -> anyhow::Result<ImagePlanes> {
-    let mut drone = DroneConfig::default();
-    drone.observations = observations
+    let mut observations: Vec<Observation> = observations
         .iter()
         .map(|name| {
             toml::Value::String(name.trim().to_string())

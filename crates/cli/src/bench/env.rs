@@ -40,8 +40,8 @@ pub struct BenchEnvArgs {
     #[arg(long, default_value_t = 64)]
     image_size: usize,
     /// With --camera: also time the camera with its depth and segmentation planes (rgb alone,
-    /// + depth, + segmentation, + both), in alternating rounds, each figure as a ratio to rgb
-    /// alone (the median of the rounds).
+    /// with depth, with segmentation, with both), in alternating rounds, each figure as a
+    /// ratio to rgb alone (the median of the rounds).
     #[arg(long)]
     each_output: bool,
     /// Rounds of --each-output (each round times every output set once per fidelity level).
