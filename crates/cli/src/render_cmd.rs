@@ -66,9 +66,13 @@ fn planes(observations: &[String]) -> anyhow::Result<ImagePlanes> {
                 })
         })
         .collect::<anyhow::Result<_>>()?;
-    if !drone.observations.contains(&Observation::Rgb) {
-        drone.observations.insert(0, Observation::Rgb);
+    if !observations.contains(&Observation::Rgb) {
+        observations.insert(0, Observation::Rgb);
     }
+    let drone = DroneConfig {
+        observations,
+        ..DroneConfig::default()
+    };
     drone
         .validate()
         .map_err(|e| anyhow::anyhow!("--observations: {}", e.0))?;
