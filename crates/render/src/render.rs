@@ -91,15 +91,12 @@ impl Renderer {
         width: usize,
         out: &mut [u8],
     ) {
-        self.render_planes(
-            scene,
-            camera,
-            profile,
-            height,
-            width,
-            out,
-            Planes::default(),
+        assert_eq!(
+            out.len(),
+            height * width * 3,
+            "output buffer must hold height * width * 3 bytes"
         );
+        self.dispatch::<false>(scene, camera, profile, height, width, out);
     }
 
     /// [`Renderer::render`], also writing the [`Planes`] given (depth, labels); the RGB image is
@@ -118,6 +115,9 @@ impl Renderer {
         out: &mut [u8],
         mut planes: Planes<'_>,
     ) {
+        if planes.depth.is_none() && planes.labels.is_none() {
+            return self.render(scene, camera, profile, height, width, out);
+        }
         assert_eq!(
             out.len(),
             height * width * 3,
@@ -135,31 +135,13 @@ impl Renderer {
                 );
             }
         }
-        let planes = (planes.depth.is_some() || planes.labels.is_some()).then_some(&mut planes);
-        #[cfg(target_arch = "x86_64")]
-        if runs_avx2_copy() {
-            // SAFETY: the CPU has every feature `render_avx2` is compiled for.
-            unsafe { self.render_avx2(scene, camera, profile, height, width, out, planes) };
-            return;
-        }
-        match planes {
-            None => self.render_frame::<false>(scene, camera, profile, height, width, out),
-            Some(p) => {
-                self.render_frame::<true>(scene, camera, profile, height, width, out);
-                self.write_planes(profile, height, width, p);
-            }
-        }
+        self.dispatch::<true>(scene, camera, profile, height, width, out);
+        self.write_planes(profile, height, width, &mut planes);
     }
 
-    /// [`Renderer::render`] compiled for AVX2 and FMA, chosen at run time so that the binary
-    /// still runs on any x86-64 CPU. The images are byte-identical to the portable build's:
-    /// Rust never fuses `a * b + c` into an FMA or reorders float operations, so the extra
-    /// instructions change how fast the same IEEE operations run, not their results (tested
-    /// below).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn render_avx2(
+    /// The frame in the AVX2 copy where the CPU has it, else in the portable one.
+    #[inline(always)]
+    fn dispatch<const HITS: bool>(
         &mut self,
         scene: &Scene,
         camera: &Pinhole,
@@ -167,15 +149,34 @@ impl Renderer {
         height: usize,
         width: usize,
         out: &mut [u8],
-        planes: Option<&mut Planes<'_>>,
     ) {
-        match planes {
-            None => self.render_frame::<false>(scene, camera, profile, height, width, out),
-            Some(p) => {
-                self.render_frame::<true>(scene, camera, profile, height, width, out);
-                self.write_planes(profile, height, width, p);
-            }
+        #[cfg(target_arch = "x86_64")]
+        if runs_avx2_copy() {
+            // SAFETY: the CPU has every feature `render_avx2` is compiled for.
+            unsafe { self.render_avx2::<HITS>(scene, camera, profile, height, width, out) };
+            return;
         }
+        self.render_frame::<HITS>(scene, camera, profile, height, width, out);
+    }
+
+    /// [`Renderer::render`]'s frame compiled for AVX2 and FMA, chosen at run time so that the
+    /// binary still runs on any x86-64 CPU. The images are byte-identical to the portable
+    /// build's: Rust never fuses `a * b + c` into an FMA or reorders float operations, so the
+    /// extra instructions change how fast the same IEEE operations run, not their results
+    /// (tested below). One function per `HITS`, so that the RGB-only frame is compiled as if
+    /// the planes did not exist.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn render_avx2<const HITS: bool>(
+        &mut self,
+        scene: &Scene,
+        camera: &Pinhole,
+        profile: &FidelityProfile,
+        height: usize,
+        width: usize,
+        out: &mut [u8],
+    ) {
+        self.render_frame::<HITS>(scene, camera, profile, height, width, out);
     }
 
     /// The frame itself; with `HITS`, each internal pixel's depth and label are also kept in
@@ -702,7 +703,7 @@ mod tests {
             for p in &profiles {
                 a.render_frame::<false>(&scene, &camera, p, h, w, &mut portable);
                 // SAFETY: the CPU has every feature of the variant (checked above).
-                unsafe { b.render_avx2(&scene, &camera, p, h, w, &mut avx2, None) };
+                unsafe { b.render_avx2::<false>(&scene, &camera, p, h, w, &mut avx2) };
                 assert_eq!(portable, avx2, "camera {c}, profile {p:?}");
                 lit_pixels += portable.iter().filter(|&&v| v > 0).count();
                 let (mut pd, mut pl) = (vec![0.0f32; h * w], vec![0u8; h * w]);
@@ -717,12 +718,17 @@ mod tests {
                         labels: Some(&mut pl),
                     },
                 );
-                let mut planes = Planes {
-                    depth: Some(&mut ad),
-                    labels: Some(&mut al),
-                };
                 // SAFETY: as above.
-                unsafe { b.render_avx2(&scene, &camera, p, h, w, &mut avx2, Some(&mut planes)) };
+                unsafe { b.render_avx2::<true>(&scene, &camera, p, h, w, &mut avx2) };
+                b.write_planes(
+                    p,
+                    h,
+                    w,
+                    &mut Planes {
+                        depth: Some(&mut ad),
+                        labels: Some(&mut al),
+                    },
+                );
                 assert_eq!(portable, avx2, "camera {c}, profile {p:?}, with planes");
                 assert_eq!((pd, pl), (ad, al), "camera {c}, profile {p:?}: planes");
             }
