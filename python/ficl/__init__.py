@@ -4,6 +4,9 @@
   (rendered and stepped in Rust, in parallel, with the GIL released); :func:`make` or
   ``gymnasium.make("ficl/Drone-v0", ...)`` for one. Tasks are (difficulty, fidelity) pairs
   (``near``/``mid``/``far`` x ``LF1``/``LF2``/``HF``) settable per sub-environment.
+  ``scenario="seeing"`` (or ``gymnasium.make("ficl/DroneSeeing-v0")``) is the seeing task the
+  project studies; :func:`scenarios` lists the presets. ``drone.observations`` adds depth and
+  segmentation to the camera's image.
 - :class:`Teacher` — FICL's (and TSCL's) curriculum teachers, built from the same TOML tables as
   the ``ficl`` command line; :mod:`ficl.syllabus` makes one a Syllabus curriculum.
 - :mod:`ficl.sb3` — the same vector as a Stable-Baselines3 ``VecEnv`` (no ``DummyVecEnv``).
@@ -31,6 +34,7 @@ from ficl.envs import (
     DroneVectorEnv,
     make,
     make_vec,
+    scenarios,
 )
 from ficl.teacher import Teacher, replay
 
@@ -49,13 +53,18 @@ __all__ = [
     "make",
     "make_vec",
     "replay",
+    "scenarios",
 ]
 
 ENV_ID = "ficl/Drone-v0"
+#: The seeing task (``scenario="seeing"``) as a registered environment.
+SEEING_ENV_ID = "ficl/DroneSeeing-v0"
 
-if ENV_ID not in gymnasium.registry:
-    gymnasium.register(
-        id=ENV_ID,
-        entry_point="ficl.envs:DroneEnv",
-        vector_entry_point="ficl.envs:DroneVectorEnv",
-    )
+for _id, _kwargs in [(ENV_ID, {}), (SEEING_ENV_ID, {"scenario": "seeing"})]:
+    if _id not in gymnasium.registry:
+        gymnasium.register(
+            id=_id,
+            entry_point="ficl.envs:DroneEnv",
+            vector_entry_point="ficl.envs:DroneVectorEnv",
+            kwargs=_kwargs,
+        )

@@ -18,6 +18,7 @@ MAX_IMAGE_SIZE: int
 MAX_ENVS: int
 DEPTH_FAR: float
 SEGMENTATION_CLASSES: dict[str, int]
+SCENARIOS: dict[str, str]
 __version__: str
 
 # "image" (n, h, w, 3) uint8; "depth" (n, h, w) float32 and "segmentation" (n, h, w) uint8 when
@@ -56,6 +57,7 @@ class VecEnvCore:
         autoreset: bool = True,
         toml: str | None = None,
         json: str | None = None,
+        scenario: str | None = None,
     ) -> None: ...
     @property
     def num_envs(self) -> int: ...

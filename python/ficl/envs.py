@@ -147,7 +147,9 @@ class DroneVectorEnv(VectorEnv):
     an int (square) or ``(height, width)``; ``threads`` = 0 uses one thread per core; ``config``
     is TOML text or a dict with optional ``drone``, ``render`` and ``curriculum`` tables (the
     ``[drone]``/``[render]``/``[curriculum]`` of a run config; ``image_size`` wins over
-    ``drone.image``).
+    ``drone.image``). ``scenario`` names an environment the project studies (:func:`scenarios`:
+    ``"thesis"``, ``"seeing"``), compiled into the package with the project's student's
+    decision interval of 4; ``config`` is then merged over it.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"]}
@@ -163,8 +165,9 @@ class DroneVectorEnv(VectorEnv):
         config: Optional[object] = None,
         render_mode: Optional[str] = None,
         task: Optional[TaskSpec] = None,
+        scenario: Optional[str] = None,
     ):
-        self._core = _make_core(num_envs, image_size, seed, threads, config, autoreset=True)
+        self._core = _make_core(num_envs, image_size, seed, threads, config, scenario, autoreset=True)
         h, w = _attach(self, task if task is not None else (difficulty, fidelity), render_mode)
         self.num_envs = self._core.num_envs
         self.single_observation_space = observation_space(h, w, tuple(self._core.camera_outputs))
@@ -277,7 +280,14 @@ class DroneVectorEnv(VectorEnv):
         self._core = None
 
 
-def _make_core(num_envs, image_size, seed, threads, config, autoreset):
+def scenarios() -> dict[str, str]:
+    """The scenario presets by name, each with a line saying what it is (``make_vec(scenario=...)``)."""
+    return dict(_ficl.SCENARIOS)
+
+
+def _make_core(num_envs, image_size, seed, threads, config, scenario, autoreset):
+    if scenario is not None and not isinstance(scenario, str):
+        raise TypeError(f"scenario must be a name (one of {sorted(scenarios())}), got {scenario!r}")
     num_envs = _check_int("num_envs", num_envs)
     h, w = _image_hw(image_size)
     seed = _check_seed(seed)
@@ -290,6 +300,7 @@ def _make_core(num_envs, image_size, seed, threads, config, autoreset):
         seed=0 if seed is None else seed,
         threads=threads,
         autoreset=autoreset,
+        scenario=scenario,
         **_config_kwargs(config),
     )
 
@@ -308,7 +319,8 @@ def _attach(env, first: TaskSpec, render_mode: Optional[str]) -> tuple[int, int]
 
 
 class DroneEnv(gymnasium.Env):
-    """One drone environment with a camera (what ``gymnasium.make("ficl/Drone-v0")`` builds).
+    """One drone environment with a camera (what ``gymnasium.make("ficl/Drone-v0")`` builds;
+    ``"ficl/DroneSeeing-v0"`` is the same with ``scenario="seeing"``).
 
     The arguments are :class:`DroneVectorEnv`'s; it steps on the calling thread. Episodes end by
     reaching the goal (terminated) or at the episode's time limit Tmax (truncated); then call
@@ -326,8 +338,9 @@ class DroneEnv(gymnasium.Env):
         config: Optional[object] = None,
         render_mode: Optional[str] = None,
         task: Optional[TaskSpec] = None,
+        scenario: Optional[str] = None,
     ):
-        self._core = _make_core(1, image_size, seed, 1, config, autoreset=False)
+        self._core = _make_core(1, image_size, seed, 1, config, scenario, autoreset=False)
         h, w = _attach(self, task if task is not None else (difficulty, fidelity), render_mode)
         self.observation_space = observation_space(h, w, tuple(self._core.camera_outputs))
         self.action_space = action_space()

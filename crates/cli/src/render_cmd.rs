@@ -5,7 +5,8 @@
 //! worker facing it. With `--fidelity` it writes one view from `--pose`. The goal and forest come
 //! from the episode that `--seed` samples for `--difficulty` (the goal can be overridden).
 //! `--observations rgb,depth,segmentation` also writes the camera's depth and segmentation planes,
-//! colour-mapped, beside the RGB image (`<out>-depth.png`, `<out>-segmentation.png`). PNG
+//! colour-mapped, beside the RGB image (`<out>-depth.png`, `<out>-segmentation.png`);
+//! `--scenario seeing` draws a scenario preset's world with its camera. PNG
 //! encoding and the colour maps live here because ficl-render does no IO.
 
 use std::path::{Path, PathBuf};
@@ -45,6 +46,10 @@ pub struct RenderArgs {
     /// TOML file with a [render] table (camera FOV, fidelity profiles, forest); defaults otherwise.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// A scenario preset by name (thesis, seeing): its [drone] places the worker, its [render]
+    /// draws it (a --config's [render] is merged over it).
+    #[arg(long)]
+    scenario: Option<String>,
     /// Camera outputs to write, comma-separated (rgb, depth, segmentation): depth and
     /// segmentation go beside the RGB image, colour-mapped, as <out>-depth.png and
     /// <out>-segmentation.png.
@@ -158,23 +163,49 @@ fn parse_floats<const N: usize>(s: &str) -> Result<[f32; N], String> {
 
 /// Reads the `[render]` table of a TOML file (other tables are ignored).
 pub fn load_render_config(path: Option<&Path>) -> anyhow::Result<RenderConfig> {
-    let Some(path) = path else {
-        return Ok(RenderConfig::default());
+    let (_, render) = load_scenario(None, path)?;
+    Ok(render)
+}
+
+/// The drone and render configs of scenario preset `scenario` (defaults without one), with the
+/// `[render]` table of the TOML file `path` merged over the render config.
+pub fn load_scenario(
+    scenario: Option<&str>,
+    path: Option<&Path>,
+) -> anyhow::Result<(DroneConfig, RenderConfig)> {
+    let mut tables = match scenario {
+        Some(name) => ficl_drone::presets::preset(name)
+            .map_err(|e| anyhow::anyhow!("--scenario: {}", e.0))?
+            .tables(),
+        None => toml::Table::new(),
     };
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("while reading {}", path.display()))?;
-    let mut table: toml::Table =
-        toml::from_str(&text).with_context(|| format!("while parsing {}", path.display()))?;
-    let config: RenderConfig = match table.remove("render") {
+    if let Some(path) = path {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("while reading {}", path.display()))?;
+        let mut file: toml::Table =
+            toml::from_str(&text).with_context(|| format!("while parsing {}", path.display()))?;
+        if let Some(render) = file.remove("render") {
+            let mut over = toml::Table::new();
+            over.insert("render".into(), render);
+            ficl_drone::presets::merge(&mut tables, over);
+        }
+    }
+    let place = path.map_or_else(
+        || format!("scenario {}", scenario.unwrap_or("defaults")),
+        |p| p.display().to_string(),
+    );
+    let drone: DroneConfig = match tables.remove("drone") {
+        Some(v) => v.try_into().context("in the scenario's [drone] table")?,
+        None => DroneConfig::default(),
+    };
+    let render: RenderConfig = match tables.remove("render") {
         Some(v) => v
             .try_into()
-            .with_context(|| format!("in the [render] table of {}", path.display()))?,
+            .with_context(|| format!("in the [render] table of {place}"))?,
         None => RenderConfig::default(),
     };
-    config
-        .validate()
-        .with_context(|| format!("in {}", path.display()))?;
-    Ok(config)
+    render.validate().with_context(|| format!("in {place}"))?;
+    Ok((drone, render))
 }
 
 /// Writes an RGB u8 image as PNG.
@@ -200,8 +231,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     if args.size == 0 || args.size > 2048 {
         bail!("--size must be in 1..=2048 (got {})", args.size);
     }
-    let render = load_render_config(args.config.as_deref())?;
-    let drone = DroneConfig::default();
+    let (drone, render) = load_scenario(args.scenario.as_deref(), args.config.as_deref())?;
     let difficulty = drone.difficulty_index(&args.difficulty).with_context(|| {
         let names: Vec<&str> = drone.difficulties.iter().map(|d| d.name.as_str()).collect();
         format!(
@@ -314,6 +344,32 @@ mod tests {
             .map(|&d| depth_grey(d)[0])
             .collect();
         assert!(greys.windows(2).all(|w| w[0] > w[1]), "{greys:?}");
+    }
+
+    #[test]
+    fn a_scenario_places_and_draws_the_world_and_a_config_s_render_table_goes_over_it() {
+        let (drone, render) = load_scenario(Some("seeing"), None).unwrap();
+        assert_eq!((render.fov_deg, render.mount_pitch_deg), (100.0, -30.0));
+        assert_eq!(drone.episode.offset_range, 150.0);
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("r.toml");
+        std::fs::write(
+            &file,
+            "[render]\nfov_deg = 80.0\n[drone]\ndecision_interval = 9\n",
+        )
+        .unwrap();
+        let (drone, render) = load_scenario(Some("seeing"), Some(&file)).unwrap();
+        assert_eq!((render.fov_deg, render.mount_pitch_deg), (80.0, -30.0));
+        assert_eq!(
+            drone.decision_interval, 4,
+            "only [render] is read from --config"
+        );
+        assert_eq!(
+            load_scenario(None, None).unwrap().1,
+            RenderConfig::default()
+        );
+        let e = load_scenario(Some("x"), None).unwrap_err().to_string();
+        assert!(e.contains("the scenarios are thesis, seeing"), "{e}");
     }
 
     #[test]

@@ -23,7 +23,7 @@
 //! Modules (an episode uses them in this order): [`config`] (constants), [`episode`] (goal,
 //! offsets, Tmax per episode), [`dynamics`] (eq. 4.3–4.11), [`camera`] (the image seam), [`env`]
 //! (reward, termination, observation: the `Env` impl); then [`forest_camera`], [`levels`] and [`scene`]
-//! (the camera ficl-render draws, its fidelity levels as data), [`scenario`] (a curriculum's environments with those cameras); [`vest`] (which pixels show the worker's vest) and [`reference`]
+//! (the camera ficl-render draws, its fidelity levels as data), [`scenario`] (a curriculum's environments with those cameras), [`presets`] (the studied environments by name); [`vest`] (which pixels show the worker's vest) and [`reference`]
 //! (the scripted blind-search and oracle-detector policies of docs/method.md §9.1).
 
 pub mod camera;
@@ -33,6 +33,7 @@ pub mod env;
 pub mod episode;
 pub mod forest_camera;
 pub mod levels;
+pub mod presets;
 pub mod reference;
 pub mod scenario;
 pub mod scene;

@@ -3,7 +3,8 @@
 //! The pipeline works on the TOML value tree, and only the final tree is deserialised:
 //!
 //! 1. **Inheritance.** A document may start with `base = "base.toml"` (or a list of files,
-//!    merged left to right), paths relative to the document. The bases are loaded recursively,
+//!    merged left to right), paths relative to the document; `"scenario:NAME"` is a scenario
+//!    preset compiled into the binary (`ficl_drone::presets`: `thesis`, `seeing`). The bases are loaded recursively,
 //!    then the document is merged over them *table-wise*: tables merge key by key, any other
 //!    value (numbers, strings, arrays) is replaced whole. A cycle is an error. The `base` key
 //!    itself never reaches the typed config.
@@ -84,6 +85,11 @@ fn load_tree_inner(path: &Path, stack: &mut Vec<PathBuf>) -> Result<toml::Table>
     stack.push(canonical);
     let mut merged = toml::Table::new();
     for base in bases {
+        if let Some(preset) = scenario_base(&base) {
+            let tree = preset.with_context(|| format!("base of config {}", path.display()))?;
+            merge_tables(&mut merged, tree);
+            continue;
+        }
         let base_path = dir.join(&base);
         let tree = load_tree_inner(&base_path, stack)
             .with_context(|| format!("base of config {}", path.display()))?;
@@ -92,6 +98,20 @@ fn load_tree_inner(path: &Path, stack: &mut Vec<PathBuf>) -> Result<toml::Table>
     stack.pop();
     merge_tables(&mut merged, doc);
     Ok(merged)
+}
+
+/// How a `base` entry names a scenario preset instead of a file.
+pub const SCENARIO_BASE: &str = "scenario:";
+
+/// The tables of the scenario preset a `base` entry names (`scenario:seeing`), `None` for a
+/// file name.
+pub fn scenario_base(base: &str) -> Option<Result<toml::Table>> {
+    let name = base.strip_prefix(SCENARIO_BASE)?;
+    Some(
+        ficl_drone::presets::preset(name)
+            .map(|p| p.tables())
+            .map_err(|e| anyhow!("base {base:?}: {}", e.0)),
+    )
 }
 
 /// Tables that a config writes whole: merging replaces them instead of merging key by key.
@@ -503,6 +523,58 @@ mod tests {
         .contains("no [compare] table"));
         assert!(
             format!("{:#}", load_experiment(&c, &[]).unwrap_err()).contains("is a compare config")
+        );
+    }
+
+    /// The preset's `[drone]` and `[render]` as typed configs.
+    fn preset_env(name: &str) -> (ficl_drone::DroneConfig, ficl_drone::RenderConfig) {
+        let mut tree = scenario_base(&format!("scenario:{name}")).unwrap().unwrap();
+        let drone = tree.remove("drone").unwrap().try_into().unwrap();
+        let render = tree
+            .remove("render")
+            .map_or(Default::default(), |v| v.try_into().unwrap());
+        (drone, render)
+    }
+
+    #[test]
+    fn scenario_presets_are_the_environments_of_the_studies_they_name() {
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let thesis = load_experiment(&configs.join("hf-noncl.toml"), &[]).unwrap();
+        assert_eq!((thesis.drone, thesis.render), preset_env("thesis"));
+        let seeing = preset_env("seeing");
+        let campaign = load_compare(&configs.join("campaign-seeing.toml"), &[]).unwrap();
+        for (file, arm) in campaign.methods {
+            assert_eq!(
+                (arm.drone, arm.render),
+                seeing.clone(),
+                "{}",
+                file.display()
+            );
+        }
+    }
+
+    #[test]
+    fn a_config_starts_from_a_scenario_preset_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let hf = configs.join("hf-noncl.toml").canonicalize().unwrap();
+        let text = format!(
+            "base = [{:?}, \"scenario:seeing\"]\n[render]\nfov_deg = 90.0\n",
+            hf
+        );
+        let c = load_experiment(&write(dir.path(), "s.toml", &text), &[]).unwrap();
+        let (drone, render) = preset_env("seeing");
+        assert_eq!(c.drone, drone);
+        assert_eq!(
+            (c.render.fov_deg, c.render.mount_pitch_deg),
+            (90.0, render.mount_pitch_deg)
+        );
+        assert_eq!(c.run.method, "hf-noncl");
+        let bad = write(dir.path(), "b.toml", "base = \"scenario:forest\"\n");
+        let e = format!("{:#}", load_experiment(&bad, &[]).unwrap_err());
+        assert!(
+            e.contains("unknown scenario \"forest\" (the scenarios are thesis, seeing)"),
+            "{e}"
         );
     }
 

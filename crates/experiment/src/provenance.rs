@@ -90,6 +90,10 @@ fn chain(path: &Path, out: &mut Vec<Layer>, depth: usize) -> Result<()> {
     };
     let dir = path.parent().unwrap_or(Path::new("."));
     for base in bases {
+        if let Some(preset) = crate::load::scenario_base(&base) {
+            out.push(Layer::File(PathBuf::from(&base), preset?));
+            continue;
+        }
         chain(&dir.join(base), out, depth + 1)?;
     }
     out.push(Layer::File(path.to_path_buf(), doc));

@@ -168,9 +168,10 @@ impl VecEnvCore {
     /// `num_envs` environments rendering `height × width` images, seeded by `seed` (environment
     /// `i` draws from ChaCha8 stream `i`), stepped on `threads` threads (0: one per core). Every
     /// environment starts with task `task`. `toml`/`json`: optional `[drone]`, `[render]` and
-    /// `[curriculum]` tables (the image size given here overrides `drone.image`).
+    /// `[curriculum]` tables (the image size given here overrides `drone.image`), merged over
+    /// the tables of the scenario preset `scenario` when one is named (`ficl_drone::presets`).
     #[new]
-    #[pyo3(signature = (*, num_envs, height, width, task, seed=0, threads=0, autoreset=true, toml=None, json=None))]
+    #[pyo3(signature = (*, num_envs, height, width, task, seed=0, threads=0, autoreset=true, toml=None, json=None, scenario=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
@@ -182,6 +183,7 @@ impl VecEnvCore {
         autoreset: bool,
         toml: Option<&str>,
         json: Option<&str>,
+        scenario: Option<&str>,
     ) -> PyResult<Self> {
         if !(1..=MAX_ENVS).contains(&num_envs) {
             return Err(PyValueError::new_err(format!(
@@ -195,9 +197,24 @@ impl VecEnvCore {
                 )));
             }
         }
-        let mut tables: ScenarioTables = match document(toml, json)? {
-            Some(doc) => parse(doc, "environment config")?,
-            None => ScenarioTables::default(),
+        let mut tables: ScenarioTables = match (scenario, document(toml, json)?) {
+            (None, Some(doc)) => parse(doc, "environment config")?,
+            (None, None) => ScenarioTables::default(),
+            (Some(name), doc) => {
+                let preset = ficl_drone::presets::preset(name).map_err(|e| value_error(e.0))?;
+                let mut tree = preset.tables();
+                if let Some(doc) = doc {
+                    ficl_drone::presets::merge(&mut tree, parse(doc, "environment config")?);
+                }
+                toml::Value::Table(tree)
+                    .try_into()
+                    .map_err(|e: toml::de::Error| {
+                        value_error(format!(
+                            "invalid environment config: {}",
+                            e.to_string().trim_end()
+                        ))
+                    })?
+            }
         };
         let bytes = num_envs * height * width * tables.drone.planes().bytes_per_pixel();
         if bytes > MAX_BATCH_BYTES {

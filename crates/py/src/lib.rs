@@ -47,6 +47,11 @@ fn _ficl(m: &Bound<'_, PyModule>) -> PyResult<()> {
         classes.set_item(name, id)?;
     }
     m.add("SEGMENTATION_CLASSES", classes)?;
+    let scenarios = pyo3::types::PyDict::new(m.py());
+    for p in ficl_drone::presets::SCENARIOS {
+        scenarios.set_item(p.name, p.about)?;
+    }
+    m.add("SCENARIOS", scenarios)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
