@@ -3,8 +3,9 @@
 The environments are ``ficl.sb3.make_vec``: one Rust vector of N drones, stepped and rendered
 in parallel, handed to SB3 as its own ``VecEnv`` (no ``DummyVecEnv``, no subprocesses). SB3 puts
 its NatureCNN on the image and an MLP on the 8-value state, and transposes the image to
-channels-first itself. Not part of CI (torch is several GB); see python/README.md for the
-measured samples/s.
+channels-first itself. python/tests/test_examples.py runs it for a few steps where SB3 and torch
+are installed and skips it, saying so, where they are not (CI keeps torch out: several GB); see
+python/README.md for the measured samples/s.
 
     pip install ./python stable-baselines3
     python examples/python/sb3_ppo.py --timesteps 20000
