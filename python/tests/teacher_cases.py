@@ -25,8 +25,19 @@ fidelities = ["LF1", "LF2", "HF"]
 
 FIXED = "cost = { fixed = [0.007, 0.007, 0.007, 0.015, 0.015, 0.015, 0.035, 0.035, 0.035] }"
 
+REPLAY_FICL = REPO / "configs" / "teacher" / "replay-ficl.toml"
+
+
+def _replay_ficl() -> str:
+    """configs/teacher/replay-ficl.toml, or outside a checkout (a wheel's tests) the copy the
+    golden file holds."""
+    if REPLAY_FICL.is_file():
+        return REPLAY_FICL.read_text()
+    return json.loads(GOLDEN.read_text())["replay-ficl.toml"]["config"]
+
+
 CASES = {
-    "replay-ficl.toml": (REPO / "configs" / "teacher" / "replay-ficl.toml").read_text(),
+    "replay-ficl.toml": _replay_ficl(),
     "window-tscl": CURRICULUM + "[teacher]\nkind = \"window\"\ncost_aware = false\n",
     "window-fixed-cost-eps": CURRICULUM
     + f"[teacher]\nkind = \"window\"\npolicy = \"epsilon_greedy\"\nepsilon = 0.2\nwindow = 4\n{FIXED}\n",

@@ -8,13 +8,14 @@ signature), and checks that the installed package ships the stubs and its ``py.t
 import ast
 import importlib.resources
 import inspect
-from pathlib import Path
 
 import pytest
 
 from ficl import _ficl
 
-STUB = Path(__file__).resolve().parents[1] / "ficl" / "_ficl.pyi"
+#: The stubs the installed package ships (from this checkout's python/ficl/ when it was installed
+#: from it, as scripts/test-python.sh does).
+STUB = importlib.resources.files("ficl").joinpath("_ficl.pyi")
 
 
 def stub_tree():
