@@ -34,4 +34,15 @@ cp -r python/tests "$work/tests"
 cd "$work"
 env -u CARGO_TARGET_DIR -u FICL_BIN PATH="$clean_path" python -c \
     'import ficl, pathlib; p = pathlib.Path(ficl.__file__).resolve(); assert "site-packages" in p.parts, p; print("test-wheel: ficl", ficl.__version__, "from", p.parent)'
+env PATH="$clean_path" python - <<'PY'
+import gymnasium, numpy as np, ficl
+env = gymnasium.make("ficl/DroneSeeing-v0", config={"drone": {"observations": ["rgb", "depth", "segmentation"]}})
+obs, _ = env.reset(seed=0)
+for _ in range(5):
+    obs, *_ = env.step(env.action_space.sample())
+shapes = {k: (v.shape, str(v.dtype)) for k, v in obs.items()}
+assert set(shapes) == {"image", "depth", "segmentation", "state"}, shapes
+classes = {n for n, c in ficl.SEGMENTATION_CLASSES.items() if (obs["segmentation"] == c).any()}
+print("test-wheel: ficl/DroneSeeing-v0 stepped with", shapes, "classes", sorted(classes))
+PY
 env -u CARGO_TARGET_DIR -u FICL_BIN PATH="$clean_path" python -m pytest -q -rs -p no:cacheprovider tests
