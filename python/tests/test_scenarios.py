@@ -64,7 +64,7 @@ def test_a_config_is_merged_over_the_scenario():
 
 
 def test_a_bad_scenario_is_an_exception_naming_the_scenarios():
-    with pytest.raises(ValueError, match=r'unknown scenario "seing" \(the scenarios are thesis, seeing\)'):
+    with pytest.raises(ValueError, match=r'scenario must be one of thesis, seeing \(got "seing"\)'):
         ficl.make_vec(scenario="seing", num_envs=1, image_size=8)
     with pytest.raises(TypeError, match="scenario must be a name"):
         ficl.make_vec(scenario=3, num_envs=1, image_size=8)

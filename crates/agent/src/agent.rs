@@ -20,6 +20,7 @@ use std::sync::{Mutex, OnceLock};
 
 use ficl_core::crew::Crew;
 use ficl_core::env::{ImagePlanes, ObsSpec};
+use ficl_core::ConfigError;
 
 use crate::config::{NetworkConfig, PpoConfig};
 use crate::distribution::gaussian_entropy;
@@ -136,11 +137,14 @@ impl Agent {
     ) -> Result<Self, AgentError> {
         ppo.validate()?;
         if spec.planes != ImagePlanes::RGB {
-            return Err(AgentError::Config(format!(
-                "the policy network reads RGB images only, and this observation carries {:?}: \
-                 train with drone.observations = [\"rgb\"] (depth and segmentation are for \
-                 the environment's users)",
-                spec.planes
+            return Err(AgentError::Config(ConfigError::new(
+                "drone.observations",
+                format!(
+                    "must be [\"rgb\"] to train: the policy network reads RGB images only, and \
+                     this observation carries {:?} (depth and segmentation are for the \
+                     environment's users)",
+                    spec.planes
+                ),
             )));
         }
         let infer_device = device.device()?;

@@ -11,6 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::AgentError;
+use ficl_core::ConfigError;
 
 /// How a Gaussian sample becomes an action in `[-1, 1]`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -202,9 +203,9 @@ impl NetworkConfig {
             positive(&format!("network.trunk[{i}]"), h)?;
         }
         if !(-5.0..=2.0).contains(&self.log_std_init) {
-            return Err(AgentError::Config(format!(
-                "network.log_std_init must be in [-5, 2] (got {})",
-                self.log_std_init
+            return Err(AgentError::Config(ConfigError::new(
+                "network.log_std_init",
+                format!("must be in [-5, 2] (got {})", self.log_std_init),
             )));
         }
         Ok(())
@@ -213,7 +214,10 @@ impl NetworkConfig {
 
 fn positive(field: &str, v: usize) -> Result<(), AgentError> {
     if v == 0 {
-        return Err(AgentError::Config(format!("{field} must be >= 1 (got 0)")));
+        return Err(AgentError::Config(ConfigError::new(
+            field,
+            "must be >= 1 (got 0)",
+        )));
     }
     Ok(())
 }
@@ -300,33 +304,35 @@ impl Default for PpoConfig {
 impl PpoConfig {
     /// Check every range; errors name the field, e.g. `ppo.gamma must be in [0, 1] (got 1.5)`.
     pub fn validate(&self) -> Result<(), AgentError> {
-        let err = |m: String| Err(AgentError::Config(m));
+        let err = |field: &str, problem: String| {
+            Err(AgentError::Config(ConfigError::new(field, problem)))
+        };
         if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
-            return err(format!(
-                "ppo.learning_rate must be > 0 (got {})",
-                self.learning_rate
-            ));
+            return err(
+                "ppo.learning_rate",
+                format!("must be > 0 (got {})", self.learning_rate),
+            );
         }
         for (name, v) in [
             ("ppo.gamma", self.gamma),
             ("ppo.gae_lambda", self.gae_lambda),
         ] {
             if !(0.0..=1.0).contains(&v) {
-                return err(format!("{name} must be in [0, 1] (got {v})"));
+                return err(name, format!("must be in [0, 1] (got {v})"));
             }
         }
         if !(self.clip_coef > 0.0 && self.clip_coef.is_finite()) {
-            return err(format!(
-                "ppo.clip_coef must be > 0 (got {})",
-                self.clip_coef
-            ));
+            return err(
+                "ppo.clip_coef",
+                format!("must be > 0 (got {})", self.clip_coef),
+            );
         }
         for (name, v) in [
             ("ppo.ent_coef", self.ent_coef),
             ("ppo.vf_coef", self.vf_coef),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
-                return err(format!("{name} must be >= 0 (got {v})"));
+                return err(name, format!("must be >= 0 (got {v})"));
             }
         }
         for (name, v) in [
@@ -336,25 +342,28 @@ impl PpoConfig {
             ("ppo.adam_eps", self.adam_eps),
         ] {
             if !(v > 0.0 && v.is_finite()) {
-                return err(format!("{name} must be > 0 (got {v})"));
+                return err(name, format!("must be > 0 (got {v})"));
             }
         }
         if let Some(kl) = self.target_kl {
             if !(kl > 0.0 && kl.is_finite()) {
-                return err(format!("ppo.target_kl must be > 0 when set (got {kl})"));
+                return err("ppo.target_kl", format!("must be > 0 when set (got {kl})"));
             }
         }
         if self.update_epochs == 0 {
-            return err("ppo.update_epochs must be >= 1 (got 0)".into());
+            return err("ppo.update_epochs", "must be >= 1 (got 0)".into());
         }
         if self.minibatch_size == 0 {
-            return err("ppo.minibatch_size must be >= 1 (got 0)".into());
+            return err("ppo.minibatch_size", "must be >= 1 (got 0)".into());
         }
         if self.minibatch_shards == 0 || self.minibatch_shards > self.minibatch_size {
-            return err(format!(
-                "ppo.minibatch_shards must be in [1, ppo.minibatch_size = {}] (got {})",
-                self.minibatch_size, self.minibatch_shards
-            ));
+            return err(
+                "ppo.minibatch_shards",
+                format!(
+                    "must be in [1, ppo.minibatch_size = {}] (got {})",
+                    self.minibatch_size, self.minibatch_shards
+                ),
+            );
         }
         Ok(())
     }
@@ -406,7 +415,7 @@ mod tests {
         };
         assert_eq!(
             p.validate().unwrap_err().to_string(),
-            "ppo.gamma must be in [0, 1] (got 1.5)"
+            "config field ppo.gamma must be in [0, 1] (got 1.5)"
         );
         let p = PpoConfig {
             minibatch_size: 0,
@@ -423,7 +432,7 @@ mod tests {
         };
         assert_eq!(
             p.validate().unwrap_err().to_string(),
-            "ppo.minibatch_shards must be in [1, ppo.minibatch_size = 64] (got 0)"
+            "config field ppo.minibatch_shards must be in [1, ppo.minibatch_size = 64] (got 0)"
         );
         let p = PpoConfig {
             target_kl: Some(-1.0),
@@ -440,7 +449,7 @@ mod tests {
         };
         assert_eq!(
             n.validate().unwrap_err().to_string(),
-            "network.trunk[1] must be >= 1 (got 0)"
+            "config field network.trunk[1] must be >= 1 (got 0)"
         );
         let mut n = NetworkConfig::default();
         n.encoder.stages[0].channels = 0;

@@ -4,9 +4,9 @@
 /// Why an agent call failed. The agent's parameters are unchanged whenever one is returned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AgentError {
-    /// A configuration value is out of range; the message names the field with its table path.
+    /// A configuration value is out of range, naming the field with its table path.
     #[error("{0}")]
-    Config(String),
+    Config(#[from] ficl_core::ConfigError),
     /// A slice or rollout has the wrong length for the agent's observation/action shape.
     #[error("{what}: expected {expected} values, got {got}")]
     Shape {

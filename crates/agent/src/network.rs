@@ -18,6 +18,7 @@ use burn::tensor::activation::{relu, tanh};
 use rand::Rng;
 
 use ficl_core::env::ObsSpec;
+use ficl_core::ConfigError;
 
 use crate::config::{Activation, Downsample, EncoderConfig, NetworkConfig};
 use crate::conv::{conv_out_size as out_size, ConvNhwc};
@@ -169,8 +170,9 @@ struct ConvPlan {
 
 fn plan(e: &EncoderConfig, (h, w): (usize, usize)) -> Result<ConvPlan, AgentError> {
     let too_small = |what: String, h: usize, w: usize| {
-        AgentError::Config(format!(
-            "{what} does not fit the {h}×{w} feature map (image too small for network.encoder)"
+        AgentError::Config(ConfigError::new(
+            "network.encoder",
+            format!("{what} does not fit the {h}×{w} feature map (the image is too small for it)"),
         ))
     };
     let (mut h, mut w, mut c) = (h, w, 3usize);
@@ -273,12 +275,16 @@ impl ActorCritic {
     ) -> Result<Self, AgentError> {
         config.validate()?;
         if action_dim == 0 {
-            return Err(AgentError::Config("action_dim must be >= 1 (got 0)".into()));
+            return Err(AgentError::Config(ConfigError::new(
+                "action_dim",
+                "must be >= 1 (got 0)",
+            )));
         }
         if spec.vector_len == 0 && spec.image.is_none() {
-            return Err(AgentError::Config(
-                "the observation has neither a vector nor an image".into(),
-            ));
+            return Err(AgentError::Config(ConfigError::new(
+                "observation",
+                "has neither a vector nor an image",
+            )));
         }
         let mut features = spec.vector_len;
         let encoder = match spec.image {

@@ -80,7 +80,7 @@ fn planes(observations: &[String]) -> anyhow::Result<ImagePlanes> {
     };
     drone
         .validate()
-        .map_err(|e| anyhow::anyhow!("--observations: {}", e.0))?;
+        .map_err(|e| anyhow::anyhow!("--observations: {e}"))?;
     Ok(drone.planes())
 }
 
@@ -175,7 +175,7 @@ pub fn load_scenario(
 ) -> anyhow::Result<(DroneConfig, RenderConfig)> {
     let mut tables = match scenario {
         Some(name) => ficl_drone::presets::preset(name)
-            .map_err(|e| anyhow::anyhow!("--scenario: {}", e.0))?
+            .map_err(|e| anyhow::anyhow!("--scenario: {e}"))?
             .tables(),
         None => toml::Table::new(),
     };
@@ -369,7 +369,7 @@ mod tests {
             RenderConfig::default()
         );
         let e = load_scenario(Some("x"), None).unwrap_err().to_string();
-        assert!(e.contains("the scenarios are thesis, seeing"), "{e}");
+        assert!(e.contains("scenario must be one of thesis, seeing"), "{e}");
     }
 
     #[test]

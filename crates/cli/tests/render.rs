@@ -108,7 +108,8 @@ fn single_view_uses_pose_goal_and_fidelity() {
 fn bad_arguments_are_reported() {
     let o = ficl(&["render", "--fidelity", "LF9", "--out", "/nonexistent/x.png"]);
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown fidelity level \"LF9\""));
+    assert!(String::from_utf8_lossy(&o.stderr)
+        .contains("fidelity must name a level (render.levels has LF1, LF2, HF), got \"LF9\""));
     let o = ficl(&["render", "--difficulty", "hardest", "--out", "x.png"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown --difficulty"));
     let o = ficl(&[

@@ -193,10 +193,9 @@ pub fn default_difficulties() -> Vec<DifficultyLevel> {
     ]
 }
 
-/// A config value out of its allowed range; the message names the field by its table path.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct ConfigError(pub String);
+/// A config value out of its allowed range, naming the field by its table path: ficl-core's,
+/// the one shape of a config error in every crate.
+pub use ficl_core::ConfigError;
 
 impl DroneConfig {
     /// The camera planes `observations` asks for after RGB.
@@ -210,23 +209,27 @@ impl DroneConfig {
     /// Check every field's range. Field paths are relative to the `[drone]` table.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if !self.observations.contains(&Observation::Rgb) {
-            return Err(ConfigError(format!(
-                "drone.observations must include \"rgb\" (the image always starts with it; \
+            return Err(ConfigError::new(
+                "drone.observations",
+                format!(
+                    "must include \"rgb\" (the image always starts with it; \
                  allowed: \"rgb\", \"depth\", \"segmentation\"), got {:?}",
-                self.observations
-            )));
+                    self.observations
+                ),
+            ));
         }
         for (i, o) in self.observations.iter().enumerate() {
             if self.observations[..i].contains(o) {
-                return Err(ConfigError(format!(
-                    "drone.observations names {o:?} twice (got {:?})",
-                    self.observations
-                )));
+                return Err(ConfigError::new(
+                    "drone.observations",
+                    format!("names {o:?} twice (got {:?})", self.observations),
+                ));
             }
         }
         if self.decision_interval == 0 {
-            return Err(ConfigError(
-                "drone.decision_interval must be ≥ 1 physics step per decision (got 0)".into(),
+            return Err(ConfigError::new(
+                "drone.decision_interval",
+                "must be ≥ 1 physics step per decision (got 0)",
             ));
         }
         let d = &self.dynamics;
@@ -238,10 +241,10 @@ impl DroneConfig {
         positive("drone.dynamics.max_thrust", d.max_thrust)?;
         non_negative("drone.dynamics.max_rate", d.max_rate)?;
         if !(d.pitch_limit >= 0.0 && d.pitch_limit <= std::f64::consts::FRAC_PI_2) {
-            return Err(ConfigError(format!(
-                "drone.dynamics.pitch_limit must be in [0, π/2] (got {})",
-                d.pitch_limit
-            )));
+            return Err(ConfigError::new(
+                "drone.dynamics.pitch_limit",
+                format!("must be in [0, π/2] (got {})", d.pitch_limit),
+            ));
         }
         let r = &self.reward;
         finite("drone.reward.distance_weight", r.distance_weight)?;
@@ -253,21 +256,23 @@ impl DroneConfig {
         )?;
         non_negative("drone.episode.offset_range", self.episode.offset_range)?;
         if self.difficulties.is_empty() {
-            return Err(ConfigError(
-                "drone.difficulties must list at least one level (got none)".into(),
+            return Err(ConfigError::new(
+                "drone.difficulties",
+                "must list at least one level (got none)",
             ));
         }
         for (i, level) in self.difficulties.iter().enumerate() {
             if level.name.is_empty() {
-                return Err(ConfigError(format!(
-                    "drone.difficulties[{i}].name must not be empty"
-                )));
+                return Err(ConfigError::new(
+                    format!("drone.difficulties[{i}].name"),
+                    "must not be empty".to_string(),
+                ));
             }
             if self.difficulties[..i].iter().any(|l| l.name == level.name) {
-                return Err(ConfigError(format!(
-                    "drone.difficulties[{i}].name must be unique (got {:?} twice)",
-                    level.name
-                )));
+                return Err(ConfigError::new(
+                    format!("drone.difficulties[{i}].name"),
+                    format!("must be unique (got {:?} twice)", level.name),
+                ));
             }
             for axis in 0..3 {
                 finite(
@@ -281,10 +286,13 @@ impl DroneConfig {
             }
         }
         if self.image.height == 0 || self.image.width == 0 {
-            return Err(ConfigError(format!(
-                "drone.image.height and drone.image.width must be ≥ 1 (got {}×{})",
-                self.image.height, self.image.width
-            )));
+            return Err(ConfigError::new(
+                "drone.image",
+                format!(
+                    "height and width must be ≥ 1 (got {}×{})",
+                    self.image.height, self.image.width
+                ),
+            ));
         }
         Ok(())
     }
@@ -299,7 +307,7 @@ fn finite(field: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(ConfigError(format!("{field} must be finite (got {v})")))
+        Err(ConfigError::new(field, format!("must be finite (got {v})")))
     }
 }
 
@@ -307,7 +315,7 @@ fn positive(field: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(ConfigError(format!("{field} must be > 0 (got {v})")))
+        Err(ConfigError::new(field, format!("must be > 0 (got {v})")))
     }
 }
 
@@ -315,7 +323,7 @@ fn non_negative(field: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(ConfigError(format!("{field} must be ≥ 0 (got {v})")))
+        Err(ConfigError::new(field, format!("must be ≥ 0 (got {v})")))
     }
 }
 
@@ -375,13 +383,13 @@ mod tests {
         c.dynamics.mass = -1.0;
         assert_eq!(
             c.validate().unwrap_err().to_string(),
-            "drone.dynamics.mass must be > 0 (got -1)"
+            "config field drone.dynamics.mass must be > 0 (got -1)"
         );
         let mut c = DroneConfig::default();
         c.difficulties[1].goal_spread[1] = -3.0;
         assert_eq!(
             c.validate().unwrap_err().to_string(),
-            "drone.difficulties[1].goal_spread[1] must be ≥ 0 (got -3)"
+            "config field drone.difficulties[1].goal_spread[1] must be ≥ 0 (got -3)"
         );
         let mut c = DroneConfig::default();
         c.difficulties[2].name = "near".into();

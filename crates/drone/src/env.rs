@@ -57,18 +57,23 @@ impl DroneEnv {
         let mut table = Vec::new();
         for task in tasks {
             if task.difficulty >= config.difficulties.len() {
-                return Err(ConfigError(format!(
-                    "task {} has difficulty index {}, but drone.difficulties has {} levels",
-                    task.id,
-                    task.difficulty,
-                    config.difficulties.len()
-                )));
+                return Err(ConfigError::new(
+                    format!("task {}", task.id),
+                    format!(
+                        "has difficulty index {}, but drone.difficulties has {} levels",
+                        task.difficulty,
+                        config.difficulties.len()
+                    ),
+                ));
             }
             if table.len() <= task.id.0 {
                 table.resize(task.id.0 + 1, None);
             }
             if table[task.id.0].is_some() {
-                return Err(ConfigError(format!("task {} is listed twice", task.id)));
+                return Err(ConfigError::new(
+                    format!("task {}", task.id),
+                    "is listed twice",
+                ));
             }
             table[task.id.0] = Some((task.difficulty, task.fidelity));
         }
@@ -105,9 +110,10 @@ impl DroneEnv {
         let mut env = Self::new(config, tasks)?;
         let (h, w) = camera.size();
         if h == 0 || w == 0 {
-            return Err(ConfigError(format!(
-                "camera image size must be ≥ 1×1 (got {h}×{w})"
-            )));
+            return Err(ConfigError::new(
+                "drone.image",
+                format!("the camera's image size must be ≥ 1×1 (got {h}×{w})"),
+            ));
         }
         env.camera = Some(camera);
         Ok(env)

@@ -119,20 +119,21 @@ impl RenderConfig {
     /// Range checks; field paths start with `render.`.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if !(self.fov_deg >= 10.0 && self.fov_deg <= 150.0) {
-            return Err(ConfigError(format!(
-                "render.fov_deg must be in [10, 150] (got {})",
-                self.fov_deg
-            )));
+            return Err(ConfigError::new(
+                "render.fov_deg",
+                format!("must be in [10, 150] (got {})", self.fov_deg),
+            ));
         }
         if !(self.mount_pitch_deg >= -90.0 && self.mount_pitch_deg <= 90.0) {
-            return Err(ConfigError(format!(
-                "render.mount_pitch_deg must be in [-90, 90] (got {})",
-                self.mount_pitch_deg
-            )));
+            return Err(ConfigError::new(
+                "render.mount_pitch_deg",
+                format!("must be in [-90, 90] (got {})", self.mount_pitch_deg),
+            ));
         }
         for (name, p) in self.levels.iter() {
-            p.validate(&format!("render.levels.{name}"))
-                .map_err(|e| ConfigError(e.to_string()))?;
+            p.validate(&format!("render.levels.{name}")).map_err(|e| {
+                ConfigError::new(e.field, format!("must be {} (got {})", e.allowed, e.got))
+            })?;
         }
         self.forest.validate("render.forest")
     }
@@ -153,17 +154,23 @@ impl RenderConfig {
         names: &[S],
     ) -> Result<Vec<FidelityProfile>, ConfigError> {
         if names.is_empty() {
-            return Err(ConfigError("fidelity names must not be empty".to_string()));
+            return Err(ConfigError::new(
+                "curriculum.fidelities",
+                "must not be empty",
+            ));
         }
         names
             .iter()
             .map(|n| {
                 self.profile(n.as_ref()).ok_or_else(|| {
-                    ConfigError(format!(
-                        "unknown fidelity level {:?} (render.levels has {})",
-                        n.as_ref(),
-                        self.level_names().join(", ")
-                    ))
+                    ConfigError::new(
+                        "fidelity",
+                        format!(
+                            "must name a level (render.levels has {}), got {:?}",
+                            self.level_names().join(", "),
+                            n.as_ref()
+                        ),
+                    )
                 })
             })
             .collect()
@@ -202,9 +209,10 @@ impl ForestCamera {
     ) -> Result<Self, ConfigError> {
         config.validate()?;
         if height == 0 || width == 0 || height > 4096 || width > 4096 {
-            return Err(ConfigError(format!(
-                "image size must be in 1..=4096 per side (got {height}×{width})"
-            )));
+            return Err(ConfigError::new(
+                "drone.image",
+                format!("must be in 1..=4096 pixels per side (got {height}×{width})"),
+            ));
         }
         let profiles = config.profiles_for(fidelity_names)?;
         let mut scene = Scene::new(Default::default(), 8.0);
@@ -480,7 +488,7 @@ mod tests {
         };
         assert_eq!(
             bad.validate().unwrap_err().to_string(),
-            "render.mount_pitch_deg must be in [-90, 90] (got -100)"
+            "config field render.mount_pitch_deg must be in [-90, 90] (got -100)"
         );
     }
 
@@ -609,7 +617,7 @@ mod tests {
         let bad: RenderConfig = toml::from_str("[levels.HF]\nresolution_scale = 2.0").unwrap();
         assert_eq!(
             bad.validate().unwrap_err().to_string(),
-            "render.levels.HF.resolution_scale must be in (0, 1] (got 2)"
+            "config field render.levels.HF.resolution_scale must be in (0, 1] (got 2)"
         );
         let bad = RenderConfig {
             fov_deg: 200.0,
@@ -619,7 +627,7 @@ mod tests {
             .validate()
             .unwrap_err()
             .to_string()
-            .starts_with("render.fov_deg"));
+            .starts_with("config field render.fov_deg"));
     }
 
     #[test]
@@ -633,7 +641,12 @@ mod tests {
         let e = ForestCamera::new(&cfg, 16, 16, &["XF"])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("render.levels has LF1, LF2, HF, MF"), "{e}");
+        assert!(
+            e.contains(
+                "fidelity must name a level (render.levels has LF1, LF2, HF, MF), got \"XF\""
+            ),
+            "{e}"
+        );
     }
 
     #[test]

@@ -46,10 +46,10 @@ pub const SCENARIOS: &[ScenarioPreset] = &[
 pub fn preset(name: &str) -> Result<&'static ScenarioPreset, ConfigError> {
     SCENARIOS.iter().find(|p| p.name == name).ok_or_else(|| {
         let names: Vec<&str> = SCENARIOS.iter().map(|p| p.name).collect();
-        ConfigError(format!(
-            "unknown scenario {name:?} (the scenarios are {})",
-            names.join(", ")
-        ))
+        ConfigError::new(
+            "scenario",
+            format!("must be one of {} (got {name:?})", names.join(", ")),
+        )
     })
 }
 
@@ -124,10 +124,10 @@ mod tests {
 
     #[test]
     fn an_unknown_scenario_lists_the_names() {
-        let e = preset("seing").unwrap_err().0;
+        let e = preset("seing").unwrap_err().to_string();
         assert_eq!(
             e,
-            "unknown scenario \"seing\" (the scenarios are thesis, seeing)"
+            "config field scenario must be one of thesis, seeing (got \"seing\")"
         );
     }
 }

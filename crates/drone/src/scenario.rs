@@ -52,6 +52,12 @@ impl Scenario {
         curriculum: &Curriculum,
     ) -> Result<Self, ConfigError> {
         drone.validate()?;
+        check_level_names(
+            curriculum.difficulties(),
+            curriculum.fidelities(),
+            drone,
+            render,
+        )?;
         let tasks = drone_tasks(curriculum, drone)?;
         let (h, w) = (drone.image.height, drone.image.width);
         let camera =
@@ -112,6 +118,52 @@ impl Scenario {
     }
 }
 
+/// The one check that a curriculum's level names are the environment's: every difficulty a level
+/// of `drone.difficulties`, every fidelity a level of `render.levels` (any case). The trainer's
+/// config validation and [`Scenario::new`] both call it.
+pub fn check_level_names<S: AsRef<str>>(
+    difficulties: &[S],
+    fidelities: &[S],
+    drone: &DroneConfig,
+    render: &RenderConfig,
+) -> Result<(), ConfigError> {
+    for (i, name) in difficulties.iter().enumerate() {
+        if drone.difficulty_index(name.as_ref()).is_none() {
+            return Err(not_a_level(
+                "curriculum.difficulties",
+                i,
+                name.as_ref(),
+                drone_levels(drone),
+            ));
+        }
+    }
+    for (i, name) in fidelities.iter().enumerate() {
+        if render.profile(name.as_ref()).is_none() {
+            let levels = format!("render.levels has {}", render.level_names().join(", "));
+            return Err(not_a_level(
+                "curriculum.fidelities",
+                i,
+                name.as_ref(),
+                levels,
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn drone_levels(drone: &DroneConfig) -> String {
+    let names: Vec<&str> = drone.difficulties.iter().map(|d| d.name.as_str()).collect();
+    format!("drone.difficulties has {}", names.join(", "))
+}
+
+/// `list[i] = name` names no level of `levels`.
+fn not_a_level(list: &str, i: usize, name: &str, levels: String) -> ConfigError {
+    ConfigError::new(
+        format!("{list}[{i}]"),
+        format!("must name a level ({levels}), got {name:?}"),
+    )
+}
+
 /// The drone tasks of `curriculum`: same ids, drone difficulty indices, curriculum fidelity
 /// indices (the camera maps those through the curriculum's fidelity names).
 pub fn drone_tasks(curriculum: &Curriculum, drone: &DroneConfig) -> Result<Vec<Task>, ConfigError> {
@@ -120,9 +172,12 @@ pub fn drone_tasks(curriculum: &Curriculum, drone: &DroneConfig) -> Result<Vec<T
         .map(|t| {
             let name = &curriculum.difficulties()[t.difficulty];
             let d = drone.difficulty_index(name).ok_or_else(|| {
-                ConfigError(format!(
-                    "curriculum difficulty {name:?} is not in drone.difficulties"
-                ))
+                not_a_level(
+                    "curriculum.difficulties",
+                    t.difficulty,
+                    name,
+                    drone_levels(drone),
+                )
             })?;
             Ok(Task {
                 id: t.id,
@@ -205,8 +260,9 @@ mod tests {
         let c = Curriculum::from_config(&cc).unwrap();
         let e = Scenario::new(&small(), &RenderConfig::default(), &c).unwrap_err();
         assert_eq!(
-            e.0,
-            "curriculum difficulty \"nearish\" is not in drone.difficulties"
+            e.to_string(),
+            "config field curriculum.difficulties[0] must name a level (drone.difficulties has \
+             near, mid, far), got \"nearish\""
         );
         let cc = CurriculumConfig {
             difficulties: vec!["near".into()],
@@ -215,7 +271,14 @@ mod tests {
         };
         let c = Curriculum::from_config(&cc).unwrap();
         let e = Scenario::new(&small(), &RenderConfig::default(), &c).unwrap_err();
-        assert!(e.0.contains("unknown fidelity level \"MF\""), "{}", e.0);
+        assert_eq!(
+            e.to_string(),
+            "config field curriculum.fidelities[0] must name a level (render.levels has LF1, \
+             LF2, HF), got \"MF\""
+        );
+        // The trainer's config validation is the same check, with the same words.
+        let same = check_level_names(&["near"], &["MF"], &small(), &RenderConfig::default());
+        assert_eq!(same.unwrap_err(), e);
     }
 
     #[test]
@@ -321,11 +384,11 @@ mod tests {
         use crate::config::Observation;
         let mut drone = small();
         drone.observations = vec![Observation::Depth];
-        let e = drone.validate().unwrap_err().0;
+        let e = drone.validate().unwrap_err().to_string();
         assert!(e.contains("drone.observations must include \"rgb\""), "{e}");
         assert!(e.contains("\"segmentation\""), "{e}");
         drone.observations = vec![Observation::Rgb, Observation::Depth, Observation::Depth];
-        let e = drone.validate().unwrap_err().0;
+        let e = drone.validate().unwrap_err().to_string();
         assert!(e.contains("names Depth twice"), "{e}");
         let e = toml::from_str::<DroneConfig>("observations = [\"rgb\", \"normals\"]")
             .unwrap_err()

@@ -104,9 +104,10 @@ impl ForestConfig {
     /// Range checks; `path` is the table path (e.g. `render.forest`).
     pub fn validate(&self, path: &str) -> Result<(), ConfigError> {
         let bad = |field: &str, allowed: &str, got: f32| {
-            Err(ConfigError(format!(
-                "{path}.{field} must be {allowed} (got {got})"
-            )))
+            Err(ConfigError::new(
+                format!("{path}.{field}"),
+                format!("must be {allowed} (got {got})"),
+            ))
         };
         if !self.ground_z.is_finite() || self.ground_z > -0.1 || self.ground_z < -100.0 {
             return bad("ground_z", "in [-100, -0.1]", self.ground_z);
@@ -699,7 +700,7 @@ mod tests {
         };
         assert_eq!(
             c.validate("render.forest").unwrap_err().to_string(),
-            "render.forest.tree_probability must be in [0, 1] (got 1.5)"
+            "config field render.forest.tree_probability must be in [0, 1] (got 1.5)"
         );
         let c = ForestConfig {
             ground_z: 0.5,
@@ -717,7 +718,7 @@ mod tests {
         };
         assert_eq!(
             c.validate("render.forest").unwrap_err().to_string(),
-            "render.forest.signal_panel must be in [0, 8.49] (its corners inside worker_clearing) (got 9)"
+            "config field render.forest.signal_panel must be in [0, 8.49] (its corners inside worker_clearing) (got 9)"
         );
     }
 }

@@ -75,27 +75,13 @@ impl ExperimentConfig {
         self.render.validate()?;
         self.network.validate()?;
         self.ppo.validate()?;
-        for (i, name) in self.curriculum.difficulties.iter().enumerate() {
-            if self.drone.difficulty_index(name).is_none() {
-                let known: Vec<&str> = self
-                    .drone
-                    .difficulties
-                    .iter()
-                    .map(|d| d.name.as_str())
-                    .collect();
-                bail!(
-                    "curriculum.difficulties[{i}] = {name:?} is not a drone difficulty level (drone.difficulties has {})",
-                    known.join(", ")
-                );
-            }
-        }
-        for (i, name) in self.curriculum.fidelities.iter().enumerate() {
-            if self.render.profile(name).is_none() {
-                bail!(
-                    "curriculum.fidelities[{i}] = {name:?} is not a fidelity level (render.levels has {})",
-                    self.render.level_names().join(", ")
-                );
-            }
+        ficl_drone::scenario::check_level_names(
+            &self.curriculum.difficulties,
+            &self.curriculum.fidelities,
+            &self.drone,
+            &self.render,
+        )?;
+        for name in &self.curriculum.fidelities {
             if let Some(fc) = &self.run.cost_table() {
                 if !fc.sample_s_per_step.contains_key(name) {
                     bail!(

@@ -110,7 +110,7 @@ pub fn scenario_base(base: &str) -> Option<Result<toml::Table>> {
     Some(
         ficl_drone::presets::preset(name)
             .map(|p| p.tables())
-            .map_err(|e| anyhow!("base {base:?}: {}", e.0)),
+            .map_err(|e| anyhow!("base {base:?}: {e}")),
     )
 }
 
@@ -573,7 +573,7 @@ mod tests {
         let bad = write(dir.path(), "b.toml", "base = \"scenario:forest\"\n");
         let e = format!("{:#}", load_experiment(&bad, &[]).unwrap_err());
         assert!(
-            e.contains("unknown scenario \"forest\" (the scenarios are thesis, seeing)"),
+            e.contains("scenario must be one of thesis, seeing (got \"forest\")"),
             "{e}"
         );
     }

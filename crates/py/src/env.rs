@@ -201,7 +201,7 @@ impl VecEnvCore {
             (None, Some(doc)) => parse(doc, "environment config")?,
             (None, None) => ScenarioTables::default(),
             (Some(name), doc) => {
-                let preset = ficl_drone::presets::preset(name).map_err(|e| value_error(e.0))?;
+                let preset = ficl_drone::presets::preset(name).map_err(value_error)?;
                 let mut tree = preset.tables();
                 if let Some(doc) = doc {
                     ficl_drone::presets::merge(&mut tree, parse(doc, "environment config")?);
