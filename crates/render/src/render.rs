@@ -91,11 +91,7 @@ impl Renderer {
         width: usize,
         out: &mut [u8],
     ) {
-        assert_eq!(
-            out.len(),
-            height * width * 3,
-            "output buffer must hold height * width * 3 bytes"
-        );
+        assert_rgb_len(out, height, width);
         self.dispatch::<false>(scene, camera, profile, height, width, out);
     }
 
@@ -118,11 +114,7 @@ impl Renderer {
         if planes.depth.is_none() && planes.labels.is_none() {
             return self.render(scene, camera, profile, height, width, out);
         }
-        assert_eq!(
-            out.len(),
-            height * width * 3,
-            "output buffer must hold height * width * 3 bytes"
-        );
+        assert_rgb_len(out, height, width);
         for (name, len) in [
             ("depth", planes.depth.as_ref().map(|p| p.len())),
             ("labels", planes.labels.as_ref().map(|p| p.len())),
@@ -339,6 +331,15 @@ impl Renderer {
             }
         }
     }
+}
+
+/// The caller's RGB buffer must hold the whole image.
+fn assert_rgb_len(out: &[u8], height: usize, width: usize) {
+    assert_eq!(
+        out.len(),
+        height * width * 3,
+        "output buffer must hold height * width * 3 bytes"
+    );
 }
 
 /// Whether this CPU runs [`Renderer::render`]'s AVX2 variant: it has the features, and the
