@@ -79,8 +79,10 @@ fn resolved_snapshots() -> Vec<(PathBuf, String)> {
         } else {
             match load_experiment(file, &[]) {
                 Ok(cfg) => out.push((rel, cfg.resolved_toml().unwrap())),
+                // configs/scenario/ holds environment fragments: bases of configs, and the
+                // layers ficl_drone::presets compiles into the scenario presets.
                 Err(e) => assert!(
-                    bases.contains(&file.canonicalize().unwrap()),
+                    bases.contains(&file.canonicalize().unwrap()) || rel.starts_with("scenario"),
                     "{rel:?} is neither a run config, a compare config nor a base of one: {e:#}"
                 ),
             }
