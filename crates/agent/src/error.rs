@@ -5,7 +5,7 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AgentError {
     /// A configuration value is out of range, naming the field with its table path.
-    #[error("{0}")]
+    #[error(transparent)]
     Config(#[from] ficl_core::ConfigError),
     /// A slice or rollout has the wrong length for the agent's observation/action shape.
     #[error("{what}: expected {expected} values, got {got}")]

@@ -72,6 +72,14 @@ impl ExperimentConfig {
             );
         }
         self.drone.validate()?;
+        if self.drone.planes() != ficl_core::env::ImagePlanes::RGB {
+            bail!(
+                "drone.observations must be [\"rgb\"] in a training run (got {:?}): the policy \
+                 network reads RGB images only; depth and segmentation are for the environment's \
+                 users (Python, `ficl render --observations`)",
+                self.drone.observations
+            );
+        }
         self.render.validate()?;
         self.network.validate()?;
         self.ppo.validate()?;

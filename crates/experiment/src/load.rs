@@ -579,6 +579,20 @@ mod tests {
     }
 
     #[test]
+    fn a_training_run_refuses_camera_planes_naming_the_field() {
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let sets = ["drone.observations=[\"rgb\", \"depth\"]".to_string()];
+        let e = format!(
+            "{:#}",
+            load_experiment(&configs.join("hf-noncl.toml"), &sets).unwrap_err()
+        );
+        assert!(
+            e.contains("drone.observations must be [\"rgb\"] in a training run"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn every_shipped_config_loads_and_validates() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
         for name in [
