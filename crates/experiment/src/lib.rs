@@ -53,8 +53,7 @@
 //! - [`summary`]: convergence points (docs/method.md §5) → `summary.json`; [`legs`]: `legs.csv`, each
 //!   leg's wall time and a speed figure of the machine it ran on.
 //! - [`eval`]: the generalisation matrix (`ficl eval`) and vision reliance; [`trajectory`]: the
-//!   evaluation episodes' paths (`trajectories.csv`) the report draws; [`top_down`]: those
-//!   paths as maps; [`video`]: `ficl eval --video`, episodes as an animated GIF;
+//!   evaluation episodes' paths (`trajectories.csv`) the report draws (as maps: [`top_down`]); [`video`]: `ficl eval --video`, episodes as an animated GIF;
 //!   [`heldout`]: best and last checkpoints on held-out episodes in three camera conditions
 //!   (`heldout.csv`); [`references`]: the scripted blind and oracle policies on every task
 //!   (`ficl reference`, `references.csv`).
@@ -62,9 +61,11 @@
 //!   confirmation round; [`sweep_results`]: their ranking and the wall time the machine-hour cap
 //!   counts; [`slurm`]: the same as a Slurm job array;
 //!   [`recost`]: a cost-blind run under another cost regime.
-//! - [`stats`], [`report`], [`plots`], [`machine`]: intervals, threshold crossings and areas;
-//!   `report.md` (headline: cost to declared thresholds and area at equal cost; the held-out
-//!   and references sections); PNG figures; the machine stamp every figure carries.
+//! - [`report`], [`machine`]: `report.md` (headline: cost to declared thresholds and area at
+//!   equal cost; the held-out and references sections); the machine stamp every figure carries.
+//!   Its statistics, PNG figures and top-down maps are the `ficl-report` crate's ([`stats`],
+//!   [`plots`], [`top_down`], re-exported here under their old paths), which has no burn in
+//!   its dependency tree.
 //! - Tests only: `test_support` (a 1-D toy environment and a tiny student, so the loop's
 //!   bookkeeping is tested without a network) and `fuzz` (property-based fuzzing of the configs,
 //!   CSV files and checkpoint bytes a run reads).
@@ -83,7 +84,6 @@ pub mod load;
 pub mod lock;
 pub mod machine;
 pub mod metrics;
-pub mod plots;
 pub mod ppo_student;
 pub mod provenance;
 pub mod recost;
@@ -96,17 +96,18 @@ pub mod run_logs;
 pub mod runner;
 pub mod scenario;
 pub mod slurm;
-pub mod stats;
 pub mod student;
 pub mod summary;
 pub mod sweep;
 pub mod sweep_results;
 #[cfg(test)]
 pub(crate) mod test_support;
-pub mod top_down;
 pub mod trajectory;
 pub mod video;
 pub mod write_hooks;
+
+/// The report's statistics, figures and top-down maps: ficl-report's, under their old paths.
+pub use ficl_report::{plots, stats, top_down};
 
 pub use config::{CompareConfig, ExperimentConfig, RunConfig};
 pub use runner::{run, RunOptions, RunOutcome, RunSetup, Start};

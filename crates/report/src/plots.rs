@@ -15,11 +15,11 @@ use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-pub(crate) const FONT: &str = "sans-serif";
+pub const FONT: &str = "sans-serif";
 static FONT_INIT: Once = Once::new();
 
 /// Registers the bundled font with plotters (once per process).
-pub(crate) fn init_font() {
+pub fn init_font() {
     FONT_INIT.call_once(|| {
         let bytes: &'static [u8] = include_bytes!("../assets/DejaVuSans.ttf");
         // The bundled file is a valid TrueType font; a failure would show as missing text only.
@@ -41,11 +41,11 @@ pub const PALETTE: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
-pub(crate) fn color(i: usize) -> RGBColor {
+pub fn color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-pub(crate) fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+pub fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("while drawing a figure: {e}")
 }
 
@@ -108,7 +108,7 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Canvas with a title on top and the footer lines at the bottom; returns the plot area.
-pub(crate) fn frame<'a>(
+pub fn frame<'a>(
     root: &DrawingArea<BitMapBackend<'a>, Shift>,
     title: &str,
     footer: &[String],
@@ -233,7 +233,7 @@ fn color_of(names: &[String], label: &str) -> RGBColor {
     color(names.iter().position(|n| n == label).unwrap_or(0))
 }
 
-pub(crate) fn panel_grid(n: usize) -> (usize, usize) {
+pub fn panel_grid(n: usize) -> (usize, usize) {
     match n {
         0 | 1 => (1, 1),
         2 => (1, 2),
