@@ -602,52 +602,9 @@ pub struct CompareConfig {
     pub sweep: crate::sweep::SweepSection,
 }
 
-/// `[report]`: the thresholds of the report's headline (docs/method.md §9.5), cost to the first
-/// evaluation whose trailing 3-evaluation average reaches each.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ReportSection {
-    /// Target-task mean return thresholds. Default `[0.03, 0.06]`: 0.25 and 0.5 × the ≈ 0.12
-    /// an episode that reaches the goal earns (the 0.1 goal bonus plus ~0.02 of approach).
-    pub return_thresholds: Vec<f64>,
-    /// Target-task success-rate thresholds. Default `[0.25, 0.5]`.
-    pub success_thresholds: Vec<f64>,
-    /// Also the probability that each arm reaches each threshold cheaper than each other
-    /// (censored seeds never win), with bootstrap intervals. Default false.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub p_cheaper: bool,
-    /// Also the area under the success-rate curve up to the common budget. Default false.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub success_area: bool,
-}
-
-impl ReportSection {
-    /// Every threshold finite, success rates within [0, 1].
-    pub fn validate(&self) -> Result<()> {
-        for (i, &t) in self.return_thresholds.iter().enumerate() {
-            if !t.is_finite() {
-                bail!("report.return_thresholds[{i}] must be finite (got {t})");
-            }
-        }
-        for (i, &t) in self.success_thresholds.iter().enumerate() {
-            if !(0.0..=1.0).contains(&t) {
-                bail!("report.success_thresholds[{i}] must be in [0, 1] (got {t})");
-            }
-        }
-        Ok(())
-    }
-}
-
-impl Default for ReportSection {
-    fn default() -> Self {
-        ReportSection {
-            return_thresholds: vec![0.03, 0.06],
-            success_thresholds: vec![0.25, 0.5],
-            p_cheaper: false,
-            success_area: false,
-        }
-    }
-}
+/// `[report]`: the thresholds and sections of a comparison's report (the run-directory crate's,
+/// since `compare.json` records them).
+pub use ficl_run_dir::layout::ReportSection;
 
 /// `[slurm]`: the resources of one array task (one run) of `ficl compare --launcher slurm`;
 /// `ficl compare --slurm-*` flags override them.

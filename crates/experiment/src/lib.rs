@@ -74,15 +74,12 @@ pub mod checkpoint;
 pub mod clock;
 pub mod compare;
 pub mod config;
-pub mod durable;
 pub mod eval;
 #[cfg(test)]
 mod fuzz;
 pub mod heldout;
 pub mod legs;
 pub mod load;
-pub mod lock;
-pub mod machine;
 pub mod metrics;
 pub mod ppo_student;
 pub mod provenance;
@@ -91,7 +88,6 @@ pub mod references;
 pub mod report;
 pub mod resume;
 pub mod rollout;
-pub mod run_dir;
 pub mod run_logs;
 pub mod runner;
 pub mod scenario;
@@ -104,10 +100,13 @@ pub mod sweep_results;
 pub(crate) mod test_support;
 pub mod trajectory;
 pub mod video;
-pub mod write_hooks;
 
 /// The report's statistics, figures and top-down maps: ficl-report's, under their old paths.
 pub use ficl_report::{plots, stats, top_down};
+/// The run directory's layout, durable writes, lock, machine stamp and fault seam:
+/// ficl-run-dir's, under their old paths.
+pub use ficl_run_dir::layout as run_dir;
+pub use ficl_run_dir::{durable, lock, machine, write_hooks};
 
 pub use config::{CompareConfig, ExperimentConfig, RunConfig};
 pub use runner::{run, RunOptions, RunOutcome, RunSetup, Start};

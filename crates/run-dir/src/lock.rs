@@ -22,7 +22,7 @@ use std::time::SystemTime;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
-use crate::run_dir::utc_timestamp;
+use crate::layout::utc_timestamp;
 
 /// The lock file's name inside the locked directory.
 pub const LOCK_FILE: &str = "writer.lock";
