@@ -1,6 +1,6 @@
 //! ficl-faults: the reliability tests' fault injector. [`install_from_env`] reads `FICL_FAULT`
-//! and installs, through the run directory's `write_hooks` seam (ficl-run-dir, re-exported by ficl-experiment), hooks that kill the process,
-//! simulate a power loss, fill the disk or poison an update at the write points it names; the
+//! and installs, through the run directory's `write_hooks` seam (ficl-run-dir, re-exported by
+//! ficl-experiment), hooks that kill the process, simulate a power loss, fill the disk or poison an update at the write points it names; the
 //! `ficl-faulty` binary is the `ficl` command line after that call. Nothing of this is in the
 //! `ficl` binary users run (the crate is a test harness, never a dependency of the cli).
 //!
