@@ -80,7 +80,6 @@ mod fuzz;
 pub mod heldout;
 pub mod legs;
 pub mod load;
-pub mod metrics;
 pub mod ppo_student;
 pub mod provenance;
 pub mod recost;
@@ -93,7 +92,6 @@ pub mod runner;
 pub mod scenario;
 pub mod slurm;
 pub mod student;
-pub mod summary;
 pub mod sweep;
 pub mod sweep_results;
 #[cfg(test)]
@@ -106,7 +104,7 @@ pub use ficl_report::{plots, stats, top_down};
 /// The run directory's layout, durable writes, lock, machine stamp and fault seam:
 /// ficl-run-dir's, under their old paths.
 pub use ficl_run_dir::layout as run_dir;
-pub use ficl_run_dir::{durable, lock, machine, write_hooks};
+pub use ficl_run_dir::{durable, lock, machine, metrics, summary, write_hooks};
 
 pub use config::{CompareConfig, ExperimentConfig, RunConfig};
 pub use runner::{run, RunOptions, RunOutcome, RunSetup, Start};

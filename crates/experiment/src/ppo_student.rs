@@ -88,7 +88,7 @@ impl Student for PpoStudent {
     fn update(&mut self, progress: f64) -> Result<UpdateMetrics> {
         let result = self.agent.update(&self.rollout, progress);
         self.rollout.clear();
-        Ok(UpdateMetrics::from(&result?))
+        Ok(update_metrics(&result?))
     }
 
     fn to_bytes(&self) -> Result<Vec<u8>> {
@@ -105,5 +105,22 @@ impl Student for PpoStudent {
             self.agent.num_params(),
             self.agent.flops_per_frame() as f64 / 1e6
         )
+    }
+}
+/// Every metric the agent computes that is not already a column of `iterations.csv`
+/// (`samples` is `steps`; `minibatches` follows from `epochs` and the config).
+fn update_metrics(m: &ficl_agent::PpoMetrics) -> UpdateMetrics {
+    UpdateMetrics {
+        policy_loss: m.policy_loss as f64,
+        value_loss: m.value_loss as f64,
+        entropy: m.entropy as f64,
+        approx_kl: m.approx_kl as f64,
+        clipfrac: m.clipfrac as f64,
+        explained_variance: m.explained_variance as f64,
+        learning_rate: m.learning_rate,
+        old_approx_kl: m.old_approx_kl as f64,
+        grad_norm: m.grad_norm as f64,
+        epochs: m.epochs as f64,
+        reward_std: m.reward_std as f64,
     }
 }

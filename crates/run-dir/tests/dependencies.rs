@@ -1,5 +1,5 @@
-//! The run-directory crate's dependencies are an allowlist — errors, serde, JSON and libc (the
-//! lock's liveness check) — never the learner (burn, ficl-agent), the scenario (ficl-drone) or
+//! The run-directory crate's dependencies are an allowlist — errors, serde, CSV, JSON and libc
+//! (the lock's liveness check) — never the learner (burn, ficl-agent), the scenario (ficl-drone) or
 //! the engine (ficl-experiment): the data contract between the loop and the report stands alone.
 
 #[test]
@@ -15,5 +15,5 @@ fn the_run_directory_crate_depends_only_on_its_allowlist() {
             found.push(line.split(['.', ' ', '=']).next().unwrap().to_string());
         }
     }
-    assert_eq!(found, ["anyhow", "libc", "serde", "serde_json"]);
+    assert_eq!(found, ["anyhow", "csv", "libc", "serde", "serde_json"]);
 }

@@ -52,7 +52,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use serde::{Deserialize, Serialize, Serializer};
 
 use crate::durable::AppendFile;
-use crate::run_dir::write_atomic;
+use crate::layout::write_atomic;
 
 /// Writes a float as Rust's `Display` does (`0`, `50`, `0.0002`): the files' format, which the
 /// golden and committed CSVs pin byte for byte. The csv crate's own float format (`0.0`, `2e-4`)
@@ -99,26 +99,6 @@ pub struct UpdateMetrics {
     pub epochs: f64,
     #[serde(serialize_with = "display_float")]
     pub reward_std: f64,
-}
-
-impl From<&ficl_agent::PpoMetrics> for UpdateMetrics {
-    /// Every metric the agent computes that is not already a column (`samples` is `steps`;
-    /// `minibatches` follows from `epochs` and the config).
-    fn from(m: &ficl_agent::PpoMetrics) -> Self {
-        UpdateMetrics {
-            policy_loss: m.policy_loss as f64,
-            value_loss: m.value_loss as f64,
-            entropy: m.entropy as f64,
-            approx_kl: m.approx_kl as f64,
-            clipfrac: m.clipfrac as f64,
-            explained_variance: m.explained_variance as f64,
-            learning_rate: m.learning_rate,
-            old_approx_kl: m.old_approx_kl as f64,
-            grad_norm: m.grad_norm as f64,
-            epochs: m.epochs as f64,
-            reward_std: m.reward_std as f64,
-        }
-    }
 }
 
 /// One row of `iterations.csv`.
@@ -512,7 +492,7 @@ pub fn read_evals(path: &Path) -> Result<Vec<EvalRow>> {
 
 /// Writes `rows` whole (atomically) as a CSV file whose columns are `T`'s field names, the
 /// header written with the first row (no rows: an empty file).
-pub(crate) fn write_derived<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+pub fn write_derived<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<()> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r)?;
@@ -524,7 +504,7 @@ pub(crate) fn write_derived<T: serde::Serialize>(path: &Path, rows: &[T]) -> Res
 }
 
 /// Reads a CSV file whose columns are `T`'s field names (by name, through its derive).
-pub(crate) fn read_derived<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
+pub fn read_derived<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
     let bytes = complete_rows(path)?;
     let mut r = csv::Reader::from_reader(bytes.as_slice());
     r.deserialize()
@@ -696,9 +676,9 @@ impl CsvSink {
 }
 
 /// `iterations.csv` text in the older layout (without [`ITER_LATER`]): what a run directory
-/// from before those columns holds, resumed or re-costed, to compare with a fresh run's.
-#[cfg(test)]
-pub(crate) fn without_later_columns(text: &str) -> String {
+/// from before those columns holds, resumed or re-costed, to compare with a fresh run's (the
+/// tests of older run directories use it).
+pub fn without_later_columns(text: &str) -> String {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .from_reader(text.as_bytes());
