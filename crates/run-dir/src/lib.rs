@@ -16,4 +16,6 @@ pub mod lock;
 pub mod machine;
 pub mod metrics;
 pub mod summary;
+#[cfg(any(test, feature = "testing"))]
+pub mod testing;
 pub mod write_hooks;

@@ -817,36 +817,9 @@ pub fn eval_columns() -> Vec<String> {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-
-    pub(crate) fn iter_row(i: u64, task: usize, n: usize) -> IterationRow {
-        IterationRow {
-            iteration: i,
-            task: Some(task),
-            difficulty: "near".into(),
-            fidelity: "LF1".into(),
-            steps: 100,
-            episodes: 2,
-            mean_return: 0.5 * i as f64,
-            mean_length: 50.0,
-            success_rate: 0.5,
-            cost_per_step: 0.001,
-            sample_s: 0.1,
-            update_s: 0.05,
-            cum_sample_s: 0.1 * i as f64,
-            cum_update_s: 0.05 * i as f64,
-            cum_train_s: 0.15 * i as f64,
-            cum_steps: 100 * i,
-            steps_per_s: 666.5,
-            update: UpdateMetrics {
-                policy_loss: -0.01,
-                ..UpdateMetrics::default()
-            },
-            q: vec![0.25; n],
-            p: vec![1.0 / n as f64; n],
-        }
-    }
+    use crate::testing::iter_row;
 
     #[test]
     fn iteration_rows_round_trip_with_documented_columns() {

@@ -153,24 +153,9 @@ impl Summary {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-
-    pub(crate) fn eval(i: u64, ret: f64, frac: f64) -> EvalRow {
-        EvalRow {
-            iteration: i,
-            cum_train_s: 2.0 * i as f64,
-            cum_sample_s: 1.5 * i as f64,
-            cum_steps: 100 * i,
-            episodes: 4,
-            mean_return: ret,
-            std_return: 0.0,
-            mean_frac_tmax: frac,
-            success_rate: 0.0,
-            mean_length: 0.0,
-            eval_s: 0.5,
-        }
-    }
+    use crate::testing::eval_row as eval;
 
     #[test]
     fn convergence_points_by_hand() {
@@ -196,8 +181,8 @@ pub(crate) mod tests {
     fn summary_round_trips_through_json() {
         let evals = vec![eval(0, 0.1, 1.0), eval(5, 0.2, 0.9)];
         let its = vec![
-            crate::metrics::tests::iter_row(1, 0, 2),
-            crate::metrics::tests::iter_row(2, 1, 2),
+            crate::testing::iter_row(1, 0, 2),
+            crate::testing::iter_row(2, 1, 2),
         ];
         let m = Machine {
             hostname: "h".into(),
