@@ -20,6 +20,9 @@ const MARGIN: f32 = 24.0;
 /// Most texels per axis (bounds memory: at most 2048² bytes).
 const MAX_TEXELS: usize = 2048;
 
+/// Texels per side of a tile of the map's storage (a tile is one 64-byte cache line).
+const TILE: usize = 8;
+
 const UNKNOWN: u8 = 0;
 const LIT: u8 = 1;
 const DARK: u8 = 2;
@@ -34,6 +37,8 @@ pub(crate) struct GroundShadows {
     inv_texel: f32,
     texel: f32,
     size: [usize; 2],
+    /// Tiles per row of the map (see [`GroundShadows::tile_index`]).
+    tiles_x: usize,
     state: Vec<u8>,
 }
 
@@ -61,7 +66,9 @@ impl GroundShadows {
         self.texel = texel;
         self.inv_texel = 1.0 / texel;
         self.size = [nx, ny];
-        self.state.resize(nx * ny, UNKNOWN);
+        self.tiles_x = nx.div_ceil(TILE);
+        self.state
+            .resize(self.tiles_x * ny.div_ceil(TILE) * TILE * TILE, UNKNOWN);
     }
 
     /// Sunlight reaching ground point (x, y): 0 shadowed, 1 lit, from shadow rays
@@ -81,10 +88,9 @@ impl GroundShadows {
         }
         let (tx, ty) = (fx - ix as f32, fy - iy as f32);
         let (ix, iy) = (ix as usize, iy as usize);
-        let k = iy * nx + ix;
         if far {
-            let kk = k + usize::from(tx >= 0.5) + if ty >= 0.5 { nx } else { 0 };
-            return if self.texel_lit(scene, kk, bias) {
+            let (kx, ky) = (ix + usize::from(tx >= 0.5), iy + usize::from(ty >= 0.5));
+            return if self.texel_lit(scene, kx, ky, bias) {
                 1.0
             } else {
                 0.0
@@ -93,10 +99,10 @@ impl GroundShadows {
         // Where the four texels around the point agree, so does the point (up to features
         // thinner than a texel); where they differ, the point is on a shadow edge and traces its
         // own ray, so edges stay as sharp as with a shadow ray per pixel.
-        let a = self.texel_lit(scene, k, bias);
-        if a == self.texel_lit(scene, k + 1, bias)
-            && a == self.texel_lit(scene, k + nx, bias)
-            && a == self.texel_lit(scene, k + nx + 1, bias)
+        let a = self.texel_lit(scene, ix, iy, bias);
+        if a == self.texel_lit(scene, ix + 1, iy, bias)
+            && a == self.texel_lit(scene, ix, iy + 1, bias)
+            && a == self.texel_lit(scene, ix + 1, iy + 1, bias)
         {
             return if a { 1.0 } else { 0.0 };
         }
@@ -109,15 +115,15 @@ impl GroundShadows {
         }
     }
 
-    /// Whether texel `k` sees the sun, tracing it on first use.
+    /// Whether texel (ix, iy) sees the sun, tracing it on first use.
     #[inline(always)]
-    fn texel_lit(&mut self, scene: &Scene, k: usize, bias: f32) -> bool {
+    fn texel_lit(&mut self, scene: &Scene, ix: usize, iy: usize, bias: f32) -> bool {
+        let k = self.tile_index(ix, iy);
         let mut s = self.state[k];
         if s == UNKNOWN {
-            let nx = self.size[0];
             let p = V3::new(
-                self.origin[0] + ((k % nx) as f32 + 0.5) * self.texel,
-                self.origin[1] + ((k / nx) as f32 + 0.5) * self.texel,
+                self.origin[0] + (ix as f32 + 0.5) * self.texel,
+                self.origin[1] + (iy as f32 + 0.5) * self.texel,
                 self.ground_z + bias,
             );
             let blocked = scene.in_shadow(p, self.detail);
@@ -125,6 +131,15 @@ impl GroundShadows {
             self.state[k] = s;
         }
         s == LIT
+    }
+
+    /// Where texel (ix, iy) is stored: the map is laid out in [`TILE`] × [`TILE`] tiles, row by
+    /// row within a tile, so that nearby ground points (a frame's neighbouring pixels, in any
+    /// direction) share cache lines.
+    #[inline(always)]
+    fn tile_index(&self, ix: usize, iy: usize) -> usize {
+        let tile = (iy / TILE) * self.tiles_x + ix / TILE;
+        tile * TILE * TILE + (iy % TILE) * TILE + ix % TILE
     }
 
     /// Distance beyond which a pixel of angular size `pixel` (radians, about) covers more than a
@@ -190,6 +205,27 @@ mod tests {
         assert_eq!(prev, 1.0);
         // Outside the map: traced directly.
         assert_eq!(m.light(&s, 5000.0, 0.0, 0.02, false), 1.0);
+    }
+
+    #[test]
+    fn a_far_pixel_takes_the_shadow_ray_of_its_nearest_texel_centre() {
+        // Sun from +x and +y at 45°: the roof's shadow falls diagonally across many tiles.
+        let s = scene([1.0, 1.0, 1.5]);
+        let mut m = GroundShadows::default();
+        m.prepare(&s, 2);
+        let (mut dark, mut lit) = (0, 0);
+        for i in 0..4000u32 {
+            let x = (i % 80) as f32 * 0.173 - 9.0;
+            let y = (i / 80) as f32 * 0.191 - 8.0;
+            let got = m.light(&s, x, y, 0.02, true);
+            let centre = |v: f32, o: f32| ((v - o) / m.texel).floor() * m.texel + o + 0.5 * m.texel;
+            let p = V3::new(centre(x, m.origin[0]), centre(y, m.origin[1]), -1.0 + 0.02);
+            let want = if s.in_shadow(p, 2) { 0.0 } else { 1.0 };
+            assert_eq!(got, want, "ground point ({x}, {y})");
+            dark += (got == 0.0) as usize;
+            lit += (got == 1.0) as usize;
+        }
+        assert!(dark > 200 && lit > 200, "{dark} dark, {lit} lit");
     }
 
     #[test]
