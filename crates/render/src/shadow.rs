@@ -20,9 +20,6 @@ const MARGIN: f32 = 24.0;
 /// Most texels per axis (bounds memory: at most 2048² bytes).
 const MAX_TEXELS: usize = 2048;
 
-/// Texels per side of a tile of the map's storage (a tile is one 64-byte cache line).
-const TILE: usize = 8;
-
 const UNKNOWN: u8 = 0;
 const LIT: u8 = 1;
 const DARK: u8 = 2;
@@ -37,8 +34,6 @@ pub(crate) struct GroundShadows {
     inv_texel: f32,
     texel: f32,
     size: [usize; 2],
-    /// Tiles per row of the map (see [`GroundShadows::tile_index`]).
-    tiles_x: usize,
     state: Vec<u8>,
 }
 
@@ -66,9 +61,7 @@ impl GroundShadows {
         self.texel = texel;
         self.inv_texel = 1.0 / texel;
         self.size = [nx, ny];
-        self.tiles_x = nx.div_ceil(TILE);
-        self.state
-            .resize(self.tiles_x * ny.div_ceil(TILE) * TILE * TILE, UNKNOWN);
+        self.state.resize(nx * ny, UNKNOWN);
     }
 
     /// Sunlight reaching ground point (x, y): 0 shadowed, 1 lit, from shadow rays
@@ -88,9 +81,10 @@ impl GroundShadows {
         }
         let (tx, ty) = (fx - ix as f32, fy - iy as f32);
         let (ix, iy) = (ix as usize, iy as usize);
+        let k = iy * nx + ix;
         if far {
-            let (kx, ky) = (ix + usize::from(tx >= 0.5), iy + usize::from(ty >= 0.5));
-            return if self.texel_lit(scene, kx, ky, bias) {
+            let kk = k + usize::from(tx >= 0.5) + if ty >= 0.5 { nx } else { 0 };
+            return if self.texel_lit(scene, kk, bias) {
                 1.0
             } else {
                 0.0
@@ -99,10 +93,10 @@ impl GroundShadows {
         // Where the four texels around the point agree, so does the point (up to features
         // thinner than a texel); where they differ, the point is on a shadow edge and traces its
         // own ray, so edges stay as sharp as with a shadow ray per pixel.
-        let a = self.texel_lit(scene, ix, iy, bias);
-        if a == self.texel_lit(scene, ix + 1, iy, bias)
-            && a == self.texel_lit(scene, ix, iy + 1, bias)
-            && a == self.texel_lit(scene, ix + 1, iy + 1, bias)
+        let a = self.texel_lit(scene, k, bias);
+        if a == self.texel_lit(scene, k + 1, bias)
+            && a == self.texel_lit(scene, k + nx, bias)
+            && a == self.texel_lit(scene, k + nx + 1, bias)
         {
             return if a { 1.0 } else { 0.0 };
         }
@@ -115,15 +109,15 @@ impl GroundShadows {
         }
     }
 
-    /// Whether texel (ix, iy) sees the sun, tracing it on first use.
+    /// Whether texel `k` sees the sun, tracing it on first use.
     #[inline(always)]
-    fn texel_lit(&mut self, scene: &Scene, ix: usize, iy: usize, bias: f32) -> bool {
-        let k = self.tile_index(ix, iy);
+    fn texel_lit(&mut self, scene: &Scene, k: usize, bias: f32) -> bool {
         let mut s = self.state[k];
         if s == UNKNOWN {
+            let nx = self.size[0];
             let p = V3::new(
-                self.origin[0] + (ix as f32 + 0.5) * self.texel,
-                self.origin[1] + (iy as f32 + 0.5) * self.texel,
+                self.origin[0] + ((k % nx) as f32 + 0.5) * self.texel,
+                self.origin[1] + ((k / nx) as f32 + 0.5) * self.texel,
                 self.ground_z + bias,
             );
             let blocked = scene.in_shadow(p, self.detail);
@@ -131,15 +125,6 @@ impl GroundShadows {
             self.state[k] = s;
         }
         s == LIT
-    }
-
-    /// Where texel (ix, iy) is stored: the map is laid out in [`TILE`] × [`TILE`] tiles, row by
-    /// row within a tile, so that nearby ground points (a frame's neighbouring pixels, in any
-    /// direction) share cache lines.
-    #[inline(always)]
-    fn tile_index(&self, ix: usize, iy: usize) -> usize {
-        let tile = (iy / TILE) * self.tiles_x + ix / TILE;
-        tile * TILE * TILE + (iy % TILE) * TILE + ix % TILE
     }
 
     /// Distance beyond which a pixel of angular size `pixel` (radians, about) covers more than a
