@@ -7,8 +7,9 @@
 //! detail level changes. Near the camera, a point takes the value of the four texels around it
 //! when they agree and traces its own shadow ray when they do not (a shadow edge), so edges are
 //! as sharp as with a ray per pixel; only shadows thinner than a texel can be missed. Where a
-//! pixel covers more than a texel, the nearest texel alone is used, so a frame traces at most
-//! about one shadow ray per new ground pixel. Points outside the map trace their own ray.
+//! pixel covers more than a texel, the nearest texel alone is used, traced for that pixel and not
+//! kept (no other pixel would look it up), so a frame traces at most one shadow ray per such
+//! pixel. Points outside the map trace their own ray.
 
 use crate::math::{floor_i32, V3};
 use crate::scene::Scene;
@@ -83,8 +84,11 @@ impl GroundShadows {
         let (ix, iy) = (ix as usize, iy as usize);
         let k = iy * nx + ix;
         if far {
-            let kk = k + usize::from(tx >= 0.5) + if ty >= 0.5 { nx } else { 0 };
-            return if self.texel_lit(scene, kk, bias) {
+            // The nearest texel's value, traced afresh rather than kept: such a pixel lies several
+            // texels from its neighbours and moves between frames, so the map would hold the
+            // texel for no other look-up, and its load misses the caches (costlier than the ray).
+            let (kx, ky) = (ix + usize::from(tx >= 0.5), iy + usize::from(ty >= 0.5));
+            return if self.traced_lit(scene, kx, ky, bias) {
                 1.0
             } else {
                 0.0
@@ -115,16 +119,25 @@ impl GroundShadows {
         let mut s = self.state[k];
         if s == UNKNOWN {
             let nx = self.size[0];
-            let p = V3::new(
-                self.origin[0] + ((k % nx) as f32 + 0.5) * self.texel,
-                self.origin[1] + ((k / nx) as f32 + 0.5) * self.texel,
-                self.ground_z + bias,
-            );
-            let blocked = scene.in_shadow(p, self.detail);
-            s = if blocked { DARK } else { LIT };
+            s = if self.traced_lit(scene, k % nx, k / nx, bias) {
+                LIT
+            } else {
+                DARK
+            };
             self.state[k] = s;
         }
         s == LIT
+    }
+
+    /// Whether the shadow ray from the centre of texel (ix, iy) reaches the sky.
+    #[inline(always)]
+    fn traced_lit(&self, scene: &Scene, ix: usize, iy: usize, bias: f32) -> bool {
+        let p = V3::new(
+            self.origin[0] + (ix as f32 + 0.5) * self.texel,
+            self.origin[1] + (iy as f32 + 0.5) * self.texel,
+            self.ground_z + bias,
+        );
+        !scene.in_shadow(p, self.detail)
     }
 
     /// Distance beyond which a pixel of angular size `pixel` (radians, about) covers more than a
