@@ -67,7 +67,8 @@ impl GroundShadows {
 
     /// Sunlight reaching ground point (x, y): 0 shadowed, 1 lit, from shadow rays
     /// starting `bias` above the plane. Call [`GroundShadows::prepare`] for the scene first.
-    /// `far`: the pixel covers more than a texel (use the nearest texel only).
+    /// `far`: the pixel covers more than a texel (the nearest texel's shadow ray alone, traced
+    /// for this pixel).
     #[inline(always)]
     pub(crate) fn light(&mut self, scene: &Scene, x: f32, y: f32, bias: f32, far: bool) -> f32 {
         let z = self.ground_z;
@@ -86,7 +87,7 @@ impl GroundShadows {
         if far {
             // The nearest texel's value, traced afresh rather than kept: such a pixel lies several
             // texels from its neighbours and moves between frames, so the map would hold the
-            // texel for no other look-up, and its load misses the caches (costlier than the ray).
+            // texel for no other look-up and cost a load that misses the caches.
             let (kx, ky) = (ix + usize::from(tx >= 0.5), iy + usize::from(ty >= 0.5));
             return if self.traced_lit(scene, kx, ky, bias) {
                 1.0
