@@ -208,7 +208,7 @@ mod tests {
 
     #[test]
     fn a_far_pixel_takes_the_shadow_ray_of_its_nearest_texel_centre() {
-        // Sun from +x and +y at 45°: the roof's shadow falls diagonally across many tiles.
+        // Sun from +x and +y at 45°: the roof's shadow falls diagonally across many texels.
         let s = scene([1.0, 1.0, 1.5]);
         let mut m = GroundShadows::default();
         m.prepare(&s, 2);

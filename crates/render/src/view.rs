@@ -8,8 +8,8 @@
 //! lies beyond its nearest hit, instead of walking grid cells. Entries carry the camera-relative
 //! circle terms, so the rejection test costs a few multiplies, and are stored field by field in
 //! chunks of eight, so that it runs on eight of them at once. The lists are a superset of what
-//! the grid would test, so the nearest hit is the same. Rows looking steeply down or up (little
-//! forward direction), and frames with no other rows, fall back to the grid.
+//! the grid would test, so the nearest hit is the same. Frames looking nearly straight up or
+//! down (no usable forward direction) fall back to the grid.
 
 use crate::math::{fmax, fmin, V3};
 use crate::primitive::intersect;
@@ -19,13 +19,6 @@ use crate::scene::{Hit, Scene};
 const BUCKETS_PER_UNIT: f32 = 2.0;
 /// Number of distance buckets; farther entries share the last one.
 const BUCKETS: usize = 1024;
-
-/// Least forward component of a binned row (rows of `forward + v up`, `forward` of unit length):
-/// a frame with no such row is not binned.
-const MIN_FORWARD: f32 = 0.05;
-/// Rows are binned where their forward component is at least this fraction of the frame's
-/// largest (and at least [`MIN_FORWARD`]).
-const BINNED_FRACTION: f32 = 0.5;
 
 /// Entries a ray tests together: a bin's list is stored in chunks of this many.
 const LANES: usize = 8;
@@ -100,8 +93,6 @@ pub(crate) struct ViewBins {
     /// Horizontal forward and right unit vectors.
     fwd: [f32; 2],
     right: [f32; 2],
-    /// Least forward component (of `forward + v up`) of a binned row.
-    min_den: f32,
     /// Tangent range covered: bins span `[−s_max, s_max]`, `scale` bins per tangent unit.
     s_max: f32,
     scale: f32,
@@ -143,26 +134,16 @@ impl ViewBins {
         // `right` is horizontal and perpendicular to `fwd`; the forward component of a ray is
         // linear in v, so its minimum over the image is at v = ±1.
         let dh = |v: f32| (forward.x + v * up.x) * fwd[0] + (forward.y + v * up.y) * fwd[1];
-        let top = fmax(dh(-1.0), dh(1.0));
+        let den = fmin(dh(-1.0), dh(1.0));
         let rl = (right.x * right.x + right.y * right.y).sqrt();
-        if top.is_nan() || top <= MIN_FORWARD || !rl.is_finite() {
+        if den.is_nan() || den <= 0.05 || !rl.is_finite() {
             return;
         }
-        // Rows whose forward component is below `den` (steep ones, looking down or up) go to
-        // the grid: covering them would spread the bins over a wide tangent range, lengthening
-        // every bin's list, and their short ground projections cost the grid little.
-        let den = fmax(
-            fmin(dh(-1.0), dh(1.0)),
-            fmax(MIN_FORWARD, BINNED_FRACTION * top),
-        );
         let s_max = rl / den * 1.001 + 1e-4;
         let bins = bins.clamp(1, 512);
         let scale = bins as f32 / (2.0 * s_max);
         self.fwd = fwd;
         self.right = rgt;
-        // A little below `den`, so that rounding never sends a row inside the range to the grid
-        // (s_max's margin covers it).
-        self.min_den = den * 0.9995;
         self.s_max = s_max;
         self.scale = scale;
         self.right_len = rl;
@@ -278,22 +259,19 @@ impl ViewBins {
             return scene.trace(self.origin, d, t_max, detail, false);
         }
         let s = (d.x * self.right[0] + d.y * self.right[1]) / dh;
-        if s.is_nan() || s.abs() >= self.s_max {
-            return scene.trace(self.origin, d, t_max, detail, false);
-        }
         let b = ((s + self.s_max) * self.scale).clamp(0.0, (self.bins - 1) as f32) as usize;
         self.trace_bin(scene, d, t_max, b)
     }
 
     /// Per-row factor for [`ViewBins::bin`]: rays `forward + u right + v up` of image row `v`
-    /// have tangent `s = u · k`. `None` when the row is not binned (see [`ViewBins::build`]).
+    /// have tangent `s = u · k`. `None` when the frame is not binned.
     #[inline]
     pub(crate) fn row(&self, forward: V3, up: V3, v: f32) -> Option<f32> {
         if !self.active {
             return None;
         }
         let den = (forward.x + v * up.x) * self.fwd[0] + (forward.y + v * up.y) * self.fwd[1];
-        (den >= self.min_den).then(|| self.right_len / den)
+        (den > 1e-4).then(|| self.right_len / den)
     }
 
     /// Bin of the ray at image coordinate `u` in a row with factor `k` (from [`ViewBins::row`]).
@@ -412,7 +390,7 @@ mod tests {
     fn binned_primary_rays_find_the_same_nearest_hit_as_the_grid() {
         let s = scene();
         let mut bins = ViewBins::default();
-        let (mut checked, mut binned, mut padded, mut partial) = (0, 0, 0, 0);
+        let (mut checked, mut binned, mut padded) = (0, 0, 0);
         for c in 0..40u32 {
             // Pitch up to ±1.2 rad.
             let cam = camera(
@@ -431,13 +409,9 @@ mod tests {
                 .flat_map(|c| c.near)
                 .filter(|n| n.is_infinite())
                 .count();
-            let rows: Vec<_> = (0..24)
-                .map(|i| bins.row(b.forward, b.up, 1.0 - 2.0 * (i as f32 + 0.5) / 24.0))
-                .collect();
-            partial +=
-                (rows.iter().any(Option::is_some) && rows.iter().any(Option::is_none)) as usize;
-            for (i, &k) in rows.iter().enumerate() {
+            for i in 0..24 {
                 let v = 1.0 - 2.0 * (i as f32 + 0.5) / 24.0;
+                let k = bins.row(b.forward, b.up, v);
                 for j in 0..24 {
                     let u = 2.0 * (j as f32 + 0.5) / 24.0 - 1.0;
                     let d = (b.forward + b.up * v + b.right * u).normalized();
@@ -471,8 +445,8 @@ mod tests {
         }
         assert!(checked > 1000, "too few hits to compare ({checked})");
         assert!(
-            binned > 1000 && padded > 0 && partial >= 4,
-            "{binned} binned hits, {padded} padding entries, {partial} steep frames binned in part"
+            binned > 1000 && padded > 0,
+            "{binned} binned hits, {padded} padding entries"
         );
     }
 
