@@ -1,6 +1,6 @@
 //! FICL in one loop, read top to bottom: the drone environments, the PPO student, the
 //! cost-aware teacher, the rollout, the update, the evaluation. `ficl train` runs the same
-//! parts with logging, checkpoints, budgets and resume (`ficl_experiment::runner`); this is
+//! parts with logging, checkpoints, budgets and resume (`ficl_experiment::run::runner`); this is
 //! what is left without them. Tiny on purpose (16×16 images, a small network, 4 environments):
 //!
 //!     cargo run --release -p ficl --example train_minimal -- [iterations]

@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
-use ficl_experiment::compare::{compare, CompareOptions};
-use ficl_experiment::runner::RunOptions;
-use ficl_experiment::slurm::{launch, SlurmFlags};
+use ficl_experiment::campaign::compare::{compare, CompareOptions};
+use ficl_experiment::campaign::slurm::{launch, SlurmFlags};
+use ficl_experiment::run::runner::RunOptions;
 
 use crate::train_cmd::stop_flag;
 

@@ -1,9 +1,9 @@
 //! `ficl config show`: the resolved config of a run config (or of one method of a compare
-//! config), every value with the layer it came from (`ficl_experiment::provenance`).
+//! config), every value with the layer it came from (`ficl_experiment::config::provenance`).
 
 use std::path::PathBuf;
 
-use ficl_experiment::provenance::{render, show};
+use ficl_experiment::config::provenance::{render, show};
 
 #[derive(clap::Subcommand)]
 pub enum ConfigCommand {

@@ -7,9 +7,11 @@
 
 use std::path::PathBuf;
 
+use ficl_experiment::eval::heldout::heldout;
+use ficl_experiment::eval::video::record_video;
 use ficl_experiment::eval::{generalisation, table, vision_reliance, TaskSelection};
-use ficl_experiment::heldout::{heldout, table as heldout_table, HELDOUT_CHECKPOINTS};
-use ficl_experiment::video::record_video;
+use ficl_report::sections::heldout::heldout_table;
+use ficl_run_dir::heldout::HELDOUT_CHECKPOINTS;
 
 use crate::train_cmd::stop_flag;
 
@@ -56,8 +58,8 @@ pub fn run_cmd(args: EvalArgs) -> anyhow::Result<()> {
         let episodes = match args.episodes {
             Some(n) => n,
             None => {
-                let rd = ficl_experiment::run_dir::RunDir::open(&args.run)?;
-                let config = ficl_experiment::load::load_resolved(&rd.config(), &[])?;
+                let rd = ficl_run_dir::layout::RunDir::open(&args.run)?;
+                let config = ficl_experiment::config::load::load_resolved(&rd.config(), &[])?;
                 match config.run.heldout_episodes {
                     n if n > 0 => n as usize,
                     _ => 100,

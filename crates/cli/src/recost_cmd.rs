@@ -1,13 +1,13 @@
 //! `ficl recost --run DIR --regime thesis --out DIR`: a finished run whose teacher ignores
 //! costs (HF TSCL, HF non-CL), re-costed under another cost regime from its step counts
-//! (ficl_experiment::recost), instead of running it again.
+//! (ficl_experiment::campaign::recost), instead of running it again.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
+use ficl_experiment::campaign::recost::recost;
+use ficl_experiment::config::load::load_resolved;
 use ficl_experiment::config::CostRegime;
-use ficl_experiment::load::load_resolved;
-use ficl_experiment::recost::recost;
 
 #[derive(clap::Args)]
 pub struct RecostArgs {

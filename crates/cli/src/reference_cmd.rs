@@ -7,10 +7,10 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use ficl_drone::reference::{Pattern, SearchConfig};
-use ficl_experiment::load::load_experiment;
-use ficl_experiment::references::{
-    references, table, write_references, Policy, ReferenceOptions, ReferenceWorld, REFERENCES_FILE,
-};
+use ficl_experiment::config::load::load_experiment;
+use ficl_experiment::eval::references::{references, Policy, ReferenceOptions, ReferenceWorld};
+use ficl_report::sections::heldout::references_table;
+use ficl_run_dir::references::{write_references, REFERENCES_FILE};
 
 #[derive(clap::Args)]
 pub struct ReferenceArgs {
@@ -150,7 +150,7 @@ pub fn run_cmd(args: ReferenceArgs) -> anyhow::Result<()> {
         args.seed,
         t0.elapsed().as_secs_f64()
     );
-    print!("{}", table(&rows));
+    print!("{}", references_table(&rows));
     if let Some(dir) = &args.out {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("while creating {}", dir.display()))?;

@@ -2,8 +2,8 @@
 
 use std::path::PathBuf;
 
-use ficl_experiment::report::build_report;
-use ficl_experiment::run_dir::CompareManifest;
+use ficl_report::build_report;
+use ficl_run_dir::layout::CompareManifest;
 
 #[derive(clap::Args)]
 pub struct ReportArgs {

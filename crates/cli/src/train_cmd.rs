@@ -11,10 +11,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{bail, Context};
-use ficl_experiment::load::{load_compare, load_experiment};
-use ficl_experiment::resume::{resume_config, ResumeRequest};
-use ficl_experiment::runner::{config_name, run, RunOptions, Start};
-use ficl_experiment::scenario::build_run;
+use ficl_experiment::config::load::{load_compare, load_experiment};
+use ficl_experiment::run::resume::{resume_config, ResumeRequest};
+use ficl_experiment::run::runner::{config_name, run, RunOptions, Start};
+use ficl_experiment::run::scenario::build_run;
 
 #[derive(clap::Args)]
 pub struct TrainArgs {
@@ -140,13 +140,13 @@ pub fn run_cmd(args: TrainArgs) -> anyhow::Result<()> {
         );
         return Ok(());
     }
-    let rows = ficl_experiment::heldout::after_training(&outcome.dir, &options_stop)
+    let rows = ficl_experiment::eval::heldout::after_training(&outcome.dir, &options_stop)
         .context("held-out evaluation after training")?;
     if !rows.is_empty() {
         println!(
             "\nheld-out evaluation (target task, {} episodes per row; heldout.csv):\n\n{}",
             rows[0].episodes,
-            ficl_experiment::heldout::table(&rows)
+            ficl_report::sections::heldout::heldout_table(&rows)
         );
     }
     Ok(())

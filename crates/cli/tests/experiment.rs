@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use ficl_experiment::metrics::{eval_columns, iteration_columns, read_evals, read_iterations};
-use ficl_experiment::summary::{best_frac_tmax, best_return, Summary};
+use ficl_run_dir::metrics::{eval_columns, iteration_columns, read_evals, read_iterations};
+use ficl_run_dir::summary::{best_frac_tmax, best_return, Summary};
 
 fn ficl() -> Command {
     Command::new(env!("CARGO_BIN_EXE_ficl"))
@@ -631,7 +631,8 @@ fn ctrl_c_flushes_logs_and_checkpoint_and_the_run_resumes() {
     let s = Summary::read(&dir.join("summary.json")).unwrap();
     assert_eq!(s.stop_reason, "interrupted");
     let n = read_iterations(&iters_file).unwrap().len() as u64;
-    let (state, _) = ficl_experiment::checkpoint::read(&dir.join("checkpoints/last.ckpt")).unwrap();
+    let (state, _) =
+        ficl_experiment::run::checkpoint::read(&dir.join("checkpoints/last.ckpt")).unwrap();
     assert_eq!(
         state.iteration, n,
         "the checkpoint describes the last logged iteration"
@@ -660,8 +661,7 @@ fn eval_writes_the_generalisation_matrix() {
         stdout.contains("| difficulty | LF1 | LF2 | HF |"),
         "{stdout}"
     );
-    let rows =
-        ficl_experiment::metrics::read_generalisation(&dir.join("generalisation.csv")).unwrap();
+    let rows = ficl_run_dir::metrics::read_generalisation(&dir.join("generalisation.csv")).unwrap();
     assert_eq!(rows.len(), 9);
     assert!(rows
         .iter()
@@ -688,7 +688,7 @@ fn eval_blank_camera_writes_vision_reliance_and_the_report_shows_it() {
         stdout.contains("| checkpoint | camera on | camera blank | on − blank |"),
         "{stdout}"
     );
-    let rows = ficl_experiment::metrics::read_vision(&dir.join("vision.csv")).unwrap();
+    let rows = ficl_run_dir::metrics::read_vision(&dir.join("vision.csv")).unwrap();
     let keys: Vec<(&str, &str)> = rows
         .iter()
         .map(|r| (r.checkpoint.as_str(), r.camera.as_str()))
@@ -716,8 +716,8 @@ fn eval_blank_camera_writes_vision_reliance_and_the_report_shows_it() {
     // The first evaluation episodes of best_return with the camera, from the start (step 0,
     // at the origin, with the goal and the told target) step by step.
     let rows =
-        ficl_experiment::trajectory::read_trajectories(&dir.join("trajectories.csv")).unwrap();
-    let paths = ficl_experiment::trajectory::episode_paths(&rows);
+        ficl_run_dir::trajectories::read_trajectories(&dir.join("trajectories.csv")).unwrap();
+    let paths = ficl_run_dir::trajectories::episode_paths(&rows);
     assert_eq!(paths.len(), 2, "2 episodes evaluated, both kept");
     for p in &paths {
         assert_eq!(p.points[0], [0.0, 0.0, 0.0]);
@@ -844,20 +844,20 @@ fn bad_configs_fail_with_messages_that_name_the_problem() {
     );
 }
 
-/// `ficl report` on a copy of the committed comparison folder `rel` (run directories without
-/// checkpoints) rebuilds its committed `report.md` line for line (bar the line naming the
-/// folder it was rebuilt from).
-fn assert_report_reproduces(rel: &str) {
-    let committed = configs().join("..").join(rel);
+/// `ficl report` on a copy of the committed comparison folder `committed` (run directories
+/// without checkpoints) rebuilds its committed `report.md` line for line (bar the line naming
+/// the folder it was rebuilt from), and its figures and `ranking.csv` byte for byte.
+fn assert_report_reproduces(committed: &Path) {
     let tmp = tempfile::tempdir().unwrap();
     let copy = tmp.path().join(committed.file_name().unwrap()); // the report's title
     let status = Command::new("cp")
         .arg("-r")
-        .arg(&committed)
+        .arg(committed)
         .arg(&copy)
         .status()
         .unwrap();
     assert!(status.success());
+    let _ = std::fs::remove_file(copy.join("writer.lock"));
     run_ok(ficl().arg("report").arg(&copy));
     let strip = |text: String| -> Vec<String> {
         text.lines()
@@ -867,18 +867,57 @@ fn assert_report_reproduces(rel: &str) {
     };
     let want = strip(std::fs::read_to_string(committed.join("report.md")).unwrap());
     let got = strip(std::fs::read_to_string(copy.join("report.md")).unwrap());
-    assert_eq!(got, want, "{rel}");
+    assert_eq!(got, want, "{}", committed.display());
+    for entry in std::fs::read_dir(committed).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name.ends_with(".png") || name == "ranking.csv" {
+            let same = std::fs::read(&path).unwrap() == std::fs::read(copy.join(&name)).unwrap();
+            assert!(same, "{} is not what `ficl report` draws", path.display());
+        }
+    }
+}
+
+/// The committed comparison folders: a `report.md` beside a `compare.json`, under `docs/`.
+fn committed_comparisons(dir: &Path, out: &mut Vec<PathBuf>) {
+    if dir.join("report.md").is_file() && dir.join("compare.json").is_file() {
+        out.push(dir.to_path_buf());
+        return;
+    }
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            committed_comparisons(&path, out);
+        }
+    }
 }
 
 #[test]
-fn ficl_report_reproduces_the_committed_pilot_report() {
-    assert_report_reproduces("docs/pilot-2026-12-15");
-}
-
-#[test]
-fn ficl_report_reproduces_the_committed_campaign_report() {
-    // The 2026-12-15 campaign (docs/results/2026-12-15/README.md), committed part by part.
-    assert_report_reproduces("docs/results/2026-12-15/campaign");
+fn ficl_report_reproduces_every_committed_report() {
+    let mut found = Vec::new();
+    committed_comparisons(&configs().join("../docs"), &mut found);
+    found.sort();
+    let names: Vec<String> = found
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    // The pilot, the 2026-12-15 campaign, the student study's three rounds, the seeing study,
+    // the transfer pilot (docs/results/README.md).
+    for expected in [
+        "pilot-2026-12-15",
+        "campaign",
+        "student",
+        "seeing",
+        "seeing-transfer",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "{expected} in {names:?}"
+        );
+    }
+    for dir in &found {
+        assert_report_reproduces(dir);
+    }
 }
 
 #[test]
@@ -968,7 +1007,7 @@ fn slurm_dry_run_writes_an_array_covering_every_cell_and_a_task_runs_one_cell() 
 /// only its rows; `ficl reference` writes `references.csv`; `ficl report` shows both tables.
 #[test]
 fn heldout_after_training_eval_heldout_and_references_reach_the_report() {
-    use ficl_experiment::heldout::read_heldout;
+    use ficl_run_dir::heldout::read_heldout;
     let tmp = tempfile::tempdir().unwrap();
     let dir = train_smoke(tmp.path(), &["--set", "run.budget.iterations=1"]);
     let rows = read_heldout(&dir.join("heldout.csv")).unwrap();
@@ -987,7 +1026,7 @@ fn heldout_after_training_eval_heldout_and_references_reach_the_report() {
             ("last", "no_worker"),
         ]
     );
-    let seed = ficl_experiment::runner::heldout_seed(1);
+    let seed = ficl_experiment::run::runner::heldout_seed(1);
     for r in &rows {
         assert_eq!((r.episodes, r.seed), (2, seed), "{r:?}");
         assert!(r.success_lo <= r.success_rate && r.success_rate <= r.success_hi);

@@ -8,11 +8,13 @@
 
 use std::path::{Path, PathBuf};
 
+use ficl_run_dir::metrics::{
+    read_evals, read_generalisation, read_iterations, read_teacher, read_vision,
+};
 use proptest::prelude::*;
 
-use crate::checkpoint::{self, RunnerState};
-use crate::load::{load_compare, load_experiment};
-use crate::metrics::{read_evals, read_generalisation, read_iterations, read_teacher, read_vision};
+use crate::config::load::{load_compare, load_experiment};
+use crate::run::checkpoint::{self, RunnerState};
 
 fn configs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")

@@ -10,13 +10,13 @@ use ficl_core::curriculum::{Curriculum, CurriculumConfig};
 use ficl_core::env::{Env, EnvError, ObsSpec, Step};
 use ficl_core::teacher::{build_teacher, TeacherConfig};
 use ficl_core::{Task, TaskId};
+use ficl_run_dir::metrics::UpdateMetrics;
 use rand::{Rng, RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::{Budget, CostRegime, ExperimentConfig, FixedCost, RunConfig, Schedule};
-use crate::metrics::UpdateMetrics;
-use crate::runner::RunSetup;
-use crate::student::{Act, StepRecord, Student};
+use crate::run::runner::RunSetup;
+use crate::run::student::{Act, StepRecord, Student};
 
 /// A point on a line that must walk to a goal `2·(difficulty+1) + U[0,1)` away.
 pub(crate) struct LineEnv {

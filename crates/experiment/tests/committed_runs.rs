@@ -6,9 +6,9 @@
 
 use std::path::{Path, PathBuf};
 
+use ficl_experiment::campaign::recost::recost;
+use ficl_experiment::config::load::load_resolved;
 use ficl_experiment::config::CostRegime;
-use ficl_experiment::load::load_resolved;
-use ficl_experiment::recost::recost;
 
 fn docs() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs")

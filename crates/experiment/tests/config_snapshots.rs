@@ -12,7 +12,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use ficl_experiment::load::{load_compare, load_experiment, load_tree};
+use ficl_experiment::config::load::{load_compare, load_experiment, load_tree};
 
 fn configs_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs")

@@ -1,7 +1,8 @@
-//! The arrows that must never exist in the crate graph (ARCHITECTURE.md): the report's leaves
-//! (ficl-report) and the run directory (ficl-run-dir) depend on allowlists of third-party crates
-//! only — never the learner (burn, ficl-agent), the scenario (ficl-drone) or this engine — and
-//! those crates pull none of ours in, so burn stays out of both trees.
+//! The arrows that must never exist in the crate graph (ARCHITECTURE.md): the run directory
+//! (ficl-run-dir) depends on an allowlist of third-party crates only, and the report
+//! (ficl-report) on the run directory and an allowlist of third-party crates — never the learner
+//! (burn, ficl-agent), the scenario (ficl-drone) or this engine — and those third-party crates
+//! pull none of ours in, so burn stays out of both trees.
 
 use std::path::Path;
 
@@ -25,10 +26,18 @@ fn the_report_and_run_directory_crates_depend_only_on_their_allowlists() {
     let crates = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     assert_eq!(
         dependencies(&crates.join("report/Cargo.toml")),
-        ["anyhow", "plotters", "rand", "rand_chacha"]
+        [
+            "anyhow",
+            "ficl-run-dir",
+            "plotters",
+            "rand",
+            "rand_chacha",
+            "serde_json",
+            "toml"
+        ]
     );
     assert_eq!(
         dependencies(&crates.join("run-dir/Cargo.toml")),
-        ["anyhow", "csv", "libc", "serde", "serde_json"]
+        ["anyhow", "csv", "libc", "serde", "serde_json", "toml"]
     );
 }

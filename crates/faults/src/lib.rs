@@ -1,8 +1,9 @@
 //! ficl-faults: the reliability tests' fault injector. [`install_from_env`] reads `FICL_FAULT`
-//! and installs, through the run directory's `write_hooks` seam (ficl-run-dir, re-exported by
-//! ficl-experiment), hooks that kill the process, simulate a power loss, fill the disk or poison an update at the write points it names; the
-//! `ficl-faulty` binary is the `ficl` command line after that call. Nothing of this is in the
-//! `ficl` binary users run (the crate is a test harness, never a dependency of the cli).
+//! and installs, through the run directory's `write_hooks` seam (ficl-run-dir), hooks that kill
+//! the process, simulate a power loss, fill the disk or poison an update at the write points it
+//! names; the `ficl-faulty` binary is the `ficl` command line after that call. Nothing of this
+//! is in the `ficl` binary users run (the crate is a test harness, never a dependency of the
+//! cli).
 //!
 //! `FICL_FAULT` is a comma-separated list of:
 //!
@@ -28,7 +29,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
-use ficl_experiment::write_hooks::{self, Point, WriteHooks};
+use ficl_run_dir::write_hooks::{self, Point, WriteHooks};
 
 /// What `FICL_FAULT` asks for.
 #[derive(Debug, Default, PartialEq)]

@@ -192,7 +192,7 @@ fn assert_same_run(reference: &Path, got: &Path, label: &str) {
         "{label}: TensorBoard scalars"
     );
     let last_stop = |dir: &Path| {
-        let legs = ficl_experiment::legs::read_legs(dir).unwrap();
+        let legs = ficl_run_dir::legs::read_legs(dir).unwrap();
         legs.last().map(|l| l.stop_reason.clone())
     };
     assert_eq!(
@@ -210,7 +210,7 @@ fn assert_same_run(reference: &Path, got: &Path, label: &str) {
 /// values on fixed observations (parameters, normaliser statistics and RNG position); Adam's
 /// moments are checked only through the resumed iterations' rows, which they decide.
 fn assert_same_checkpoint(a: &[u8], b: &[u8], label: &str) {
-    use ficl_experiment::checkpoint::decode;
+    use ficl_experiment::run::checkpoint::decode;
     let ((sa, ba), (sb, bb)) = (decode(a).unwrap(), decode(b).unwrap());
     assert_eq!(sa, sb, "{label}: runner state");
     let header = |bytes: &[u8]| {
@@ -413,8 +413,8 @@ fn a_full_disk_stops_the_run_with_its_reason_keeps_what_was_written_and_resume_f
         assert!(msg.contains("stopped at iteration"), "{fault}: {msg}");
         let dir = the_run_dir(tmp.path());
         let (state, _) =
-            ficl_experiment::checkpoint::read(&dir.join("checkpoints/last.ckpt")).unwrap();
-        let rows = ficl_experiment::metrics::read_iterations(&dir.join("iterations.csv")).unwrap();
+            ficl_experiment::run::checkpoint::read(&dir.join("checkpoints/last.ckpt")).unwrap();
+        let rows = ficl_run_dir::metrics::read_iterations(&dir.join("iterations.csv")).unwrap();
         assert!(
             rows.len() as u64 >= state.iteration,
             "{fault}: the rows up to the checkpoint are there"
@@ -448,15 +448,16 @@ fn a_nan_stops_the_run_naming_iteration_and_tensor_and_it_resumes_with_a_lower_l
     assert!(msg.contains("non-finite value in "), "{msg}");
     assert!(msg.contains("(epoch 0, minibatch 0)"), "{msg}");
     let dir = the_run_dir(tmp.path());
-    let (state, _) = ficl_experiment::checkpoint::read(&dir.join("checkpoints/last.ckpt")).unwrap();
+    let (state, _) =
+        ficl_experiment::run::checkpoint::read(&dir.join("checkpoints/last.ckpt")).unwrap();
     assert_eq!(state.iteration, 2, "the last good checkpoint");
-    let rows = ficl_experiment::metrics::read_iterations(&dir.join("iterations.csv")).unwrap();
+    let rows = ficl_run_dir::metrics::read_iterations(&dir.join("iterations.csv")).unwrap();
     assert_eq!(rows.len(), 2);
     ok(
         resume(&dir, &["ppo.learning_rate=0.0001"]),
         "resume with a lower learning rate",
     );
-    let rows = ficl_experiment::metrics::read_iterations(&dir.join("iterations.csv")).unwrap();
+    let rows = ficl_run_dir::metrics::read_iterations(&dir.join("iterations.csv")).unwrap();
     let its: Vec<u64> = rows.iter().map(|r| r.iteration).collect();
     assert_eq!(its, vec![1, 2, 3, 4]);
     assert_eq!(
@@ -514,7 +515,7 @@ fn a_second_writer_is_refused_naming_the_first_and_a_dead_ones_lock_is_taken_ove
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(dir.join("writer.lock").is_file());
-    let n = ficl_experiment::checkpoint::read(&dir.join("checkpoints/last.ckpt"))
+    let n = ficl_experiment::run::checkpoint::read(&dir.join("checkpoints/last.ckpt"))
         .unwrap()
         .0
         .iteration;

@@ -593,7 +593,7 @@ impl CsvSink {
     }
 
     /// [`CsvSink::create`] in the layout of an existing file whose header is `layout`: today's
-    /// `columns`, or an older layout of them ([`file_layout`]); what a re-costed copy is written in.
+    /// `columns`, or an older layout of them (`file_layout`); what a re-costed copy is written in.
     pub fn create_in_layout(path: &Path, columns: &[String], layout: &[String]) -> Result<Self> {
         let keep = file_layout(&layout.join(","), columns)
             .with_context(|| format!("while creating {}", path.display()))?;
@@ -675,7 +675,7 @@ impl CsvSink {
     }
 }
 
-/// `iterations.csv` text in the older layout (without [`ITER_LATER`]): what a run directory
+/// `iterations.csv` text in the older layout (without `ITER_LATER`): what a run directory
 /// from before those columns holds, resumed or re-costed, to compare with a fresh run's (the
 /// tests of older run directories use it).
 pub fn without_later_columns(text: &str) -> String {

@@ -21,9 +21,9 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use ficl_agent::bench::sgemm_gflops;
 use ficl_agent::{flops_per_frame, ComputeDevice};
-use ficl_experiment::load::load_experiment;
-use ficl_experiment::runner::{config_name, run, RunOptions, Start};
-use ficl_experiment::scenario::{build_run, obs_spec};
+use ficl_experiment::config::load::load_experiment;
+use ficl_experiment::run::runner::{config_name, run, RunOptions, Start};
+use ficl_experiment::run::scenario::{build_run, obs_spec};
 
 #[derive(clap::Args)]
 pub struct BenchTrainArgs {
@@ -96,7 +96,7 @@ pub fn run_bench(args: BenchTrainArgs) -> Result<()> {
     let heldout_result: Result<f64> = match &outcome {
         Ok(o) => {
             let t = Instant::now();
-            ficl_experiment::heldout::after_training(&o.dir, &options.stop)
+            ficl_experiment::eval::heldout::after_training(&o.dir, &options.stop)
                 .map(|_| t.elapsed().as_secs_f64())
         }
         Err(_) => Ok(0.0),
