@@ -1,7 +1,7 @@
 //! `ficl reference`: the scripted references (docs/method.md §9.1) — blind search and oracle detector,
 //! no learning — on one task, several, or `--all` nine, printed as a table and, with `--out`,
 //! written to `DIR/references.csv` (where `ficl report DIR` picks it up). The work is
-//! ficl-experiment's `references`; this file parses arguments and prints.
+//! ficl-experiment's `eval::references`; this file parses arguments and prints.
 
 use std::path::PathBuf;
 

@@ -6,7 +6,7 @@
 //! carries a footer naming the machine and the config that produced it.
 //!
 //! The functions take prepared series (means, bands, layers), not run directories: aggregation
-//! across seeds is `report`'s job.
+//! across seeds is the sections' job (`crate::sections`).
 
 use std::path::Path;
 use std::sync::Once;
