@@ -68,3 +68,53 @@ pub fn write_heldout(path: &Path, rows: &[HeldoutRow]) -> Result<()> {
 pub fn read_heldout(path: &Path) -> Result<Vec<HeldoutRow>> {
     read_derived(path)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_row_per_checkpoint_and_condition_survives_the_file_under_the_conditions_names() {
+        let rows: Vec<HeldoutRow> = HELDOUT_CHECKPOINTS
+            .iter()
+            .flat_map(|ck| {
+                Condition::ALL.iter().map(move |c| HeldoutRow {
+                    checkpoint: ck.to_string(),
+                    condition: c.name().to_string(),
+                    episodes: 100,
+                    successes: 13,
+                    success_rate: 0.13,
+                    success_lo: 0.0776,
+                    success_hi: 0.2098,
+                    mean_return: 0.0296,
+                    se_return: 0.002,
+                    mean_frac_tmax: 0.9,
+                    mean_length: 355.5,
+                    seed: 42,
+                })
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("heldout.csv");
+        write_heldout(&path, &rows).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("checkpoint,condition,episodes,successes,success_rate,"));
+        let conditions: Vec<&str> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap())
+            .collect();
+        assert_eq!(
+            conditions,
+            [
+                "camera_on",
+                "camera_blank",
+                "no_worker",
+                "camera_on",
+                "camera_blank",
+                "no_worker"
+            ]
+        );
+        assert_eq!(read_heldout(&path).unwrap(), rows);
+    }
+}

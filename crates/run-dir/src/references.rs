@@ -55,3 +55,53 @@ pub fn write_references(path: &Path, rows: &[ReferenceRow]) -> Result<()> {
 pub fn read_references(path: &Path) -> Result<Vec<ReferenceRow>> {
     read_derived(path)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(policy: &str, pitch: f64) -> ReferenceRow {
+        ReferenceRow {
+            policy: policy.into(),
+            difficulty: "far".into(),
+            fidelity: "HF".into(),
+            episodes: 200,
+            successes: 52,
+            success_rate: 0.26,
+            success_lo: 0.2,
+            success_hi: 0.33,
+            mean_return: 0.031,
+            se_return: 0.004,
+            mean_length: 310.0,
+            mean_time_limit: 400.0,
+            detections: 0,
+            pattern: "spiral".into(),
+            spacing: 12.0,
+            extent: 30.0,
+            speed: 30.0,
+            min_pixels: 0,
+            seed: 7,
+            camera_pitch_deg: pitch,
+        }
+    }
+
+    #[test]
+    fn rows_survive_the_file_and_a_file_without_the_pitch_column_reads_as_level() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(REFERENCES_FILE);
+        let rows = vec![row("blind", 0.0), row("oracle", -30.0)];
+        write_references(&path, &rows).unwrap();
+        assert_eq!(read_references(&path).unwrap(), rows);
+        // A file written before the column existed: the same rows, the last column cut off.
+        let text = std::fs::read_to_string(&path).unwrap();
+        let older: String = text
+            .lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n")
+            .collect();
+        assert!(older.lines().next().unwrap().ends_with(",seed"), "{older}");
+        std::fs::write(&path, older).unwrap();
+        let back = read_references(&path).unwrap();
+        assert_eq!(back[1].camera_pitch_deg, 0.0);
+        assert_eq!(back[1].policy, "oracle");
+    }
+}
