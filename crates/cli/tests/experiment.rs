@@ -857,7 +857,6 @@ fn assert_report_reproduces(committed: &Path) {
         .status()
         .unwrap();
     assert!(status.success());
-    let _ = std::fs::remove_file(copy.join("writer.lock"));
     run_ok(ficl().arg("report").arg(&copy));
     let strip = |text: String| -> Vec<String> {
         text.lines()

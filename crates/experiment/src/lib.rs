@@ -1,7 +1,7 @@
 //! ficl-experiment, the engine: everything between the command line and the learning parts —
 //! configs, the outer loop, evaluation, comparisons across methods × seeds. It writes run
 //! directories through ficl-run-dir and has ficl-report build the report from them; with those
-//! two and the CLI, the only crate that touches the filesystem (ARCHITECTURE.md).
+//! two and the CLI, the only crates that touch the filesystem (ARCHITECTURE.md).
 //!
 //! A run, as `ficl train` drives it:
 //!

@@ -180,9 +180,10 @@ impl RunData {
     }
 }
 
-/// The name reports print for a run's `run.cost_regime` (the engine's `CostRegime::name`):
-/// `measured` (also when absent), `thesis`, or `fixed` for a cost table of its own.
-fn regime_name(value: Option<&toml::Value>) -> Result<String> {
+/// The name reports print for a run's `run.cost_regime` (the engine's `CostRegime::name`, read
+/// from the TOML since the report knows no engine type; the engine's tests hold the two
+/// together): `measured` (also when absent), `thesis`, or `fixed` for a cost table of its own.
+pub fn regime_name(value: Option<&toml::Value>) -> Result<String> {
     match value {
         None => Ok("measured".into()),
         Some(toml::Value::String(s)) if s == "measured" || s == "thesis" => Ok(s.clone()),
