@@ -12,6 +12,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
+use ficl_experiment::campaign::compare::{plan, CompareOptions};
 use ficl_experiment::config::load::{load_compare, load_experiment, load_tree};
 
 fn configs_root() -> PathBuf {
@@ -72,6 +73,13 @@ fn resolved_snapshots() -> Vec<(PathBuf, String)> {
         let tree = load_tree(file).unwrap();
         if tree.contains_key("compare") {
             let setup = load_compare(file, &[]).unwrap_or_else(|e| panic!("{rel:?}: {e:#}"));
+            // Planned as `ficl compare` would: what needs the methods' labels (the primary
+            // analysis' reference) is checked there.
+            let options = CompareOptions {
+                out: std::env::temp_dir(),
+                ..Default::default()
+            };
+            plan(file, &options).unwrap_or_else(|e| panic!("{rel:?}: {e:#}"));
             for (_, cfg) in &setup.methods {
                 let name = format!("{}.methods/{}.toml", rel.display(), cfg.run.method);
                 out.push((PathBuf::from(name), cfg.resolved_toml().unwrap()));

@@ -42,6 +42,7 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     let groups = runs::group(&runs, order);
     let (mut md, footer) = preamble(dir, &runs, &groups)?;
     md.push_str(&cells_md);
+    thresholds::primary_section(&mut md, &groups, &declared)?;
     thresholds::headline_section(&mut md, dir, &groups, &declared, &footer)?;
     tables::final_and_best_section(&mut md, &groups)?;
     tables::improvement_section(&mut md, &groups)?;
@@ -119,7 +120,9 @@ fn preamble(
 mod tests {
     use super::*;
     use crate::curves::{band, interpolate, same_on_the_steps_axis};
-    use ficl_run_dir::layout::{GENERALISATION_FILE, ITERATIONS_FILE};
+    use ficl_run_dir::layout::{
+        PrimaryAnalysis, ReportSection, GENERALISATION_FILE, ITERATIONS_FILE,
+    };
     use ficl_run_dir::metrics::{eval_columns, iteration_columns, CsvSink, GenRow};
     use ficl_run_dir::testing::{eval_row, iter_row};
 
@@ -266,6 +269,84 @@ mod tests {
             assert!(root.join(f).is_file(), "{f}");
         }
         assert!(!root.join("generalisation.png").exists());
+    }
+
+    /// A `compare.json` declaring `report` beside synthetic runs (its cells list none of them,
+    /// so that the runs, which have no summary, count).
+    fn declare(root: &Path, report: ReportSection) {
+        let manifest = CompareManifest {
+            name: "cmp".into(),
+            methods: Vec::new(),
+            seeds: Vec::new(),
+            source: "compare.toml".into(),
+            machine: Machine::current(),
+            report,
+            sweep: false,
+        };
+        let json = serde_json::to_string_pretty(&manifest).unwrap();
+        std::fs::write(root.join("compare.json"), json).unwrap();
+    }
+
+    #[test]
+    fn the_declared_primary_analysis_comes_first() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("cmp");
+        // Trailing averages cross return 0.06 at ficl seed 1's 2 s and seed 2's 4 s, and at
+        // hf-noncl's 12 s (see the test above): ficl's seeds are cheaper in every pair, and
+        // hf-noncl's never, so P(ficl cheaper) = 1 in every resample. Nobody succeeds: both
+        // censored, a win for neither, P = 0.
+        fake_run(&root.join("runs"), "ficl", 1, 0.6, 1.0);
+        fake_run(&root.join("runs"), "ficl", 2, 0.8, 2.0);
+        fake_run(&root.join("runs"), "hf-noncl", 1, 0.2, 3.0);
+        let primary = |reference: &str| ReportSection {
+            p_cheaper: true,
+            primary: Some(PrimaryAnalysis {
+                regime: "measured".into(),
+                reference: reference.into(),
+                success_thresholds: vec![0.5],
+                return_thresholds: vec![0.06],
+            }),
+            ..ReportSection::default()
+        };
+        declare(&root, primary("ficl"));
+        let md = std::fs::read_to_string(build_report(&root, &[]).unwrap()).unwrap();
+        let at = |s: &str| md.find(s).unwrap_or_else(|| panic!("{s:?} missing: {md}"));
+        assert!(at("## Primary analysis") < at("## Headline"), "first");
+        assert!(at("**success ≥ 0.5** (`measured` costs)") < at("**return ≥ 0.06**"));
+        assert!(md.contains("| arm | reached | train s to it | decisions to it | HF frames to it | P(ficl cheaper) |"), "{md}");
+        assert!(
+            md.contains("| hf-noncl | 1/1 [0.21, 1.00] | 12 [12, 12] | 400 [400, 400] | n/a | 1.00 [1.00, 1.00] |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| ficl | 2/2 [0.34, 1.00] | 3 [2, 4] | 200 [200, 200] | n/a | – |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| hf-noncl | 0/1 [0.00, 0.79] | ∞ [∞, ∞] | ∞ [∞, ∞] | ∞ [∞, ∞] | 0.00 [0.00, 0.00] |"),
+            "{md}"
+        );
+        // The other way round: hf-noncl is never cheaper.
+        declare(&root, primary("hf-noncl"));
+        let md = std::fs::read_to_string(build_report(&root, &[]).unwrap()).unwrap();
+        assert!(
+            md.contains(
+                "| ficl | 2/2 [0.34, 1.00] | 3 [2, 4] | 200 [200, 200] | n/a | 0.00 [0.00, 0.00] |"
+            ),
+            "{md}"
+        );
+        // A reference without runs in the regime is said, not guessed.
+        declare(&root, primary("uniform"));
+        let md = std::fs::read_to_string(build_report(&root, &[]).unwrap()).unwrap();
+        assert!(
+            md.contains("*uniform has no finished run in `measured` costs yet, so no P(cheaper).*"),
+            "{md}"
+        );
+        assert!(md.contains("| ficl | 2/2 [0.34, 1.00] | 3 [2, 4] | 200 [200, 200] | n/a | – |"));
+        // Without the declaration there is no such section.
+        declare(&root, ReportSection::default());
+        let md = std::fs::read_to_string(build_report(&root, &[]).unwrap()).unwrap();
+        assert!(!md.contains("Primary analysis"), "{md}");
     }
 
     #[test]

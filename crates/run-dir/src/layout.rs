@@ -194,7 +194,31 @@ pub struct ReportSection {
     /// Also the area under the success-rate curve up to the common budget. Default false.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub success_area: bool,
+    /// The analysis declared primary, put first in the report. None by default.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub primary: Option<PrimaryAnalysis>,
 }
+
+/// `[report.primary]`: the comparison's primary analysis (e.g. docs/method.md §10.3) — the cost
+/// to some of the declared thresholds in one cost regime, and the probability that one arm
+/// reaches each cheaper than every other arm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrimaryAnalysis {
+    /// The cost regime whose seconds are compared: "measured", "thesis" or "fixed".
+    pub regime: String,
+    /// The method label whose P(cheaper) against each other arm is reported.
+    pub reference: String,
+    /// Success-rate thresholds, each one of `report.success_thresholds`.
+    #[serde(default)]
+    pub success_thresholds: Vec<f64>,
+    /// Return thresholds, each one of `report.return_thresholds`.
+    #[serde(default)]
+    pub return_thresholds: Vec<f64>,
+}
+
+/// The cost regimes' names as a run's `config.toml` resolves them.
+pub const REGIME_NAMES: [&str; 3] = ["measured", "thesis", "fixed"];
 
 impl ReportSection {
     /// Every threshold finite, success rates within [0, 1].
@@ -209,6 +233,36 @@ impl ReportSection {
                 bail!("report.success_thresholds[{i}] must be in [0, 1] (got {t})");
             }
         }
+        if let Some(p) = &self.primary {
+            if !REGIME_NAMES.contains(&p.regime.as_str()) {
+                bail!(
+                    "report.primary.regime = {:?}: expected one of {REGIME_NAMES:?}",
+                    p.regime
+                );
+            }
+            let declared = [
+                (
+                    "success_thresholds",
+                    &p.success_thresholds,
+                    &self.success_thresholds,
+                ),
+                (
+                    "return_thresholds",
+                    &p.return_thresholds,
+                    &self.return_thresholds,
+                ),
+            ];
+            for (key, primary, all) in declared {
+                for (i, t) in primary.iter().enumerate() {
+                    if !all.contains(t) {
+                        bail!("report.primary.{key}[{i}] = {t} is not one of report.{key} {all:?}: the primary analysis picks among the declared thresholds");
+                    }
+                }
+            }
+            if p.success_thresholds.is_empty() && p.return_thresholds.is_empty() {
+                bail!("report.primary names no threshold: set success_thresholds or return_thresholds");
+            }
+        }
         Ok(())
     }
 }
@@ -220,6 +274,7 @@ impl Default for ReportSection {
             success_thresholds: vec![0.25, 0.5],
             p_cheaper: false,
             success_area: false,
+            primary: None,
         }
     }
 }
@@ -228,6 +283,53 @@ impl Default for ReportSection {
 mod tests {
     use super::*;
     use std::time::Duration;
+
+    #[test]
+    fn a_primary_analysis_picks_among_the_declared_thresholds() {
+        let with = |primary: PrimaryAnalysis| ReportSection {
+            success_thresholds: vec![0.5, 0.8],
+            primary: Some(primary),
+            ..ReportSection::default()
+        };
+        let primary = PrimaryAnalysis {
+            regime: "thesis".into(),
+            reference: "ficl".into(),
+            success_thresholds: vec![0.8, 0.5],
+            return_thresholds: vec![0.06],
+        };
+        with(primary.clone()).validate().unwrap();
+        let err = |p: PrimaryAnalysis| with(p).validate().unwrap_err().to_string();
+        let e = err(PrimaryAnalysis {
+            success_thresholds: vec![0.5, 0.7],
+            ..primary.clone()
+        });
+        assert!(
+            e.contains("report.primary.success_thresholds[1] = 0.7") && e.contains("[0.5, 0.8]"),
+            "{e}"
+        );
+        let e = err(PrimaryAnalysis {
+            return_thresholds: vec![0.1],
+            ..primary.clone()
+        });
+        assert!(
+            e.contains("report.primary.return_thresholds[0] = 0.1"),
+            "{e}"
+        );
+        let e = err(PrimaryAnalysis {
+            regime: "modelled".into(),
+            ..primary.clone()
+        });
+        assert!(
+            e.contains("report.primary.regime = \"modelled\"") && e.contains("\"thesis\""),
+            "{e}"
+        );
+        let e = err(PrimaryAnalysis {
+            success_thresholds: vec![],
+            return_thresholds: vec![],
+            ..primary
+        });
+        assert!(e.contains("names no threshold"), "{e}");
+    }
 
     #[test]
     fn timestamps_are_utc_calendar_dates() {

@@ -127,6 +127,23 @@ pub fn plan(path: &Path, options: &CompareOptions) -> Result<ComparePlan> {
         .iter()
         .map(|(_, c)| c.run.method.clone())
         .collect();
+    if let Some(primary) = &setup.config.report.primary {
+        let recost = &setup.config.compare.recost;
+        let recosted = setup
+            .methods
+            .iter()
+            .filter(|(_, c)| cost_blind(c))
+            .flat_map(|(_, c)| recost.iter().map(|r| recost_label(&c.run.method, r)));
+        let labels: Vec<String> = methods.iter().cloned().chain(recosted).collect();
+        if !labels.contains(&primary.reference) {
+            bail!(
+                "report.primary.reference = {:?} is not a method of {} (methods and re-costed copies: {})",
+                primary.reference,
+                path.display(),
+                labels.join(", ")
+            );
+        }
+    }
     if let Some(unknown) = options.only.iter().find(|m| !methods.contains(m)) {
         bail!(
             "--only {unknown:?} is not a method of {} (methods: {})",
@@ -607,6 +624,41 @@ mod tests {
             })
             .collect();
         write_heldout(&dir.join(HELDOUT_FILE), &rows).unwrap();
+    }
+
+    #[test]
+    fn the_primary_analysis_names_a_method_or_a_recosted_copy() {
+        let tmp = tempfile::tempdir().unwrap();
+        let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+        let config = tmp.path().join("primary.toml");
+        let write = |reference: &str| {
+            std::fs::write(
+                &config,
+                format!(
+                    "[compare]\nname = \"primary\"\nmethods = [{:?}, {:?}]\nseeds = [1]\n\
+                     recost = [\"thesis\"]\n\n[report]\nsuccess_thresholds = [0.5]\n\
+                     primary = {{ regime = \"thesis\", reference = {reference:?}, success_thresholds = [0.5] }}\n",
+                    configs.join("hf-noncl.toml").display().to_string(),
+                    configs.join("ficl-improved.toml").display().to_string(),
+                ),
+            )
+            .unwrap();
+        };
+        let options = CompareOptions {
+            out: tmp.path().to_path_buf(),
+            ..Default::default()
+        };
+        for ok in ["ficl-improved", "hf-noncl-thesis", "hf-noncl"] {
+            write(ok);
+            plan(&config, &options).unwrap_or_else(|e| panic!("{ok}: {e:#}"));
+        }
+        write("ficl-improved-thesis");
+        let err = plan(&config, &options).err().unwrap().to_string();
+        assert!(
+            err.contains("report.primary.reference = \"ficl-improved-thesis\"")
+                && err.contains("hf-noncl, ficl-improved, hf-noncl-thesis)"),
+            "{err}"
+        );
     }
 
     #[test]

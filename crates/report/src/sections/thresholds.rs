@@ -135,6 +135,72 @@ fn thresholds(t: &ReportSection) -> Vec<(Metric, f64, String)> {
     r.chain(s).collect()
 }
 
+/// The declared primary analysis (`[report.primary]`), the report's first section: per primary
+/// threshold, every arm's cost to it in the declared regime and the probability that the
+/// reference arm reaches it cheaper than that arm.
+pub(crate) fn primary_section(
+    md: &mut String,
+    groups: Groups,
+    declared: &ReportSection,
+) -> Result<()> {
+    let Some(primary) = &declared.primary else {
+        return Ok(());
+    };
+    let (regime, reference) = (&primary.regime, &primary.reference);
+    writeln!(
+        md,
+        "## Primary analysis (declared before the runs)
+"
+    )?;
+    writeln!(md, "Declared in the comparison's `[report.primary]`. In `{regime}` costs, what each arm had spent when the **trailing average of its last 3 target-task evaluations** first reached the threshold: training seconds, decisions (env steps) and frames rendered at the target's fidelity (*HF frames*), IQM over seeds [95% bootstrap interval, {BOOTSTRAP_REPS} resamples]; a seed that never reaches it is censored, counted as ∞. *Reached* = seeds reaching it [Wilson 95%]. *P({reference} cheaper)* = over pairs of seeds, the share in which {reference}'s seed reaches the threshold at fewer training seconds than the arm's (½ for a tie; a censored seed never wins, so a pair where neither reaches it counts for neither), with a 95% interval from {BOOTSTRAP_REPS} resamples of both arms' seeds (seed {BOOTSTRAP_SEED}). The sections below give every declared threshold in every regime.\n")?;
+    let in_r = in_regime(groups, regime);
+    let cost_to = |rs: &[&RunData], metric: Metric, tau: f64| -> Vec<Crossing> {
+        rs.iter().map(|r| crossing(r, metric, tau, true)).collect()
+    };
+    let reference_runs = in_r.iter().find(|(m, _)| m == reference).map(|(_, rs)| rs);
+    if reference_runs.is_none() {
+        writeln!(
+            md,
+            "*{reference} has no finished run in `{regime}` costs yet, so no P(cheaper).*\n"
+        )?;
+    }
+    let success = primary
+        .success_thresholds
+        .iter()
+        .map(|&tau| (Metric::Success, tau, format!("success ≥ {tau}")));
+    let returns = primary
+        .return_thresholds
+        .iter()
+        .map(|&tau| (Metric::Return, tau, format!("return ≥ {tau}")));
+    for (metric, tau, label) in success.chain(returns) {
+        writeln!(md, "**{label}** (`{regime}` costs)\n")?;
+        writeln!(md, "| arm | reached | train s to it | decisions to it | HF frames to it | P({reference} cheaper) |")?;
+        writeln!(md, "| --- | --- | --- | --- | --- | --- |")?;
+        let reference_costs: Option<Vec<f64>> =
+            reference_runs.map(|rs| cost_to(rs, metric, tau).iter().map(|c| c.train_s).collect());
+        for (m, rs) in &in_r {
+            let c = cost_to(rs, metric, tau);
+            let seconds: Vec<f64> = c.iter().map(|c| c.train_s).collect();
+            let p = match &reference_costs {
+                Some(x) if m != reference => {
+                    probability_cheaper_ci(x, &seconds, BOOTSTRAP_REPS, BOOTSTRAP_SEED).display(2)
+                }
+                _ => "–".into(),
+            };
+            writeln!(
+                md,
+                "| {m} | {} | {} | {} | {} | {p} |",
+                reached_cell(&c),
+                cost_cell(&seconds, 0),
+                cost_cell(&c.iter().map(|c| c.env_steps).collect::<Vec<_>>(), 0),
+                cost_cell(&c.iter().map(|c| c.frames).collect::<Vec<_>>(), 0),
+            )?;
+        }
+        writeln!(md)?;
+    }
+    Ok(())
+}
+
 /// The headline: cost to every threshold, the price × steps split and the equal-cost areas,
 /// per cost regime, with the threshold figures.
 pub(crate) fn headline_section(
