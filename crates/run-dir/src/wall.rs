@@ -2,10 +2,13 @@
 //! (training, its evaluations and the post-run evaluations), appended as each finishes — what a
 //! comparison's machine-hour cap counts and what the report gives as hours per run.
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
+
+use crate::legs::read_legs;
 
 /// Wall time of each run segment a comparison's driver ran, appended as it finishes.
 pub const WALL_FILE: &str = "wall.csv";
@@ -48,9 +51,51 @@ pub fn read_wall(dir: &Path) -> Result<Vec<WallRow>> {
     Ok(r.deserialize().filter_map(|row| row.ok()).collect())
 }
 
-/// Hours of wall time the runs of the comparison in `dir` have taken so far.
+/// Hours of the machine the runs of the comparison in `dir` have taken so far: each segment's
+/// wall time × the share of the machine's cores its run used (`run.threads` ÷ cores of the
+/// run's last leg in `legs.csv`; the whole machine where no leg says). Two one-thread runs side
+/// by side on a 2-core machine take one machine-hour an hour, as one two-thread run does.
 pub fn machine_hours(dir: &Path) -> Result<f64> {
-    Ok(read_wall(dir)?.iter().map(|r| r.wall_s).sum::<f64>() / 3600.0)
+    let shares = core_shares(&dir.join("runs"));
+    Ok(read_wall(dir)?
+        .iter()
+        .map(|r| {
+            let share = shares.get(&(r.method.clone(), r.seed)).copied();
+            r.wall_s * share.unwrap_or(1.0)
+        })
+        .sum::<f64>()
+        / 3600.0)
+}
+
+/// Per (method, seed) of the run directories in `runs_dir` (`<method>__<config>__seed<k>__…`),
+/// the share of its machine's cores its last leg ran on (`threads` 0 = every core).
+fn core_shares(runs_dir: &Path) -> HashMap<(String, u64), f64> {
+    let mut shares = HashMap::new();
+    let Ok(entries) = std::fs::read_dir(runs_dir) else {
+        return shares;
+    };
+    for path in entries.filter_map(|e| e.ok().map(|e| e.path())) {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let parts: Vec<&str> = name.split("__").collect();
+        let seed = parts.get(2).and_then(|p| p.strip_prefix("seed"));
+        let (Some(seed), true) = (seed.and_then(|k| k.parse::<u64>().ok()), parts.len() >= 4)
+        else {
+            continue;
+        };
+        if let Some(leg) = read_legs(&path).ok().and_then(|legs| legs.last().cloned()) {
+            let cores = leg.cores.max(1) as f64;
+            let threads = if leg.threads <= 0 {
+                cores
+            } else {
+                (leg.threads as f64).min(cores)
+            };
+            shares.insert((parts[0].to_string(), seed), threads / cores);
+        }
+    }
+    shares
 }
 
 #[cfg(test)]
@@ -78,5 +123,42 @@ mod tests {
         assert_eq!(rows.len(), 2);
         assert_eq!(rows[1].seed, 2);
         assert!((machine_hours(dir.path()).unwrap() - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_run_on_part_of_the_machine_takes_that_share_of_its_hours() {
+        let dir = tempfile::tempdir().unwrap();
+        let runs = dir.path().join("runs");
+        // hf-noncl seed 1: a one-thread leg on this machine, then a resumed one-thread leg;
+        // seed 2: run.threads = 0 (every core); ficl seed 1: no leg recorded.
+        let leg = |run: &str, threads: i64| {
+            let d = runs.join(run);
+            std::fs::create_dir_all(&d).unwrap();
+            crate::legs::Leg::begin(1.0)
+                .end(&d, "budget", threads)
+                .unwrap();
+        };
+        leg("hf-noncl__cmp__seed1__20260101T000000Z", 1);
+        leg("hf-noncl__cmp__seed1__20260101T000000Z", 1);
+        leg("hf-noncl__cmp__seed2__20260101T000000Z", 0);
+        std::fs::create_dir_all(runs.join("ficl__cmp__seed1__20260101T000000Z")).unwrap();
+        for (method, seed, wall_s) in [
+            ("hf-noncl", 1, 3600.0),
+            ("hf-noncl", 2, 3600.0),
+            ("ficl", 1, 3600.0),
+        ] {
+            let row = WallRow {
+                method: method.into(),
+                seed,
+                wall_s,
+            };
+            append_wall(dir.path(), &row).unwrap();
+        }
+        let cores = crate::machine::Machine::current().cores.max(1) as f64;
+        let expected = 1.0 / cores + 1.0 + 1.0;
+        assert!(
+            (machine_hours(dir.path()).unwrap() - expected).abs() < 1e-12,
+            "{cores} cores"
+        );
     }
 }

@@ -5,7 +5,7 @@
 //! [sweep]
 //! grid = { "drone.decision_interval" = [2, 4], "ppo.gamma" = [0.99, 0.995] }  # cross product
 //! variants = [{}, { "ppo.ent_coef" = 0.01 }]   # listed variants, after the grid's; {} = as is
-//! max_machine_hours = 3.0                       # stop starting runs past this wall time
+//! max_machine_hours = 3.0                       # stop starting runs past this machine time
 //! confirm = { top = 2, seeds = [11, 12, 13, 14, 15] }
 //! ```
 //!
@@ -36,7 +36,8 @@ pub struct SweepSection {
     /// Listed variants, after the grid's: each a table of `"key" = value`; `{}` is the method
     /// as configured.
     pub variants: Vec<toml::Table>,
-    /// Start no run once this comparison's runs have taken this many hours of wall time.
+    /// Start no run once this comparison's runs have taken this many hours of the machine: each
+    /// run's wall time × the share of the cores it used (`ficl_run_dir::wall::machine_hours`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_machine_hours: Option<f64>,
     /// The confirmation round (`ficl compare --confirm`).
