@@ -571,6 +571,12 @@ fn recost_turns_a_cost_blind_run_into_the_thesis_regime_and_refuses_ficl() {
         );
         assert!((a.update_s - 0.00125 * a.steps as f64).abs() < 1e-12);
     }
+    let task_steps = |d: &Path| std::fs::read(d.join("task_steps.csv")).unwrap();
+    assert_eq!(
+        task_steps(&dir),
+        task_steps(&src),
+        "decisions per task carry over"
+    );
     // FICL's teacher divides by the costs: its decisions would change, so it is refused.
     let ficl_dir = train_smoke(&tmp.path().join("ficl"), &[]);
     let err = run_err(

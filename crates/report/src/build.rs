@@ -9,7 +9,7 @@ use ficl_run_dir::layout::{CompareManifest, CONFIG_FILE, EVAL_FILE};
 use ficl_run_dir::machine::Machine;
 
 use crate::runs::{self, find_runs, RunData};
-use crate::sections::{figures, heldout, ranking, tables, thresholds, vision};
+use crate::sections::{figures, heldout, ranking, tables, task_shares, thresholds, vision};
 use crate::stats::{BOOTSTRAP_REPS, BOOTSTRAP_SEED};
 
 /// Writes `report.md` and the figures into `dir`; `order` lists methods to put first.
@@ -62,6 +62,9 @@ pub fn build_report(dir: &Path, order: &[String]) -> Result<PathBuf> {
     tables::cost_per_step_section(&mut md, &groups)?;
     figures::figures_section(&mut md, dir, &groups, &footer)?;
     figures::generalisation_section(&mut md, dir, &groups, &footer)?;
+    if declared.task_shares {
+        task_shares::task_shares_section(&mut md, dir, &groups, &footer)?;
+    }
     let path = dir.join("report.md");
     ficl_run_dir::layout::write_atomic(&path, md.as_bytes())?;
     Ok(path)
@@ -120,10 +123,13 @@ fn preamble(
 mod tests {
     use super::*;
     use crate::curves::{band, interpolate, same_on_the_steps_axis};
+    use ficl_run_dir::layout::TASK_STEPS_FILE;
     use ficl_run_dir::layout::{
         PrimaryAnalysis, ReportSection, GENERALISATION_FILE, ITERATIONS_FILE,
     };
-    use ficl_run_dir::metrics::{eval_columns, iteration_columns, CsvSink, GenRow};
+    use ficl_run_dir::metrics::{
+        eval_columns, iteration_columns, task_steps_columns, CsvSink, GenRow, TaskStepsRow,
+    };
     use ficl_run_dir::testing::{eval_row, iter_row};
 
     /// A synthetic run directory: `final_ret` reached linearly over 4 evaluations.
@@ -347,6 +353,67 @@ mod tests {
         declare(&root, ReportSection::default());
         let md = std::fs::read_to_string(build_report(&root, &[]).unwrap()).unwrap();
         assert!(!md.contains("Primary analysis"), "{md}");
+    }
+
+    #[test]
+    fn task_shares_count_the_decisions_each_task_got() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("cmp");
+        // Iterations 1–6 train tasks 1, 2, 3, 0, 1, 2 (100 decisions each): shares 1/6, 1/3,
+        // 1/3, 1/6 of near/LF, far/LF, near/HF, far/HF (task id = fidelity · 2 + difficulty).
+        let a = fake_run(&root.join("runs"), "ficl", 1, 0.6, 1.0);
+        fake_run(&root.join("runs"), "ficl", 2, 0.8, 2.0);
+        // hf-noncl's task_steps.csv says where its decisions went: all on far/HF but iteration
+        // 2's, split 30/70 between near/LF and far/HF: 30 of 600 and 570 of 600.
+        let b = fake_run(&root.join("runs"), "hf-noncl", 1, 0.2, 3.0);
+        let mut sink = CsvSink::create(&b.join(TASK_STEPS_FILE), &task_steps_columns(4)).unwrap();
+        for i in 1..=6u64 {
+            let steps = if i == 2 {
+                vec![30, 0, 0, 70]
+            } else {
+                vec![0, 0, 0, 100]
+            };
+            sink.write_task_steps(&TaskStepsRow {
+                iteration: i,
+                steps,
+            })
+            .unwrap();
+        }
+        drop(sink);
+        declare(
+            &root,
+            ReportSection {
+                task_shares: true,
+                ..ReportSection::default()
+            },
+        );
+        let md = std::fs::read_to_string(build_report(&root, &[]).unwrap()).unwrap();
+        assert!(
+            md.contains("| arm | n | near/LF | far/LF | near/HF | far/HF |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| ficl | 2 | 0.17 | 0.33 | 0.33 | 0.17 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| hf-noncl | 1 | 0.05 | 0.00 | 0.00 | 0.95 |"),
+            "{md}"
+        );
+        assert!(root.join("task_shares.png").is_file());
+        // Over the run: 20 windows of 0.3 s of ficl seed 1's 6 s; iteration i ends at i s, in
+        // window ⌊i / 0.3⌋ (the last second in the last window), alone there.
+        let run = RunData::load(&a).unwrap();
+        let w = crate::sections::task_shares::windowed_shares(&run, 4, 6.0);
+        assert_eq!(w.len(), 20);
+        assert_eq!(w[3], Some(vec![0.0, 1.0, 0.0, 0.0]));
+        assert_eq!(w[13], Some(vec![1.0, 0.0, 0.0, 0.0]));
+        assert_eq!(w[19], Some(vec![0.0, 0.0, 1.0, 0.0]));
+        assert_eq!(w.iter().filter(|s| s.is_some()).count(), 6);
+        // Not declared: no section.
+        declare(&root, ReportSection::default());
+        let md = std::fs::read_to_string(build_report(&root, &[]).unwrap()).unwrap();
+        assert!(!md.contains("task shares"), "{md}");
     }
 
     #[test]

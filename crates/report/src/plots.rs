@@ -243,8 +243,16 @@ pub fn panel_grid(n: usize) -> (usize, usize) {
     }
 }
 
-/// Stacked areas, one panel per method (the teacher's task probabilities over iterations).
-pub fn stacked_areas(path: &Path, title: &str, footer: &[String], panels: &[Stack]) -> Result<()> {
+/// Stacked areas of shares summing to 1, one panel per method (the teacher's task
+/// probabilities over iterations, the share of decisions per task over training seconds).
+pub fn stacked_areas(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    footer: &[String],
+    panels: &[Stack],
+) -> Result<()> {
     init_font();
     let (rows, cols) = panel_grid(panels.len());
     let root = BitMapBackend::new(path, (440 * cols as u32 + 40, 380 * rows as u32 + 90))
@@ -268,8 +276,8 @@ pub fn stacked_areas(path: &Path, title: &str, footer: &[String], panels: &[Stac
             .map_err(err)?;
         chart
             .configure_mesh()
-            .x_desc("outer iteration")
-            .y_desc("P(task)")
+            .x_desc(x_desc)
+            .y_desc(y_desc)
             .label_style((FONT, 12))
             .axis_desc_style((FONT, 13))
             .draw()
@@ -491,7 +499,15 @@ mod tests {
             layers: vec![("a".into(), vec![0.3; 20]), ("b".into(), vec![0.7; 20])],
         };
         let p = dir.join("b.png");
-        stacked_areas(&p, "teacher", &foot, &[stack.clone(), stack]).unwrap();
+        stacked_areas(
+            &p,
+            "teacher",
+            "iteration",
+            "P(task)",
+            &foot,
+            &[stack.clone(), stack],
+        )
+        .unwrap();
         assert!(png_size(&p).0 > 800);
 
         let sc = Scatter {

@@ -47,9 +47,20 @@ pub struct RunData {
     /// training) up to each evaluation of `evals`; `None` where the logs cannot tell (the
     /// episode schedule over several fidelities records no steps per fidelity).
     pub target_frames: Option<Vec<f64>>,
+    /// The decisions each iteration spent on each task (`task_steps.csv`, or `iterations.csv`
+    /// where each iteration had one task); iterations whose split the logs do not say are left
+    /// out.
+    pub decisions: Vec<IterationDecisions>,
     /// Its summary says the budget was reached (not interrupted, not still running).
     pub finished: bool,
     pub machine: Option<Machine>,
+}
+
+/// One iteration's decisions per task id, and the training seconds spent by its end.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IterationDecisions {
+    pub cum_train_s: f64,
+    pub per_task: Vec<u64>,
 }
 
 impl RunData {
@@ -138,6 +149,8 @@ impl RunData {
             Vec::new()
         };
         let n_difficulties = names("difficulties").len();
+        let decisions =
+            iteration_decisions(&iterations, &task_steps, n_difficulties * fidelities.len());
         let target_frames = frames_at_evals(&iterations, &evals, &fidelities, &target_fidelity)
             .or_else(|| {
                 let target = fidelities.iter().position(|f| *f == target_fidelity)?;
@@ -155,6 +168,7 @@ impl RunData {
             teacher,
             evals,
             target_frames,
+            decisions,
             generalisation,
             vision: if dir.join(VISION_FILE).is_file() {
                 read_vision(&dir.join(VISION_FILE))?
@@ -251,6 +265,44 @@ fn frames_from_task_steps(
         out.push(frames as f64);
     }
     Some(out)
+}
+
+/// Decisions per task of each iteration: `task_steps.csv`'s rows where there are any, else each
+/// single-task iteration of `iterations.csv`; `n_tasks` columns.
+fn iteration_decisions(
+    iterations: &[IterationRow],
+    task_steps: &[TaskStepsRow],
+    n_tasks: usize,
+) -> Vec<IterationDecisions> {
+    let seconds: BTreeMap<u64, f64> = iterations
+        .iter()
+        .map(|it| (it.iteration, it.cum_train_s))
+        .collect();
+    if !task_steps.is_empty() {
+        return task_steps
+            .iter()
+            .filter_map(|row| {
+                let mut per_task = row.steps.clone();
+                per_task.resize(n_tasks.max(per_task.len()), 0);
+                Some(IterationDecisions {
+                    cum_train_s: *seconds.get(&row.iteration)?,
+                    per_task,
+                })
+            })
+            .collect();
+    }
+    iterations
+        .iter()
+        .filter_map(|it| {
+            let task = it.task.filter(|&t| t < n_tasks)?;
+            let mut per_task = vec![0; n_tasks];
+            per_task[task] = it.steps;
+            Some(IterationDecisions {
+                cum_train_s: it.cum_train_s,
+                per_task,
+            })
+        })
+        .collect()
 }
 
 /// The teacher's observation in an iteration of the thesis schedule (which had one task).

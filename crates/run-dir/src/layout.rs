@@ -194,6 +194,10 @@ pub struct ReportSection {
     /// Also the area under the success-rate curve up to the common budget. Default false.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub success_area: bool,
+    /// Also the share of each arm's training decisions per task, over the run and as a
+    /// figure. Default false.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub task_shares: bool,
     /// The analysis declared primary, put first in the report. None by default.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub primary: Option<PrimaryAnalysis>,
@@ -274,6 +278,7 @@ impl Default for ReportSection {
             success_thresholds: vec![0.25, 0.5],
             p_cheaper: false,
             success_area: false,
+            task_shares: false,
             primary: None,
         }
     }

@@ -17,7 +17,8 @@ use ficl_core::curriculum::Curriculum;
 use ficl_core::teacher::TeacherKind;
 use ficl_core::TaskId;
 use ficl_run_dir::layout::{
-    write_atomic, RunDir, GENERALISATION_FILE, HELDOUT_FILE, TRAJECTORIES_FILE, VISION_FILE,
+    write_atomic, RunDir, GENERALISATION_FILE, HELDOUT_FILE, TASK_STEPS_FILE, TRAJECTORIES_FILE,
+    VISION_FILE,
 };
 use ficl_run_dir::metrics::{
     eval_columns, iteration_columns, read_evals, read_iterations_and_header, read_teacher,
@@ -105,8 +106,10 @@ pub fn recost(run: &Path, target: &ExperimentConfig, out: &Path) -> Result<PathB
     for e in &evals {
         sink.write_eval(e)?;
     }
-    // Evaluations after training do not depend on costs: they carry over as they are.
+    // Evaluations after training and the decisions per task do not depend on costs: they carry
+    // over as they are.
     for (file, to) in [
+        (TASK_STEPS_FILE, new.root().join(TASK_STEPS_FILE)),
         (GENERALISATION_FILE, new.generalisation()),
         (VISION_FILE, new.vision()),
         (TRAJECTORIES_FILE, new.trajectories()),

@@ -52,6 +52,8 @@ pub(crate) fn figures_section(
     plots::stacked_areas(
         &dir.join("teacher_probs.png"),
         "Teacher task probabilities per iteration",
+        "outer iteration",
+        "P(task)",
         footer,
         &stacks,
     )?;

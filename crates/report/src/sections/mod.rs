@@ -5,5 +5,6 @@ pub mod figures;
 pub mod heldout;
 pub mod ranking;
 pub mod tables;
+pub mod task_shares;
 pub mod thresholds;
 pub mod vision;
