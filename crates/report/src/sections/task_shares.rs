@@ -58,8 +58,8 @@ fn mean_of(values: &[Vec<f64>]) -> Option<Vec<f64>> {
     Some(mean)
 }
 
-/// The figure's panel of one arm: windows of its longest run's training seconds, each
-/// window's shares averaged over the seeds that spent decisions in it.
+/// The figure's panel of one arm: windows of its longest run's training seconds (x in
+/// thousands), each window's shares averaged over the seeds that spent decisions in it.
 fn share_stack(method: &str, runs: &[&RunData], n_tasks: usize) -> Option<Stack> {
     let end = runs
         .iter()
@@ -77,7 +77,8 @@ fn share_stack(method: &str, runs: &[&RunData], n_tasks: usize) -> Option<Stack>
     for w in 0..SHARE_WINDOWS {
         let seeds: Vec<Vec<f64>> = per_run.iter().filter_map(|r| r[w].clone()).collect();
         if let Some(mean) = mean_of(&seeds) {
-            x.push((w as f64 + 0.5) * end / SHARE_WINDOWS as f64);
+            // In thousands of seconds: short tick labels.
+            x.push((w as f64 + 0.5) * end / SHARE_WINDOWS as f64 / 1000.0);
             windows.push(mean);
         }
     }
@@ -174,7 +175,7 @@ pub(crate) fn task_shares_section(
     plots::stacked_areas(
         &dir.join("task_shares.png"),
         "Share of training decisions per task over the run",
-        "training seconds (the arm's cost regime)",
+        "thousands of training seconds (the arm's cost regime)",
         "share of decisions",
         footer,
         &stacks,
