@@ -122,17 +122,22 @@ fn reached_cell(crossings: &[Crossing]) -> String {
     format!("{k}/{} [{lo:.2}, {hi:.2}]", crossings.len())
 }
 
-/// Every declared threshold as (metric, τ, its label).
+/// Thresholds `taus` on `metric` as (metric, τ, its label).
+fn labelled(metric: Metric, taus: &[f64]) -> Vec<(Metric, f64, String)> {
+    let name = match metric {
+        Metric::Return => "return",
+        Metric::Success => "success",
+    };
+    taus.iter()
+        .map(|&tau| (metric, tau, format!("{name} ≥ {tau}")))
+        .collect()
+}
+
+/// Every declared threshold as (metric, τ, its label), returns first.
 fn thresholds(t: &ReportSection) -> Vec<(Metric, f64, String)> {
-    let r = t
-        .return_thresholds
-        .iter()
-        .map(|&tau| (Metric::Return, tau, format!("return ≥ {tau}")));
-    let s = t
-        .success_thresholds
-        .iter()
-        .map(|&tau| (Metric::Success, tau, format!("success ≥ {tau}")));
-    r.chain(s).collect()
+    let mut all = labelled(Metric::Return, &t.return_thresholds);
+    all.extend(labelled(Metric::Success, &t.success_thresholds));
+    all
 }
 
 /// The declared primary analysis (`[report.primary]`), the report's first section: per primary
@@ -164,15 +169,9 @@ pub(crate) fn primary_section(
             "*{reference} has no finished run in `{regime}` costs yet, so no P(cheaper).*\n"
         )?;
     }
-    let success = primary
-        .success_thresholds
-        .iter()
-        .map(|&tau| (Metric::Success, tau, format!("success ≥ {tau}")));
-    let returns = primary
-        .return_thresholds
-        .iter()
-        .map(|&tau| (Metric::Return, tau, format!("return ≥ {tau}")));
-    for (metric, tau, label) in success.chain(returns) {
+    let mut primary_thresholds = labelled(Metric::Success, &primary.success_thresholds);
+    primary_thresholds.extend(labelled(Metric::Return, &primary.return_thresholds));
+    for (metric, tau, label) in primary_thresholds {
         writeln!(md, "**{label}** (`{regime}` costs)\n")?;
         writeln!(md, "| arm | reached | train s to it | decisions to it | HF frames to it | P({reference} cheaper) |")?;
         writeln!(md, "| --- | --- | --- | --- | --- | --- |")?;
