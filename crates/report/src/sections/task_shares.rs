@@ -119,6 +119,16 @@ pub(crate) fn task_shares_section(
         )
     });
     let mut labels: Vec<String> = Vec::new();
+    for (_, rs) in &arms {
+        if let Some(r) = rs.first() {
+            for k in 0..r.difficulties.len() * r.fidelities.len() {
+                let label = r.task_label(k);
+                if !labels.contains(&label) {
+                    labels.push(label);
+                }
+            }
+        }
+    }
     let mut rows: Vec<ArmShares> = Vec::new();
     for (m, rs) in groups {
         let shares: Vec<Vec<f64>> = rs.iter().filter_map(|r| whole_run_shares(r)).collect();
@@ -134,16 +144,6 @@ pub(crate) fn task_shares_section(
     }
     if rows.is_empty() {
         return Ok(());
-    }
-    for (_, rs) in &arms {
-        if let Some(r) = rs.first() {
-            for k in 0..r.difficulties.len() * r.fidelities.len() {
-                let label = r.task_label(k);
-                if !labels.contains(&label) {
-                    labels.push(label);
-                }
-            }
-        }
     }
     writeln!(md, "## The teachers' task shares\n")?;
     writeln!(md, "The share of each arm's training decisions spent on each task, over the whole run (mean over the seeds in *n*); `task_shares.png` shows it over the run, in {SHARE_WINDOWS} windows of equal training seconds (each panel on its own arm's seconds; a window's shares are the mean over the seeds that trained in it). What a teacher chose, counted in the decisions it bought, not in its probabilities.\n")?;
