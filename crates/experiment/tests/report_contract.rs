@@ -1,6 +1,6 @@
 //! What the report reads from a run's `config.toml` without the engine's types agrees with the
-//! engine: the name of each cost regime (and the names `[report.primary]` accepts), and the goal radius it falls back on where an older
-//! file does not state one.
+//! engine: the name of each cost regime (and the names `[report.primary]` accepts), and the goal
+//! radius it falls back on where an older file does not state one.
 
 use ficl_experiment::config::{CostRegime, FixedCost};
 

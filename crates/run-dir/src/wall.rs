@@ -1,6 +1,7 @@
 //! `wall.csv`, in a comparison's folder: the wall time of every run segment its driver ran
 //! (training, its evaluations and the post-run evaluations), appended as each finishes — what a
-//! comparison's machine-hour cap counts and what the report gives as hours per run.
+//! comparison's machine-hour cap counts (each segment weighted by the share of the cores its run
+//! used, from the run's `legs.csv`) and what the report gives as hours per run.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -80,8 +81,12 @@ fn core_shares(runs_dir: &Path) -> HashMap<(String, u64), f64> {
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         let parts: Vec<&str> = name.split("__").collect();
-        let seed = parts.get(2).and_then(|p| p.strip_prefix("seed"));
-        let (Some(seed), true) = (seed.and_then(|k| k.parse::<u64>().ok()), parts.len() >= 4)
+        let [method, _config, seed, _stamp, ..] = parts[..] else {
+            continue;
+        };
+        let Some(seed) = seed
+            .strip_prefix("seed")
+            .and_then(|k| k.parse::<u64>().ok())
         else {
             continue;
         };
@@ -92,7 +97,7 @@ fn core_shares(runs_dir: &Path) -> HashMap<(String, u64), f64> {
             } else {
                 (leg.threads as f64).min(cores)
             };
-            shares.insert((parts[0].to_string(), seed), threads / cores);
+            shares.insert((method.to_string(), seed), threads / cores);
         }
     }
     shares

@@ -14,6 +14,12 @@ use crate::runs::RunData;
 /// Windows of equal training seconds the figure divides each arm's runs into.
 pub const SHARE_WINDOWS: usize = 20;
 
+/// Decisions per task as shares of their sum; `None` when there are none.
+fn as_shares(decisions: &[u64]) -> Option<Vec<f64>> {
+    let total: u64 = decisions.iter().sum();
+    (total > 0).then(|| decisions.iter().map(|&n| n as f64 / total as f64).collect())
+}
+
 /// Per task id, the share of `run`'s decisions spent on it; `None` without any decision.
 fn whole_run_shares(run: &RunData) -> Option<Vec<f64>> {
     let n_tasks = run.decisions.iter().map(|d| d.per_task.len()).max()?;
@@ -23,8 +29,7 @@ fn whole_run_shares(run: &RunData) -> Option<Vec<f64>> {
             *s += n;
         }
     }
-    let total: u64 = sums.iter().sum();
-    (total > 0).then(|| sums.iter().map(|&s| s as f64 / total as f64).collect())
+    as_shares(&sums)
 }
 
 /// Per window of `[0, end)` in training seconds, the share of `run`'s decisions of that window
@@ -38,12 +43,7 @@ pub(crate) fn windowed_shares(run: &RunData, n_tasks: usize, end: f64) -> Vec<Op
             *s += n;
         }
     }
-    sums.iter()
-        .map(|w| {
-            let total: u64 = w.iter().sum();
-            (total > 0).then(|| w.iter().map(|&s| s as f64 / total as f64).collect())
-        })
-        .collect()
+    sums.iter().map(|w| as_shares(w)).collect()
 }
 
 /// The mean over `values` (one per seed) of each component; `None` when there are none.
