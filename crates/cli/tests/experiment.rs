@@ -907,7 +907,7 @@ fn ficl_report_reproduces_every_committed_report() {
         .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
     // The pilot, the 2026-12-15 campaign, the student study's three rounds, the seeing study,
-    // the transfer pilot, the seeing campaign (docs/results/README.md).
+    // the transfer pilot, the seeing campaign, the thesis-task campaign (docs/results/README.md).
     for expected in [
         "pilot-2026-12-15",
         "campaign",
@@ -915,6 +915,7 @@ fn ficl_report_reproduces_every_committed_report() {
         "seeing",
         "seeing-transfer",
         "seeing-campaign",
+        "thesis-campaign",
     ] {
         assert!(
             names.iter().any(|n| n == expected),
